@@ -1,0 +1,73 @@
+# VINS-Stereo configuration for the EuRoC MAV dataset (VI-Sensor, ADIS16448 IMU).
+# Calibration copied from the EuRoC sensor.yaml files (mav0/cam0, cam1, imu0): body = IMU frame.
+# Key names follow VINS-Fusion where one exists. Every key is required; unknown keys are refused.
+
+imu_topic: "/imu0"
+image0_topic: "/cam0/image_raw"
+image1_topic: "/cam1/image_raw"
+output_path: "/tmp/vins_stereo_output"   # TUM trajectory, timing CSVs and init log are written here
+
+cam0:
+  model: pinhole_radtan                   # pinhole_radtan | equidistant
+  image_width: 752
+  image_height: 480
+  intrinsics: [458.654, 457.296, 367.215, 248.375]           # fx fy cx cy
+  distortion: [-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05]  # k1 k2 p1 p2
+  body_T_cam: [0.0148655429818, -0.999880929698, 0.00414029679422, -0.0216401454975,
+               0.999557249008, 0.0149672133247, 0.025715529948, -0.064676986768,
+               -0.0257744366974, 0.00375618835797, 0.999660727178, 0.00981073058949,
+               0.0, 0.0, 0.0, 1.0]
+cam1:
+  model: pinhole_radtan
+  image_width: 752
+  image_height: 480
+  intrinsics: [457.587, 456.134, 379.999, 255.238]
+  distortion: [-0.28368365, 0.07451284, -0.00010473, -3.55590700e-05]
+  body_T_cam: [0.0125552670891, -0.999755099723, 0.0182237714554, -0.0198435579556,
+               0.999598781151, 0.0130119051815, 0.0251588363115, 0.0453689425024,
+               -0.0253898008918, 0.0179005838253, 0.999517347078, 0.00786212447038,
+               0.0, 0.0, 0.0, 1.0]
+
+imu:
+  rate_hz: 200
+  acc_n: 2.0e-3        # accelerometer noise density [m/s^2/sqrt(Hz)]
+  gyr_n: 1.6968e-4     # gyroscope noise density [rad/s/sqrt(Hz)]
+  acc_w: 3.0e-3        # accelerometer random walk [m/s^3/sqrt(Hz)]
+  gyr_w: 1.9393e-5     # gyroscope random walk [rad/s^2/sqrt(Hz)]
+  g_norm: 9.81         # gravity magnitude [m/s^2]
+
+feature_tracker:
+  max_cnt: 200                 # maximum features per frame (paper 2.1, typ. 100-200)
+  min_dist: 25                 # circular mask radius around existing features [px]
+  detection_rate: 10.0         # Shi-Tomasi detection rate [Hz]; tracking runs every frame (paper 3.1)
+  quality_level: 0.01          # Shi-Tomasi quality level
+  F_threshold: 1.0             # fundamental-matrix RANSAC threshold [px]
+  epipolar_max_px: 1.5         # d_max,pixel of eq. 14
+  stereo_offset_gain: 0.9      # K_s of eq. 7
+  use_imu_prediction: true     # eqs. 1-5 initial guess for KLT
+  flow_back: true              # reverse KLT check
+  klt_window: 21               # KLT window size [px]
+  klt_pyramid_levels: 3
+  stereo_sync_tolerance_ms: 3.0
+  equalize: false              # CLAHE before tracking
+  publish_debug_image: true    # drawn only when /feature_tracker/feature_img has subscribers
+
+estimator:
+  window_size: 10              # N of eq. 16
+  estimate_extrinsic: false
+  keyframe_parallax: 10.0      # [px]
+  min_tracked_for_keyframe: 20
+  max_num_iterations: 5        # Ceres Dogleg iterations (paper 3.1)
+  max_solver_time: 0.04        # [s]
+  trust_region: dogleg         # dogleg | levenberg_marquardt
+  cauchy_scale: 1.0            # eq. 19, in pixel-normalized units (sqrt_info scaled)
+  reprojection_sigma_px: 1.5   # visual measurement standard deviation [px]
+  min_depth: 0.1               # [m]
+  max_depth: 40.0              # [m]
+  init_min_features: 30
+  init_max_gravity_error: 0.5  # [m/s^2]
+  max_bias_acc: 2.0            # failure detection bounds
+  max_bias_gyr: 0.5
+  max_position_jump: 5.0       # [m] between updates
+  max_rotation_jump_deg: 50.0
+  min_tracked_features: 10

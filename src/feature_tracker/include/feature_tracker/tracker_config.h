@@ -1,0 +1,35 @@
+// The front end's one configuration struct, loaded from config/<setup>/*.yaml and validated (paper 2.1, 3.1).
+#pragma once
+
+#include <string>
+
+#include "feature_tracker/calibration.h"
+
+namespace feature_tracker {
+
+struct TrackerConfig {
+  std::string source_file;  // the YAML it was read from
+  std::string imu_topic = "/imu0", image0_topic = "/cam0/image_raw", image1_topic = "/cam1/image_raw";
+  StereoCalib calib;
+  ImuNoise imu;
+
+  int max_cnt = 200;               // maximum features per frame
+  int min_dist = 25;               // circular mask radius [px]
+  double detection_rate = 10.0;    // Shi-Tomasi detection rate [Hz] (paper 3.1)
+  double quality_level = 0.01;     // Shi-Tomasi quality
+  double F_threshold = 1.0;        // fundamental-matrix RANSAC threshold [px]
+  double epipolar_max_px = 1.5;    // d_max,pixel of eq. 14
+  double stereo_offset_gain = 0.9; // K_s of eq. 7
+  bool use_imu_prediction = true;  // eqs. 1-5
+  bool flow_back = true;           // reverse KLT check
+  int klt_window = 21;
+  int klt_pyramid_levels = 3;
+  double stereo_sync_tolerance_ms = 3.0;
+  bool equalize = false;
+  bool publish_debug_image = true;
+
+  // Throws ConfigError naming the file and key.
+  static TrackerConfig load(const std::string& yaml_path);
+};
+
+}  // namespace feature_tracker

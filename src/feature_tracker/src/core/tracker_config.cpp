@@ -1,0 +1,40 @@
+#include "feature_tracker/tracker_config.h"
+
+namespace feature_tracker {
+
+TrackerConfig TrackerConfig::load(const std::string& path) {
+  const YamlConfig cfg(path);
+  cfg.rejectUnknownKeys("", knownTopLevelKeys());
+  cfg.rejectUnknownKeys("feature_tracker",
+                        {"max_cnt", "min_dist", "detection_rate", "quality_level", "F_threshold", "epipolar_max_px",
+                         "stereo_offset_gain", "use_imu_prediction", "flow_back", "klt_window", "klt_pyramid_levels",
+                         "stereo_sync_tolerance_ms", "equalize", "publish_debug_image"});
+  TrackerConfig c;
+  c.source_file = path;
+  c.imu_topic = cfg.getString("imu_topic");
+  c.image0_topic = cfg.getString("image0_topic");
+  c.image1_topic = cfg.getString("image1_topic");
+  c.calib = loadStereoCalib(cfg);
+  c.imu = loadImuNoise(cfg);
+  const std::string s = "feature_tracker.";
+  c.max_cnt = cfg.getPositiveInt(s + "max_cnt");
+  c.min_dist = cfg.getPositiveInt(s + "min_dist");
+  c.detection_rate = cfg.getPositive(s + "detection_rate");
+  c.quality_level = cfg.getPositive(s + "quality_level");
+  if (c.quality_level >= 1.0) cfg.fail(s + "quality_level", "must be below 1");
+  c.F_threshold = cfg.getPositive(s + "F_threshold");
+  c.epipolar_max_px = cfg.getPositive(s + "epipolar_max_px");
+  c.stereo_offset_gain = cfg.getNonNegative(s + "stereo_offset_gain");
+  c.use_imu_prediction = cfg.getBool(s + "use_imu_prediction");
+  c.flow_back = cfg.getBool(s + "flow_back");
+  c.klt_window = cfg.getPositiveInt(s + "klt_window");
+  if (c.klt_window < 5 || c.klt_window % 2 == 0) cfg.fail(s + "klt_window", "must be an odd number >= 5");
+  c.klt_pyramid_levels = cfg.getInt(s + "klt_pyramid_levels");
+  if (c.klt_pyramid_levels < 0 || c.klt_pyramid_levels > 6) cfg.fail(s + "klt_pyramid_levels", "must be 0..6");
+  c.stereo_sync_tolerance_ms = cfg.getPositive(s + "stereo_sync_tolerance_ms");
+  c.equalize = cfg.getBool(s + "equalize");
+  c.publish_debug_image = cfg.getBool(s + "publish_debug_image");
+  return c;
+}
+
+}  // namespace feature_tracker

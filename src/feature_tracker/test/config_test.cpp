@@ -1,0 +1,103 @@
+// Every refusal of the front end's configuration loader, each naming the key and the file.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "feature_tracker/tracker_config.h"
+
+using feature_tracker::ConfigError;
+using feature_tracker::TrackerConfig;
+
+namespace {
+
+const std::string kConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml";
+
+std::string readFile(const std::string& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// Write the real config with one regex substitution applied; return the temp path.
+std::string mutated(const std::string& pattern, const std::string& replacement) {
+  const std::string text = readFile(kConfig);
+  const std::string out = std::regex_replace(text, std::regex(pattern), replacement,
+                                             std::regex_constants::format_first_only);
+  EXPECT_NE(out, text) << "pattern did not match: " << pattern;
+  const std::string path = ::testing::TempDir() + "ft_config_mutated.yaml";
+  std::ofstream(path) << out;
+  return path;
+}
+
+void expectRefusal(const std::string& path, const std::string& key_substring) {
+  try {
+    TrackerConfig::load(path);
+    FAIL() << "config was accepted, expected refusal naming " << key_substring;
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(path), std::string::npos) << msg;
+    EXPECT_NE(msg.find(key_substring), std::string::npos) << msg;
+  }
+}
+
+}  // namespace
+
+TEST(TrackerConfig, LoadsTheEurocConfig) {
+  const TrackerConfig c = TrackerConfig::load(kConfig);
+  EXPECT_EQ(c.max_cnt, 200);
+  EXPECT_DOUBLE_EQ(c.detection_rate, 10.0);
+  EXPECT_EQ(c.calib.cam0.width, 752);
+  EXPECT_EQ(c.calib.cam1.height, 480);
+  EXPECT_DOUBLE_EQ(c.calib.cam0.fx, 458.654);
+  EXPECT_DOUBLE_EQ(c.calib.cam1.dist[0], -0.28368365);
+  EXPECT_NEAR(c.calib.cam0.T_b_c(1, 3), -0.064676986768, 1e-12);
+  // EuRoC stereo baseline is about 11 cm.
+  const double baseline = c.calib.T_c1_c0().topRightCorner<3, 1>().norm();
+  EXPECT_NEAR(baseline, 0.110, 0.002);
+  EXPECT_DOUBLE_EQ(c.imu.gyr_n, 1.6968e-4);
+}
+
+TEST(TrackerConfig, RefusesMissingFile) { expectRefusal("/nonexistent/config.yaml", "cannot open"); }
+
+TEST(TrackerConfig, RefusesMissingKey) {
+  expectRefusal(mutated("  max_cnt: 200[^\n]*\n", ""), "feature_tracker.max_cnt");
+}
+
+TEST(TrackerConfig, RefusesWrongType) {
+  expectRefusal(mutated("max_cnt: 200", "max_cnt: many"), "feature_tracker.max_cnt");
+  expectRefusal(mutated("use_imu_prediction: true", "use_imu_prediction: 3.5"), "use_imu_prediction");
+  expectRefusal(mutated("intrinsics: \\[458.654, 457.296, 367.215, 248.375\\]", "intrinsics: [458.654, 457.296]"),
+                "cam0.intrinsics");
+}
+
+TEST(TrackerConfig, RefusesNonOrthonormalRotation) {
+  expectRefusal(mutated("0.0148655429818, -0.999880929698", "0.3148655429818, -0.999880929698"), "cam0.body_T_cam");
+}
+
+TEST(TrackerConfig, RefusesNegativeNoise) {
+  expectRefusal(mutated("acc_n: 2.0e-3", "acc_n: -2.0e-3"), "imu.acc_n");
+  expectRefusal(mutated("gyr_w: 1.9393e-5", "gyr_w: -1.0"), "imu.gyr_w");
+}
+
+TEST(TrackerConfig, RefusesZeroImageSize) {
+  expectRefusal(mutated("image_width: 752", "image_width: 0"), "cam0.image_width");
+  expectRefusal(mutated("image_height: 480\n  intrinsics: \\[457", "image_height: 0\n  intrinsics: [457"),
+                "cam1.image_height");
+}
+
+TEST(TrackerConfig, RefusesUnknownKey) {
+  expectRefusal(mutated("  max_cnt: 200", "  max_cnt: 200\n  max_cnt_typo: 3"), "feature_tracker.max_cnt_typo");
+  expectRefusal(mutated("imu_topic:", "imu_topics: x\nimu_topic:"), "imu_topics");
+}
+
+TEST(TrackerConfig, RefusesUnknownCameraModel) {
+  expectRefusal(mutated("model: pinhole_radtan", "model: kannala"), "cam0.model");
+}
+
+TEST(TrackerConfig, RefusesBadRanges) {
+  expectRefusal(mutated("klt_window: 21", "klt_window: 20"), "feature_tracker.klt_window");
+  expectRefusal(mutated("epipolar_max_px: 1.5", "epipolar_max_px: 0"), "feature_tracker.epipolar_max_px");
+}

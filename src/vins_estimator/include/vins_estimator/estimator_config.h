@@ -1,0 +1,43 @@
+// The back end's one configuration struct (paper 2.2, 2.3, 3.1), loaded from the shared YAML and validated.
+#pragma once
+
+#include <string>
+
+#include "feature_tracker/calibration.h"
+
+namespace vins_estimator {
+
+enum class TrustRegion { kDogleg, kLevenbergMarquardt };
+
+struct EstimatorConfig {
+  std::string source_file;
+  std::string imu_topic = "/imu0";
+  std::string output_path;
+  feature_tracker::StereoCalib calib;  // T_b_c of both cameras (initial guess when estimate_extrinsic)
+  feature_tracker::ImuNoise imu;
+
+  int window_size = 10;               // N of eq. 16: the window holds N + 1 frames
+  bool estimate_extrinsic = false;
+  double keyframe_parallax = 10.0;    // [px]
+  int min_tracked_for_keyframe = 20;
+  int max_num_iterations = 5;         // paper 3.1
+  double max_solver_time = 0.04;      // [s]
+  TrustRegion trust_region = TrustRegion::kDogleg;
+  double cauchy_scale = 1.0;          // eq. 19
+  double reprojection_sigma_px = 1.5;
+  double min_depth = 0.1, max_depth = 40.0;  // [m]
+  int init_min_features = 30;
+  double init_max_gravity_error = 0.5;       // [m/s^2]
+  double max_bias_acc = 2.0, max_bias_gyr = 0.5;
+  double max_position_jump = 5.0;            // [m]
+  double max_rotation_jump_deg = 50.0;
+  int min_tracked_features = 10;
+
+  // Focal length used to express the pixel sigma on the normalized plane.
+  double focal() const { return calib.cam0.meanFocal(); }
+
+  // Throws feature_tracker::ConfigError naming the file and key.
+  static EstimatorConfig load(const std::string& yaml_path);
+};
+
+}  // namespace vins_estimator

@@ -1,0 +1,53 @@
+#include "vins_estimator/estimator_config.h"
+
+namespace vins_estimator {
+
+using feature_tracker::YamlConfig;
+
+EstimatorConfig EstimatorConfig::load(const std::string& path) {
+  const YamlConfig cfg(path);
+  cfg.rejectUnknownKeys("", feature_tracker::knownTopLevelKeys());
+  cfg.rejectUnknownKeys("estimator",
+                        {"window_size", "estimate_extrinsic", "keyframe_parallax", "min_tracked_for_keyframe",
+                         "max_num_iterations", "max_solver_time", "trust_region", "cauchy_scale",
+                         "reprojection_sigma_px", "min_depth", "max_depth", "init_min_features",
+                         "init_max_gravity_error", "max_bias_acc", "max_bias_gyr", "max_position_jump",
+                         "max_rotation_jump_deg", "min_tracked_features"});
+  EstimatorConfig c;
+  c.source_file = path;
+  c.imu_topic = cfg.getString("imu_topic");
+  c.output_path = cfg.getString("output_path");
+  c.calib = feature_tracker::loadStereoCalib(cfg);
+  c.imu = feature_tracker::loadImuNoise(cfg);
+  const std::string s = "estimator.";
+  c.window_size = cfg.getPositiveInt(s + "window_size");
+  if (c.window_size < 2 || c.window_size > 30) cfg.fail(s + "window_size", "must be between 2 and 30");
+  c.estimate_extrinsic = cfg.getBool(s + "estimate_extrinsic");
+  c.keyframe_parallax = cfg.getPositive(s + "keyframe_parallax");
+  c.min_tracked_for_keyframe = cfg.getPositiveInt(s + "min_tracked_for_keyframe");
+  c.max_num_iterations = cfg.getPositiveInt(s + "max_num_iterations");
+  c.max_solver_time = cfg.getPositive(s + "max_solver_time");
+  const std::string tr = cfg.getString(s + "trust_region");
+  if (tr == "dogleg") {
+    c.trust_region = TrustRegion::kDogleg;
+  } else if (tr == "levenberg_marquardt") {
+    c.trust_region = TrustRegion::kLevenbergMarquardt;
+  } else {
+    cfg.fail(s + "trust_region", "unknown strategy '" + tr + "' (dogleg | levenberg_marquardt)");
+  }
+  c.cauchy_scale = cfg.getPositive(s + "cauchy_scale");
+  c.reprojection_sigma_px = cfg.getPositive(s + "reprojection_sigma_px");
+  c.min_depth = cfg.getPositive(s + "min_depth");
+  c.max_depth = cfg.getPositive(s + "max_depth");
+  if (c.max_depth <= c.min_depth) cfg.fail(s + "max_depth", "must be greater than estimator.min_depth");
+  c.init_min_features = cfg.getPositiveInt(s + "init_min_features");
+  c.init_max_gravity_error = cfg.getPositive(s + "init_max_gravity_error");
+  c.max_bias_acc = cfg.getPositive(s + "max_bias_acc");
+  c.max_bias_gyr = cfg.getPositive(s + "max_bias_gyr");
+  c.max_position_jump = cfg.getPositive(s + "max_position_jump");
+  c.max_rotation_jump_deg = cfg.getPositive(s + "max_rotation_jump_deg");
+  c.min_tracked_features = cfg.getPositiveInt(s + "min_tracked_features");
+  return c;
+}
+
+}  // namespace vins_estimator

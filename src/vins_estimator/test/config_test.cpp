@@ -1,0 +1,68 @@
+// Refusals of the back end's configuration loader, each naming the key and the file.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "vins_estimator/estimator_config.h"
+
+using feature_tracker::ConfigError;
+using vins_estimator::EstimatorConfig;
+
+namespace {
+
+const std::string kConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml";
+
+std::string mutated(const std::string& pattern, const std::string& replacement) {
+  std::ifstream f(kConfig);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  const std::string out =
+      std::regex_replace(ss.str(), std::regex(pattern), replacement, std::regex_constants::format_first_only);
+  EXPECT_NE(out, ss.str()) << "pattern did not match: " << pattern;
+  const std::string path = ::testing::TempDir() + "est_config_mutated.yaml";
+  std::ofstream(path) << out;
+  return path;
+}
+
+void expectRefusal(const std::string& path, const std::string& key) {
+  try {
+    EstimatorConfig::load(path);
+    FAIL() << "accepted; expected a refusal naming " << key;
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+
+TEST(EstimatorConfig, LoadsTheEurocConfig) {
+  const EstimatorConfig c = EstimatorConfig::load(kConfig);
+  EXPECT_EQ(c.window_size, 10);
+  EXPECT_EQ(c.max_num_iterations, 5);
+  EXPECT_EQ(c.trust_region, vins_estimator::TrustRegion::kDogleg);
+  EXPECT_DOUBLE_EQ(c.imu.acc_w, 3.0e-3);
+  EXPECT_NEAR(c.calib.cam1.T_b_c(1, 3), 0.0453689425024, 1e-12);
+}
+
+TEST(EstimatorConfig, RefusesMissingKey) { expectRefusal(mutated("  window_size: 10[^\n]*\n", ""), "estimator.window_size"); }
+
+TEST(EstimatorConfig, RefusesWrongType) {
+  expectRefusal(mutated("window_size: 10", "window_size: ten"), "estimator.window_size");
+  expectRefusal(mutated("estimate_extrinsic: false", "estimate_extrinsic: maybe"), "estimator.estimate_extrinsic");
+}
+
+TEST(EstimatorConfig, RefusesNonOrthonormalRotation) {
+  expectRefusal(mutated("0.0125552670891, -0.999755099723", "0.5125552670891, -0.999755099723"), "cam1.body_T_cam");
+}
+
+TEST(EstimatorConfig, RefusesNegativeNoise) { expectRefusal(mutated("gyr_n: 1.6968e-4", "gyr_n: -1.6968e-4"), "imu.gyr_n"); }
+
+TEST(EstimatorConfig, RefusesZeroImageSize) { expectRefusal(mutated("image_height: 480", "image_height: 0"), "cam0.image_height"); }
+
+TEST(EstimatorConfig, RefusesUnknownKeyAndStrategy) {
+  expectRefusal(mutated("  window_size: 10", "  window_size: 10\n  windowsize: 11"), "estimator.windowsize");
+  expectRefusal(mutated("trust_region: dogleg", "trust_region: newton"), "estimator.trust_region");
+}
