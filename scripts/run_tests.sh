@@ -35,11 +35,22 @@ fi
 export VINS_TEST_FIXTURES="$RESULTS/fixtures"
 for t in $(find "$ROOT/tests/rostest" -name '*.test' | sort); do
   name="$(basename "$t" .test)"
+  out="$RESULTS/rostest/$name"
+  mkdir -p "$out"
   echo "--- $name"
-  PATH=/usr/bin:$PATH rostest --results-filename "$name.xml" --results-base-dir "$RESULTS/rostest" "$t" \
-      fixtures:="$RESULTS/fixtures" > "$RESULTS/rostest/$name.log" 2>&1
-  tail -n 4 "$RESULTS/rostest/$name.log"
-  EXPECTED+=("$RESULTS/rostest/$name.xml")
+  # tests/rostest is in no package: name vins_py_tools as the owner so rostest resolves it.
+  PATH=/usr/bin:$PATH rostest --package vins_py_tools --pkgdir "$ROOT/src/vins_py_tools" \
+      --results-base-dir "$out" "$t" fixtures:="$RESULTS/fixtures" > "$out/rostest.log" 2>&1
+  rc=$?
+  tail -n 4 "$out/rostest.log"
+  # Per-case results are in rosunit-*.xml; a non-zero exit (e.g. a required node died) is one more failure.
+  found=$(find "$out" -name 'rosunit-*.xml' | sort)
+  if [ -z "$found" ]; then EXPECTED+=("$out/rosunit-$name.xml"); else for f in $found; do EXPECTED+=("$f"); done; fi
+  if [ "$rc" -ne 0 ]; then
+    printf '<testsuite name="%s"><testcase classname="rostest" name="%s_exit_code"><failure message="rostest exited %s"/></testcase></testsuite>\n' \
+      "$name" "$name" "$rc" > "$out/exit-code.xml"
+    EXPECTED+=("$out/exit-code.xml")
+  fi
 done
 
 /usr/bin/python3 "$ROOT/scripts/junit_summary.py" "${EXPECTED[@]}"

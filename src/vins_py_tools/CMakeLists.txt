@@ -5,7 +5,7 @@ project(vins_py_tools)
 # under Debian's /usr/bin/python3 and import only rospy and the standard library.
 find_package(catkin REQUIRED)
 catkin_package()
-file(GLOB NODE_SCRIPTS ${CMAKE_CURRENT_SOURCE_DIR}/nodes/*.py)
+file(GLOB NODE_SCRIPTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/nodes/*.py)
 if(NODE_SCRIPTS)
   catkin_install_python(PROGRAMS ${NODE_SCRIPTS} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
