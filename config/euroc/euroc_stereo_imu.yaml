@@ -50,6 +50,9 @@ feature_tracker:
   klt_pyramid_levels: 3
   stereo_sync_tolerance_ms: 3.0
   equalize: false              # CLAHE before tracking
+  stereo_gain_compensation: true  # scale the right image to the left's median intensity before stereo KLT
+  max_mono_frames: 3           # drop a track after this many frames without a right match (0 = keep)
+  stereo_aware_detection: true # skip detection in cells where stereo matching keeps failing
   publish_debug_image: true    # drawn only when /feature_tracker/feature_img has subscribers
 
 estimator:

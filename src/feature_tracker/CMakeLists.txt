@@ -64,7 +64,13 @@ if(CATKIN_ENABLE_TESTING)
     get_filename_component(name ${src} NAME_WE)
     set(tgt ${PROJECT_NAME}_${name}_gtest)
     add_executable(${tgt} ${src})
-    target_link_libraries(${tgt} feature_tracker_core GTest::gtest GTest::gtest_main pthread)
+    # catkin headers/libs for the message round trip (feature_msg.h); ROS shell tests (ros_*_test) also get the
+    # nodelet library.
+    target_include_directories(${tgt} PRIVATE ${catkin_INCLUDE_DIRS})
+    target_link_libraries(${tgt} feature_tracker_core ${catkin_LIBRARIES} GTest::gtest GTest::gtest_main pthread)
+    if(name MATCHES "^ros_" AND TARGET feature_tracker_nodelet)
+      target_link_libraries(${tgt} feature_tracker_nodelet)
+    endif()
     target_compile_definitions(${tgt} PRIVATE
       VINS_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../.."
       FT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/test/data")

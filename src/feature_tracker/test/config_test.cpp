@@ -101,3 +101,14 @@ TEST(TrackerConfig, RefusesBadRanges) {
   expectRefusal(mutated("klt_window: 21", "klt_window: 20"), "feature_tracker.klt_window");
   expectRefusal(mutated("epipolar_max_px: 1.5", "epipolar_max_px: 0"), "feature_tracker.epipolar_max_px");
 }
+
+TEST(TrackerConfig, LoadsAndChecksTheStereoPolicyKeys) {
+  const TrackerConfig c = TrackerConfig::load(kConfig);
+  EXPECT_TRUE(c.stereo_gain_compensation);
+  EXPECT_EQ(c.max_mono_frames, 3);
+  EXPECT_TRUE(c.stereo_aware_detection);
+  expectRefusal(mutated("max_mono_frames: 3", "max_mono_frames: -1"), "feature_tracker.max_mono_frames");
+  expectRefusal(mutated("stereo_aware_detection: true", "stereo_aware_detection: maybe"),
+                "feature_tracker.stereo_aware_detection");
+  expectRefusal(mutated("  stereo_gain_compensation: true[^\n]*\n", ""), "feature_tracker.stereo_gain_compensation");
+}

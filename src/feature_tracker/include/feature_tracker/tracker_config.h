@@ -26,6 +26,11 @@ struct TrackerConfig {
   int klt_pyramid_levels = 3;
   double stereo_sync_tolerance_ms = 3.0;
   bool equalize = false;
+  bool stereo_gain_compensation = true;  // scale the right image to the left's median intensity before stereo KLT
+  // Paper 2.1 publishes stereo features: a track without a right match for this many consecutive frames is
+  // dropped (0 = keep mono tracks), and detection avoids cells where stereo matching keeps failing.
+  int max_mono_frames = 3;
+  bool stereo_aware_detection = true;  // scale the right image by the median-intensity ratio before stereo KLT
   bool publish_debug_image = true;
 
   // Throws ConfigError naming the file and key.

@@ -8,7 +8,9 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
   cfg.rejectUnknownKeys("feature_tracker",
                         {"max_cnt", "min_dist", "detection_rate", "quality_level", "F_threshold", "epipolar_max_px",
                          "stereo_offset_gain", "use_imu_prediction", "flow_back", "klt_window", "klt_pyramid_levels",
-                         "stereo_sync_tolerance_ms", "equalize", "publish_debug_image"});
+                         "stereo_sync_tolerance_ms", "equalize", "stereo_gain_compensation",
+                         "max_mono_frames", "stereo_aware_detection",
+                         "publish_debug_image"});
   TrackerConfig c;
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");
@@ -33,6 +35,10 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
   if (c.klt_pyramid_levels < 0 || c.klt_pyramid_levels > 6) cfg.fail(s + "klt_pyramid_levels", "must be 0..6");
   c.stereo_sync_tolerance_ms = cfg.getPositive(s + "stereo_sync_tolerance_ms");
   c.equalize = cfg.getBool(s + "equalize");
+  c.stereo_gain_compensation = cfg.getBool(s + "stereo_gain_compensation");
+  c.max_mono_frames = cfg.getInt(s + "max_mono_frames");
+  if (c.max_mono_frames < 0) cfg.fail(s + "max_mono_frames", "must be >= 0 (0 keeps tracks without a right match)");
+  c.stereo_aware_detection = cfg.getBool(s + "stereo_aware_detection");
   c.publish_debug_image = cfg.getBool(s + "publish_debug_image");
   return c;
 }

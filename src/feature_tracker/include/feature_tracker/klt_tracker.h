@@ -1,0 +1,34 @@
+// Pyramidal KLT with an initial guess and the forward-backward (reverse tracking) check, on pyramids built once per
+// image (cv::buildOpticalFlowPyramid) and shared by temporal and stereo tracking.
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace feature_tracker {
+
+struct KltOptions {
+  int window = 21;
+  int levels = 3;
+  bool flow_back = true;
+  double flow_back_max_px = 0.5;  // forward-backward disagreement that drops a track
+  // Per-level stopping rule. 0.03 px is well below the accuracy that matters (eq. 14 threshold 1.5 px); features
+  // that do not converge stop after 20 steps instead of OpenCV's 30, which is most of the stereo KLT cost.
+  int max_iterations = 20;
+  double epsilon_px = 0.03;
+};
+
+using Pyramid = std::vector<cv::Mat>;
+
+Pyramid buildPyramid(const cv::Mat& image, const KltOptions& opt);
+
+enum class KltResult : unsigned char { kOk, kLost, kFlowBack, kOutside };
+
+// Tracks `from` (pyramid a) into pyramid b starting at `guess` (OPTFLOW_USE_INITIAL_FLOW); `to` receives the
+// result. With flow_back, the result is tracked back into a and must land within flow_back_max_px of `from`.
+std::vector<KltResult> trackKlt(const Pyramid& a, const Pyramid& b, const std::vector<cv::Point2f>& from,
+                                const std::vector<cv::Point2f>& guess, std::vector<cv::Point2f>* to,
+                                const KltOptions& opt);
+
+}  // namespace feature_tracker

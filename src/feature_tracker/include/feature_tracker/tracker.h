@@ -1,0 +1,110 @@
+// The stereo front end of paper 2.1: one stereo pair in, one FeatureFrame out. Owns track ids and counts, the gyro
+// buffer for the eq. 1-5 prediction and the per-module timing. No ROS.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "feature_tracker/camera_model.h"
+#include "feature_tracker/detector.h"
+#include "feature_tracker/feature_frame.h"
+#include "feature_tracker/klt_tracker.h"
+#include "feature_tracker/rotation_predictor.h"
+#include "feature_tracker/stereo_matcher.h"
+#include "feature_tracker/tracker_config.h"
+
+namespace feature_tracker {
+
+// Thrown by StereoTracker::track for an image it cannot use; what() gives the stream and the reason. The tracker's
+// state is unchanged, so the caller can count the frame and go on.
+class ImageError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+struct FrontendTiming {
+  double prediction_ms = 0, tracking_ms = 0, stereo_ms = 0, detection_ms = 0, ransac_ms = 0, total_ms = 0;
+  bool detected = false;
+  int num_features = 0, num_stereo = 0;
+};
+
+// What happened to the features of one frame (for tests, ft_bench and the debug image).
+struct TrackingStats {
+  int prev_features = 0;       // left features of the previous frame
+  int klt_attempted = 0;       // temporal KLT inputs
+  int klt_lost = 0;            // KLT status 0 or left the image
+  int flow_back_rejected = 0;  // reverse check failed
+  int ransac_left_rejected = 0, ransac_right_rejected = 0, ransac_stereo_rejected = 0;
+  int tracked = 0;             // surviving temporal tracks
+  int detected = 0;            // new corners this frame
+  int dropped_mono = 0;        // tracks dropped after max_mono_frames without a right match
+  int stereo_attempted = 0, stereo_klt_failed = 0, stereo_epipolar_rejected = 0, stereo_matched = 0;
+  bool prediction_used = false;       // eqs. 1-5 were applied (IMU covered the interval)
+  double mean_guess_error_px = 0;     // |initial guess - KLT result| over successful tracks
+  double median_guess_error_px = 0;
+  std::vector<double> epipolar_px;    // eq. 13 residuals of the accepted stereo matches
+  double stereo_gain = 1.0;           // brightness factor applied to the right image
+  double mean_disparity_px = 0;       // d_bar of eq. 7 after this frame
+  Eigen::Matrix3d R_ck1_ck = Eigen::Matrix3d::Identity();  // eq. 4 rotation used
+};
+
+class StereoTracker {
+ public:
+  explicit StereoTracker(const TrackerConfig& cfg);
+
+  void addImu(int64_t t_ns, const Eigen::Vector3d& gyro);  // raw gyro [rad/s], for eqs. 1-3
+  void setGyroBias(const Eigen::Vector3d& b_g);             // from the estimator's bias output
+  // mono8 images of the configured size; throws ImageError otherwise (state untouched).
+  FeatureFrame track(int64_t stamp_ns, const cv::Mat& left, const cv::Mat& right);
+  const FrontendTiming& lastTiming() const { return timing_; }
+  const TrackingStats& lastStats() const { return stats_; }
+  cv::Mat drawDebug() const;  // only called when someone looks
+
+  const TrackerConfig& config() const { return cfg_; }
+  const CameraModel& leftCamera() const { return *cam_l_; }
+  const CameraModel& rightCamera() const { return *cam_r_; }
+  int droppedImuSamples() const { return predictor_.droppedSamples(); }
+
+  // Checks one image against the configuration; throws ImageError naming `stream` and the reason.
+  void checkImage(const cv::Mat& img, const std::string& stream, const CameraCalib& calib) const;
+
+ private:
+  struct Track {
+    int id;
+    int count;
+    cv::Point2f uv;
+    Eigen::Vector3d norm;
+    bool has_right = false;
+    int mono_frames = 0;  // consecutive frames without a right match
+    cv::Point2f right_uv;
+    Eigen::Vector3d right_norm;
+  };
+  bool detectionDue(int64_t stamp_ns) const;
+
+  TrackerConfig cfg_;
+  std::shared_ptr<const CameraModel> cam_l_, cam_r_;
+  KltOptions klt_;
+  RotationPredictor predictor_;
+  StereoMatcher stereo_;
+  StereoCoverage coverage_;
+
+  std::vector<Track> tracks_;  // current frame
+  Pyramid prev_left_pyr_;
+  int64_t prev_stamp_ = -1, last_detection_ns_ = -1;
+  int next_id_ = 0;
+
+  FrontendTiming timing_;
+  TrackingStats stats_;
+  // For drawDebug(): this frame's images and the predictions of the tracked points.
+  cv::Mat left_img_, right_img_;
+  std::vector<cv::Point2f> debug_prev_, debug_pred_;
+  std::vector<int> debug_pred_ids_;
+};
+
+}  // namespace feature_tracker

@@ -1,0 +1,226 @@
+// ft_bench: runs the stereo front end (no ROS) over an ASL folder, prints per-frame statistics and the median / p95
+// of every module, optionally writes timing_frontend.csv (docs/architecture.md). A benchmark, not a test.
+//   ft_bench --asl DIR --config CFG [--no-imu-prediction] [--max-cnt N] [--csv FILE] [--threads N] [--quiet]
+#include <time.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "feature_tracker/asl_reader.h"
+#include "feature_tracker/tracker.h"
+
+using namespace feature_tracker;
+
+namespace {
+
+void usage() {
+  std::cerr << "usage: ft_bench --asl DIR --config CFG [--no-imu-prediction] [--max-cnt N] [--csv FILE]\n"
+               "                [--threads N] [--quiet] [--gyro-bias BX,BY,BZ]\n";
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const size_t i = static_cast<size_t>(pos);
+  const double f = pos - i;
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string asl, config, csv;
+  bool no_pred = false, quiet = false;
+  int max_cnt = -1, threads = 1;
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&](const char* what) -> std::string {
+      if (i + 1 >= argc) {
+        std::cerr << "ft_bench: " << a << " needs " << what << "\n";
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    try {
+      if (a == "--asl") asl = next("a folder");
+      else if (a == "--config") config = next("a YAML file");
+      else if (a == "--csv") csv = next("a file");
+      else if (a == "--no-imu-prediction") no_pred = true;
+      else if (a == "--quiet") quiet = true;
+      else if (a == "--max-cnt") max_cnt = std::stoi(next("a number"));
+      else if (a == "--threads") threads = std::stoi(next("a number"));
+      else if (a == "--gyro-bias") {
+        const std::string s = next("BX,BY,BZ");
+        if (std::sscanf(s.c_str(), "%lf,%lf,%lf", &bias.x(), &bias.y(), &bias.z()) != 3)
+          throw std::invalid_argument(s);
+      } else if (a == "-h" || a == "--help") {
+        usage();
+        return 0;
+      } else {
+        std::cerr << "ft_bench: unknown argument " << a << "\n";
+        usage();
+        return 2;
+      }
+    } catch (const std::exception&) {
+      std::cerr << "ft_bench: bad value for " << a << "\n";
+      return 2;
+    }
+  }
+  if (asl.empty() || config.empty()) {
+    usage();
+    return 2;
+  }
+  cv::setNumThreads(threads);
+
+  TrackerConfig cfg;
+  AslSequence seq;
+  try {
+    cfg = TrackerConfig::load(config);
+    seq = loadAslSequence(asl, static_cast<int64_t>(cfg.stereo_sync_tolerance_ms * 1e6));
+  } catch (const std::exception& e) {
+    std::cerr << "ft_bench: " << e.what() << "\n";
+    return 1;
+  }
+  if (no_pred) cfg.use_imu_prediction = false;
+  if (max_cnt > 0) cfg.max_cnt = max_cnt;
+  if (seq.frames.empty()) {
+    std::cerr << "ft_bench: " << asl << ": no stereo pairs\n";
+    return 1;
+  }
+  if (seq.imu.empty() && cfg.use_imu_prediction)
+    std::cerr << "ft_bench: warning: " << seq.root << " has no imu0/data.csv, tracking without prediction\n";
+
+  StereoTracker tracker(cfg);
+  tracker.setGyroBias(bias);
+  std::ofstream out;
+  if (!csv.empty()) {
+    out.open(csv);
+    if (!out) {
+      std::cerr << "ft_bench: cannot write " << csv << "\n";
+      return 1;
+    }
+    out << "stamp_ns,prediction_ms,tracking_ms,stereo_ms,detection_ms,ransac_ms,total_ms,detected,num_features,"
+           "num_stereo\n";
+  }
+
+  std::vector<double> pred, trk, ster, det, ran, tot, cpu, guess_err, epi;
+  auto threadCpuMs = [] {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
+  };
+  double cpu_ms = 0;
+  long klt_attempted = 0, klt_failed = 0, prev_sum = 0, tracked_sum = 0, feat_sum = 0, stereo_sum = 0;
+  int frames = 0, bad_frames = 0, pred_frames = 0;
+  size_t imu_i = 0;
+  if (!quiet)
+    std::printf("%-20s %5s %5s %4s %5s %5s %5s %6s %7s %7s\n", "stamp_ns", "feat", "trkd", "new", "stereo", "lost",
+                "fback", "ransac", "guess", "total_ms");
+  for (const AslStereoFrame& fr : seq.frames) {
+    // Hand over the IMU up to one sample past the frame (the predictor interpolates the last interval).
+    while (imu_i < seq.imu.size() && seq.imu[imu_i].t_ns <= fr.stamp_ns) {
+      tracker.addImu(seq.imu[imu_i].t_ns, seq.imu[imu_i].gyro);
+      ++imu_i;
+    }
+    if (imu_i < seq.imu.size()) {
+      tracker.addImu(seq.imu[imu_i].t_ns, seq.imu[imu_i].gyro);
+      ++imu_i;
+    }
+    cv::Mat l, r;
+    FeatureFrame f;
+    try {
+      l = loadGray(fr.left_path);
+      r = loadGray(fr.right_path);
+      const double c0 = threadCpuMs();
+      f = tracker.track(fr.stamp_ns, l, r);
+      cpu_ms = threadCpuMs() - c0;
+    } catch (const std::exception& e) {
+      std::cerr << "ft_bench: skipped frame " << fr.stamp_ns << ": " << e.what() << "\n";
+      ++bad_frames;
+      continue;
+    }
+    const FrontendTiming& t = tracker.lastTiming();
+    const TrackingStats& s = tracker.lastStats();
+    if (out)
+      out << fr.stamp_ns << "," << t.prediction_ms << "," << t.tracking_ms << "," << t.stereo_ms << ","
+          << t.detection_ms << "," << t.ransac_ms << "," << t.total_ms << "," << (t.detected ? 1 : 0) << ","
+          << t.num_features << "," << t.num_stereo << "\n";
+    if (!quiet)
+      std::printf("%-20lld %5d %5d %4d %5d %5d %5d %6d %7.3f %7.3f\n", static_cast<long long>(fr.stamp_ns),
+                  t.num_features, s.tracked, s.detected, t.num_stereo, s.klt_lost, s.flow_back_rejected,
+                  s.ransac_left_rejected + s.ransac_right_rejected + s.ransac_stereo_rejected, s.mean_guess_error_px,
+                  t.total_ms);
+    ++frames;
+    pred.push_back(t.prediction_ms);
+    trk.push_back(t.tracking_ms);
+    ster.push_back(t.stereo_ms);
+    det.push_back(t.detection_ms);
+    ran.push_back(t.ransac_ms);
+    tot.push_back(t.total_ms);
+    cpu.push_back(cpu_ms);
+    if (frames > 1) {
+      klt_attempted += s.klt_attempted;
+      klt_failed += s.klt_lost + s.flow_back_rejected;
+      prev_sum += s.prev_features;
+      tracked_sum += s.tracked;
+      feat_sum += t.num_features;
+      stereo_sum += t.num_stereo;
+      if (s.klt_attempted > s.klt_lost) guess_err.push_back(s.mean_guess_error_px);
+      pred_frames += s.prediction_used ? 1 : 0;
+    }
+    epi.insert(epi.end(), s.epipolar_px.begin(), s.epipolar_px.end());
+  }
+  if (frames == 0) {
+    std::cerr << "ft_bench: no frame could be processed\n";
+    return 1;
+  }
+  const int n = std::max(1, frames - 1);
+  std::printf("\nft_bench: %d frames (%d skipped, %d unpaired rows), max_cnt %d, prediction %s (used on %d frames), "
+              "OpenCV threads %d\n",
+              frames, bad_frames, seq.unpaired_rows, cfg.max_cnt, cfg.use_imu_prediction ? "on" : "off", pred_frames,
+              threads);
+  std::printf("%-12s %9s %9s %9s\n", "module", "mean_ms", "median_ms", "p95_ms");
+  auto row = [](const char* name, const std::vector<double>& v) {
+    double m = 0;
+    for (double x : v) m += x;
+    std::printf("%-12s %9.3f %9.3f %9.3f\n", name, m / v.size(), quantile(v, 0.5), quantile(v, 0.95));
+  };
+  row("prediction", pred);
+  row("tracking", trk);
+  row("stereo", ster);
+  row("detection", det);
+  row("ransac", ran);
+  row("total", tot);
+  row("total_cpu", cpu);  // thread CPU time: what the frame costs when the machine is shared
+  const double klt_fail_rate = klt_attempted ? static_cast<double>(klt_failed) / klt_attempted : 0.0;
+  double ge = 0;
+  for (double x : guess_err) ge += x;
+  ge = guess_err.empty() ? 0.0 : ge / guess_err.size();
+  std::printf("features/frame %.1f, stereo ratio %.3f, survival %.3f, KLT failure rate %.4f, "
+              "initial-guess error %.3f px, median epipolar %.3f px\n",
+              static_cast<double>(feat_sum) / n, feat_sum ? static_cast<double>(stereo_sum) / feat_sum : 0.0,
+              prev_sum ? static_cast<double>(tracked_sum) / prev_sum : 0.0, klt_fail_rate, ge, quantile(epi, 0.5));
+  // One machine-readable line for vins-tools bench frontend.
+  std::printf("SUMMARY {\"frames\": %d, \"skipped\": %d, \"prediction\": %s, \"max_cnt\": %d, "
+              "\"median_total_ms\": %.4f, \"p95_total_ms\": %.4f, \"median_cpu_ms\": %.4f, \"p95_cpu_ms\": %.4f, \"mean_total_ms\": %.4f, "
+              "\"median_prediction_ms\": %.4f, \"median_tracking_ms\": %.4f, \"median_stereo_ms\": %.4f, "
+              "\"median_detection_ms\": %.4f, \"median_ransac_ms\": %.4f, \"features_per_frame\": %.2f, "
+              "\"stereo_ratio\": %.4f, \"survival\": %.4f, \"klt_failure_rate\": %.5f, \"guess_error_px\": %.4f, "
+              "\"median_epipolar_px\": %.4f, \"prediction_frames\": %d}\n",
+              frames, bad_frames, cfg.use_imu_prediction ? "true" : "false", cfg.max_cnt, quantile(tot, 0.5),
+              quantile(tot, 0.95), quantile(cpu, 0.5), quantile(cpu, 0.95), [&] { double m = 0; for (double x : tot) m += x; return m / tot.size(); }(),
+              quantile(pred, 0.5), quantile(trk, 0.5), quantile(ster, 0.5), quantile(det, 0.5), quantile(ran, 0.5),
+              static_cast<double>(feat_sum) / n, feat_sum ? static_cast<double>(stereo_sum) / feat_sum : 0.0,
+              prev_sum ? static_cast<double>(tracked_sum) / prev_sum : 0.0, klt_fail_rate, ge, quantile(epi, 0.5),
+              pred_frames);
+  return bad_frames == frames ? 1 : 0;
+}

@@ -1,0 +1,36 @@
+// Shared helpers of the front-end gtests: the shared data folder and the CI rule for missing data.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <cstdlib>
+#include <string>
+
+namespace ft_test {
+
+inline std::string sharedDataDir() {
+  const char* env = std::getenv("VINS_SHARED_DATA");
+  return (env && *env) ? std::string(env) : std::string(VINS_SOURCE_DIR) + "/../shared/data";
+}
+
+inline bool fileExists(const std::string& p) {
+  struct stat s;
+  return ::stat(p.c_str(), &s) == 0;
+}
+
+inline bool inCi() {
+  const char* ci = std::getenv("CI");
+  return ci && std::string(ci) == "true";
+}
+
+}  // namespace ft_test
+
+// Missing data: FAIL in CI (CI=true), skip elsewhere.
+#define FT_REQUIRE_FILE(path)                                                          \
+  do {                                                                                 \
+    if (!ft_test::fileExists(path)) {                                                  \
+      if (ft_test::inCi()) FAIL() << "required data missing (CI=true): " << (path);    \
+      GTEST_SKIP() << "data missing: " << (path) << " (set VINS_SHARED_DATA)";         \
+    }                                                                                  \
+  } while (0)
