@@ -1,0 +1,46 @@
+// Visual residuals (eqs. 24-27) on the normalized image plane, weighted by sqrt_info = focal / sigma_px.
+// A landmark is anchored at its first left observation (frame i) with inverse depth lambda (eq. 16);
+// pts_i_norm is that observation (x, y, 1), pts_j_norm the observation the residual compares with.
+// Parameter blocks store poses/extrinsics as p (3) + q (x, y, z, w); ambient Jacobians: see pose_manifold.h.
+#pragma once
+
+#include <Eigen/Core>
+#include <ceres/sized_cost_function.h>
+
+namespace vins_estimator {
+
+// left_i -> left_j. Blocks: pose_i (T_w_bi), pose_j (T_w_bj), ext_cam0 (T_b_c0), inv_depth.
+class MonoReprojectionFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
+ public:
+  MonoReprojectionFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d pts_i_, pts_j_;
+  double sqrt_info_;
+};
+
+// left_i -> right_j (eq. 27), i != j. Blocks: pose_i, pose_j, ext_cam0 (T_b_c0), ext_cam1 (T_b_c1), inv_depth.
+class StereoReprojectionFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 1> {
+ public:
+  StereoReprojectionFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm,
+                           double sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d pts_i_, pts_j_;
+  double sqrt_info_;
+};
+
+// left_i -> right_i (eq. 27 with i == j, the body pose cancels). Blocks: ext_cam0, ext_cam1, inv_depth.
+class StereoSameFrameFactor : public ceres::SizedCostFunction<2, 7, 7, 1> {
+ public:
+  StereoSameFrameFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d pts_i_, pts_j_;
+  double sqrt_info_;
+};
+
+}  // namespace vins_estimator

@@ -1,0 +1,91 @@
+// Marginalization of old states into a linear prior (eq. 18's r_M), VINS-Mono style: collect the residual
+// blocks touching the states to drop, linearize them once at the current estimate (first-estimate
+// linearization point), Schur-complement the dropped blocks away and factor the resulting H into J, r.
+//
+// Use:
+//   auto info = std::make_shared<MarginalizationInfo>();
+//   info->addResidualBlock(ResidualBlockInfo(new ImuFactor(...), nullptr, {pose0, sb0, pose1, sb1}, {0, 1}));
+//   ...                                   // every residual block that touches a dropped block
+//   info->preMarginalize();               // evaluate residuals and Jacobians, copy the kept blocks' values
+//   info->marginalize();                  // Schur complement + eigen decomposition (Eigen's SelfAdjointEigenSolver)
+//   std::vector<double*> blocks = info->getParameterBlocks(addr_shift);  // kept blocks at their new addresses
+//   problem.AddResidualBlock(new MarginalizationFactor(info), nullptr, blocks);
+//
+// Parameter blocks are identified by address. A block of size 7 is pose-like (pose or extrinsic,
+// PoseManifold): its tangent size is 6 and its delta is PoseManifold::Minus; every other block is Euclidean.
+#pragma once
+
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Core>
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
+
+namespace vins_estimator {
+
+struct ResidualBlockInfo {
+  // Takes ownership of cost_function (deleted with the MarginalizationInfo). Does NOT own loss_function
+  // (may be nullptr): it must stay alive until preMarginalize() returns. drop_set holds indices into
+  // parameter_blocks of the blocks to marginalize.
+  ResidualBlockInfo(ceres::CostFunction* cost_function, ceres::LossFunction* loss_function,
+                    std::vector<double*> parameter_blocks, std::vector<int> drop_set);
+
+  // Evaluate residuals and ambient Jacobians, then apply the loss the way Ceres does (robust rescaling).
+  void evaluate();
+
+  std::shared_ptr<ceres::CostFunction> cost_function;
+  ceres::LossFunction* loss_function;
+  std::vector<double*> parameter_blocks;
+  std::vector<int> drop_set;
+
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jacobians;
+  Eigen::VectorXd residuals;
+};
+
+class MarginalizationInfo {
+ public:
+  void addResidualBlock(ResidualBlockInfo info);
+  void preMarginalize();
+  // Throws std::runtime_error if nothing is to be dropped or preMarginalize() was not called.
+  void marginalize();
+  // Kept blocks in their prior order, mapped through addr_shift (old address -> address after the window
+  // shift). Every kept block must be in addr_shift (std::out_of_range otherwise).
+  std::vector<double*> getParameterBlocks(std::unordered_map<long, double*>& addr_shift);
+
+  // Tangent sizes: 6 for pose-like (size 7) blocks, the block size otherwise.
+  static int localSize(int size) { return size == 7 ? 6 : size; }
+
+  std::vector<ResidualBlockInfo> factors;
+  int m = 0;  // dropped tangent dimension
+  int n = 0;  // kept tangent dimension
+  // Kept blocks, in order: global size, offset in the (dropped first) tangent vector, linearization point.
+  std::vector<int> keep_block_size, keep_block_idx;
+  std::vector<Eigen::VectorXd> keep_block_data;
+  std::vector<double*> keep_block_addr;  // addresses before the shift
+  // r_M(x) = linearized_residuals + linearized_jacobians * (x [-] x0)   (eq. 18 prior)
+  Eigen::MatrixXd linearized_jacobians;
+  Eigen::VectorXd linearized_residuals;
+  bool valid = false;  // marginalize() produced a finite prior
+
+ private:
+  std::unordered_map<double*, int> block_size_;   // every block seen
+  std::unordered_map<double*, int> block_index_;  // tangent offset, dropped blocks first
+  std::unordered_map<double*, Eigen::VectorXd> block_data_;
+  std::vector<double*> block_order_;              // first appearance, for a deterministic layout
+  bool pre_marginalized_ = false;
+  int num_points_ = 0;  // dropped 1-dim blocks eliminated first (diagonal part of H_mm)
+};
+
+// The prior of eq. 18 as a Ceres cost: residual dim n, one parameter block per kept block.
+class MarginalizationFactor : public ceres::CostFunction {
+ public:
+  explicit MarginalizationFactor(std::shared_ptr<const MarginalizationInfo> info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  std::shared_ptr<const MarginalizationInfo> info_;
+};
+
+}  // namespace vins_estimator

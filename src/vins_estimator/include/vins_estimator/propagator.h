@@ -1,0 +1,52 @@
+// IMU-rate state output (paper 3.1): the latest optimized state propagated forward with every new IMU sample
+// (midpoint rule, no covariance). reset() to a new optimized state re-applies the buffered samples after it.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+
+#include <Eigen/Core>
+
+#include "vins_estimator/nav_state.h"
+
+namespace vins_estimator {
+
+class ImuPropagator {
+ public:
+  // g_w = W g = [0 0 g]^T (eq. 20 convention: the accelerometer measures R_w_b^T (a_w + g_w)).
+  // buffer_seconds: how much IMU history is kept for re-application after reset().
+  explicit ImuPropagator(const Eigen::Vector3d& g_w, double buffer_seconds = 2.0);
+
+  // Buffer one raw sample and, once a state is set, propagate it to t_ns. Non-finite samples or stamps
+  // not after the previous one are ignored and counted (rejectedSamples()).
+  void addImu(int64_t t_ns, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr);
+
+  // Restart from an optimized state: propagate it through the buffered samples later than state.t_ns.
+  void reset(const NavState& optimized);
+
+  // Forget the state and the buffer (estimator reset).
+  void clear();
+
+  bool initialized() const { return initialized_; }
+  const NavState& state() const { return state_; }
+  int rejectedSamples() const { return rejected_; }
+  size_t bufferedSamples() const { return buffer_.size(); }
+
+ private:
+  struct Sample {
+    int64_t t_ns;
+    Eigen::Vector3d acc, gyr;
+  };
+  void step(const Sample& from, const Sample& to);  // midpoint from state_.t_ns == from.t_ns to to.t_ns
+
+  Eigen::Vector3d g_w_;
+  int64_t buffer_ns_;
+  std::deque<Sample> buffer_;
+  NavState state_;
+  Sample last_;  // raw sample at state_.t_ns (interpolated after reset)
+  bool initialized_ = false;
+  bool has_last_ = false;  // last_ is valid (false after reset() with an empty buffer)
+  int rejected_ = 0;
+};
+
+}  // namespace vins_estimator

@@ -1,0 +1,137 @@
+// Visual factors of eqs. 24-27 with analytic Jacobians (right perturbations mapped to ambient, see
+// pose_manifold.h).
+#include "vins_estimator/factors/reprojection_factor.h"
+
+#include <Eigen/Geometry>
+
+#include "vins_estimator/math_utils.h"
+
+namespace vins_estimator {
+
+namespace {
+struct Pose {
+  Eigen::Vector3d p;
+  Eigen::Quaterniond q;
+  Eigen::Matrix3d R;
+  explicit Pose(const double* x) : p(x[0], x[1], x[2]), q(x[6], x[3], x[4], x[5]), R(q.toRotationMatrix()) {}
+};
+
+// Eq. 24: residual on the normalized plane and d residual / d point in the target camera.
+bool project(const Eigen::Vector3d& pc, const Eigen::Vector3d& obs, double sqrt_info, double* residuals,
+             Eigen::Matrix<double, 2, 3>& reduce) {
+  const double z = pc.z();
+  Eigen::Map<Eigen::Vector2d> r(residuals);
+  r = sqrt_info * (pc.head<2>() / z - obs.head<2>());
+  reduce << 1.0 / z, 0.0, -pc.x() / (z * z), 0.0, 1.0 / z, -pc.y() / (z * z);
+  reduce *= sqrt_info;
+  return r.allFinite();
+}
+}  // namespace
+
+MonoReprojectionFactor::MonoReprojectionFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm,
+                                               double sqrt_info)
+    : pts_i_(pts_i_norm), pts_j_(pts_j_norm), sqrt_info_(sqrt_info) {}
+
+bool MonoReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
+                                      double** jacobians) const {
+  const Pose Ti(parameters[0]), Tj(parameters[1]), Tbc(parameters[2]);
+  const double lambda = parameters[3][0];
+  const Eigen::Vector3d pc_i = pts_i_ / lambda;
+  const Eigen::Vector3d pb_i = Tbc.R * pc_i + Tbc.p;
+  const Eigen::Vector3d pw = Ti.R * pb_i + Ti.p;
+  const Eigen::Vector3d pb_j = Tj.R.transpose() * (pw - Tj.p);
+  const Eigen::Vector3d pc_j = Tbc.R.transpose() * (pb_j - Tbc.p);
+  Eigen::Matrix<double, 2, 3> reduce;
+  const bool ok = project(pc_j, pts_j_, sqrt_info_, residuals, reduce);
+  if (!jacobians) return ok;
+
+  const Eigen::Matrix3d Rcj_w = Tbc.R.transpose() * Tj.R.transpose();  // world -> camera j
+  const Eigen::Matrix3d Rcj_bi = Rcj_w * Ti.R;                          // body i -> camera j
+  if (jacobians[0]) {
+    writePoseJacobian<2>(jacobians[0], reduce * Rcj_w, reduce * Rcj_bi * -skew(pb_i), Ti.q);
+  }
+  if (jacobians[1]) {
+    writePoseJacobian<2>(jacobians[1], reduce * -Rcj_w, reduce * Tbc.R.transpose() * skew(pb_j), Tj.q);
+  }
+  if (jacobians[2]) {  // the extrinsic enters at both ends
+    const Eigen::Matrix3d d_t = Rcj_bi - Tbc.R.transpose();
+    const Eigen::Matrix3d d_th = Rcj_bi * Tbc.R * -skew(pc_i) + skew(pc_j);
+    writePoseJacobian<2>(jacobians[2], reduce * d_t, reduce * d_th, Tbc.q);
+  }
+  if (jacobians[3]) {
+    Eigen::Map<Eigen::Vector2d> d_lambda(jacobians[3]);
+    d_lambda = reduce * Rcj_bi * Tbc.R * (-pts_i_ / (lambda * lambda));
+  }
+  return ok;
+}
+
+StereoReprojectionFactor::StereoReprojectionFactor(const Eigen::Vector3d& pts_i_norm,
+                                                   const Eigen::Vector3d& pts_j_norm, double sqrt_info)
+    : pts_i_(pts_i_norm), pts_j_(pts_j_norm), sqrt_info_(sqrt_info) {}
+
+bool StereoReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
+                                        double** jacobians) const {
+  const Pose Ti(parameters[0]), Tj(parameters[1]), Tbl(parameters[2]), Tbr(parameters[3]);
+  const double lambda = parameters[4][0];
+  // Eq. 27.
+  const Eigen::Vector3d pc_i = pts_i_ / lambda;
+  const Eigen::Vector3d pb_i = Tbl.R * pc_i + Tbl.p;
+  const Eigen::Vector3d pw = Ti.R * pb_i + Ti.p;
+  const Eigen::Vector3d pb_j = Tj.R.transpose() * (pw - Tj.p);
+  const Eigen::Vector3d pc_j = Tbr.R.transpose() * (pb_j - Tbr.p);
+  Eigen::Matrix<double, 2, 3> reduce;
+  const bool ok = project(pc_j, pts_j_, sqrt_info_, residuals, reduce);
+  if (!jacobians) return ok;
+
+  const Eigen::Matrix3d Rcj_w = Tbr.R.transpose() * Tj.R.transpose();
+  const Eigen::Matrix3d Rcj_bi = Rcj_w * Ti.R;
+  if (jacobians[0]) {
+    writePoseJacobian<2>(jacobians[0], reduce * Rcj_w, reduce * Rcj_bi * -skew(pb_i), Ti.q);
+  }
+  if (jacobians[1]) {
+    writePoseJacobian<2>(jacobians[1], reduce * -Rcj_w, reduce * Tbr.R.transpose() * skew(pb_j), Tj.q);
+  }
+  if (jacobians[2]) {
+    writePoseJacobian<2>(jacobians[2], reduce * Rcj_bi, reduce * Rcj_bi * Tbl.R * -skew(pc_i), Tbl.q);
+  }
+  if (jacobians[3]) {
+    writePoseJacobian<2>(jacobians[3], reduce * -Tbr.R.transpose(), reduce * skew(pc_j), Tbr.q);
+  }
+  if (jacobians[4]) {
+    Eigen::Map<Eigen::Vector2d> d_lambda(jacobians[4]);
+    d_lambda = reduce * Rcj_bi * Tbl.R * (-pts_i_ / (lambda * lambda));
+  }
+  return ok;
+}
+
+StereoSameFrameFactor::StereoSameFrameFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm,
+                                             double sqrt_info)
+    : pts_i_(pts_i_norm), pts_j_(pts_j_norm), sqrt_info_(sqrt_info) {}
+
+bool StereoSameFrameFactor::Evaluate(double const* const* parameters, double* residuals,
+                                     double** jacobians) const {
+  const Pose Tbl(parameters[0]), Tbr(parameters[1]);
+  const double lambda = parameters[2][0];
+  // Eq. 27 with B_i == B_j: the body pose cancels.
+  const Eigen::Vector3d pc_i = pts_i_ / lambda;
+  const Eigen::Vector3d pb = Tbl.R * pc_i + Tbl.p;
+  const Eigen::Vector3d pc_j = Tbr.R.transpose() * (pb - Tbr.p);
+  Eigen::Matrix<double, 2, 3> reduce;
+  const bool ok = project(pc_j, pts_j_, sqrt_info_, residuals, reduce);
+  if (!jacobians) return ok;
+
+  const Eigen::Matrix3d Rr_b = Tbr.R.transpose();
+  if (jacobians[0]) {
+    writePoseJacobian<2>(jacobians[0], reduce * Rr_b, reduce * Rr_b * Tbl.R * -skew(pc_i), Tbl.q);
+  }
+  if (jacobians[1]) {
+    writePoseJacobian<2>(jacobians[1], reduce * -Rr_b, reduce * skew(pc_j), Tbr.q);
+  }
+  if (jacobians[2]) {
+    Eigen::Map<Eigen::Vector2d> d_lambda(jacobians[2]);
+    d_lambda = reduce * Rr_b * Tbl.R * (-pts_i_ / (lambda * lambda));
+  }
+  return ok;
+}
+
+}  // namespace vins_estimator

@@ -1,0 +1,331 @@
+// Analytic Jacobians of every factor against central differences in the tangent space (issue 5: relative
+// error below 1e-6 at random states), ceres::GradientChecker, and the residuals' geometry (eqs. 20, 24-27).
+#include <algorithm>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
+
+#include "vins_estimator/factors/imu_factor.h"
+#include "vins_estimator/factors/pose_manifold.h"
+#include "vins_estimator/factors/reprojection_factor.h"
+#include "vins_estimator/math_utils.h"
+
+namespace vins_estimator {
+namespace {
+
+using Block = std::vector<double>;
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+Block randomPose(std::mt19937& rng, double p_scale = 1.0) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  q.normalize();
+  return {p_scale * n(rng), p_scale * n(rng), p_scale * n(rng), q.x(), q.y(), q.z(), q.w()};
+}
+
+Block pose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  return {p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()};
+}
+
+// Largest relative error over the blocks between J_ambient * PlusJacobian and central differences of the
+// residual along the manifold (Plus) or the Euclidean coordinates.
+double maxRelativeJacobianError(const ceres::CostFunction& cost, std::vector<Block> blocks) {
+  const PoseManifold manifold;
+  const int nr = cost.num_residuals();
+  const auto& sizes = cost.parameter_block_sizes();
+  std::vector<double*> ptrs;
+  for (auto& b : blocks) ptrs.push_back(b.data());
+  std::vector<RowMat> J(sizes.size());
+  std::vector<double*> jptrs;
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    J[i].resize(nr, sizes[i]);
+    jptrs.push_back(J[i].data());
+  }
+  Eigen::VectorXd r(nr);
+  EXPECT_TRUE(cost.Evaluate(ptrs.data(), r.data(), jptrs.data()));
+  double worst = 0.0;
+  const double h = 1e-6;
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    const bool is_pose = sizes[i] == 7;
+    const int local = is_pose ? 6 : sizes[i];
+    Eigen::MatrixXd J_an = J[i];
+    if (is_pose) {
+      Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+      manifold.PlusJacobian(blocks[i].data(), P.data());
+      J_an = J[i] * P;
+    }
+    Eigen::MatrixXd J_num(nr, local);
+    const Block x0 = blocks[i];
+    for (int k = 0; k < local; ++k) {
+      Eigen::VectorXd rp(nr), rm(nr);
+      for (int sgn : {1, -1}) {
+        Eigen::VectorXd d = Eigen::VectorXd::Zero(local);
+        d(k) = sgn * h;
+        if (is_pose) {
+          manifold.Plus(x0.data(), d.data(), blocks[i].data());
+        } else {
+          for (int c = 0; c < local; ++c) blocks[i][c] = x0[c] + d(c);
+        }
+        EXPECT_TRUE(cost.Evaluate(ptrs.data(), (sgn > 0 ? rp : rm).data(), nullptr));
+      }
+      blocks[i] = x0;
+      J_num.col(k) = (rp - rm) / (2.0 * h);
+    }
+    const double err = (J_an - J_num).norm() / std::max(J_num.norm(), 1e-9);
+    worst = std::max(worst, err);
+    EXPECT_LT(err, 1e-6) << "block " << i << "\nanalytic\n" << J_an << "\nnumeric\n" << J_num;
+  }
+  return worst;
+}
+
+// Ceres' own checker (tangent-space comparison through the manifolds).
+void expectGradientCheckerPasses(const ceres::CostFunction* cost, std::vector<Block> blocks) {
+  const PoseManifold manifold;
+  std::vector<const ceres::Manifold*> manifolds;
+  std::vector<double*> ptrs;
+  for (auto& b : blocks) {
+    manifolds.push_back(b.size() == 7 ? &manifold : nullptr);
+    ptrs.push_back(b.data());
+  }
+  ceres::NumericDiffOptions opts;
+  ceres::GradientChecker checker(cost, &manifolds, opts);
+  ceres::GradientChecker::ProbeResults results;
+  EXPECT_TRUE(checker.Probe(ptrs.data(), 1e-5, &results)) << results.error_log;
+}
+
+ImuPreintegration randomPreintegration(std::mt19937& rng, const Eigen::Vector3d& ba, const Eigen::Vector3d& bg) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  feature_tracker::ImuNoise noise;
+  noise.acc_n = 0.08;
+  noise.gyr_n = 0.004;
+  noise.acc_w = 0.00004;
+  noise.gyr_w = 2.0e-6;
+  auto acc = [&] { return Eigen::Vector3d(n(rng), n(rng), 9.81 + n(rng)); };
+  auto gyr = [&] { return Eigen::Vector3d(0.5 * n(rng), 0.5 * n(rng), 0.5 * n(rng)); };
+  ImuPreintegration pre(acc(), gyr(), ba, bg, noise);
+  for (int k = 0; k < 20; ++k) pre.push(0.005, acc(), gyr());
+  return pre;
+}
+
+TEST(ImuFactor, JacobiansMatchCentralDifferences) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const Eigen::Vector3d g(0, 0, 9.81);
+  double worst = 0.0;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::Vector3d ba0(0.1 * n(rng), 0.1 * n(rng), 0.1 * n(rng)), bg0(0.01 * n(rng), 0.01 * n(rng), 0.01 * n(rng));
+    ImuPreintegration pre = randomPreintegration(rng, ba0, bg0);
+    ImuFactor factor(&pre, g);
+    // Biases away from the linearization point exercise the bias-correction Jacobians.
+    Block sb_i(9), sb_j(9);
+    for (int k = 0; k < 9; ++k) {
+      sb_i[k] = (k < 3 ? 1.0 : k < 6 ? 0.2 : 0.05) * n(rng);
+      sb_j[k] = (k < 3 ? 1.0 : k < 6 ? 0.2 : 0.05) * n(rng);
+    }
+    std::vector<Block> blocks = {randomPose(rng), sb_i, randomPose(rng), sb_j};
+    worst = std::max(worst, maxRelativeJacobianError(factor, blocks));
+    if (trial < 3) expectGradientCheckerPasses(&factor, blocks);
+  }
+  std::printf("ImuFactor: worst relative Jacobian error %.2e\n", worst);
+}
+
+TEST(ImuFactor, NullJacobianPointersAreSkipped) {
+  std::mt19937 rng(8);
+  ImuPreintegration pre = randomPreintegration(rng, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  ImuFactor factor(&pre, Eigen::Vector3d(0, 0, 9.81));
+  std::vector<Block> blocks = {randomPose(rng), Block(9, 0.1), randomPose(rng), Block(9, 0.2)};
+  double* ptrs[4] = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
+  RowMat J_all(15, 9), J_one(15, 9);
+  double r_all[15], r_one[15];
+  double* jac_all[4] = {nullptr, J_all.data(), nullptr, nullptr};
+  EXPECT_TRUE(factor.Evaluate(ptrs, r_all, jac_all));
+  std::vector<RowMat> full = {RowMat(15, 7), RowMat(15, 9), RowMat(15, 7), RowMat(15, 9)};
+  double* jac_full[4] = {full[0].data(), full[1].data(), full[2].data(), full[3].data()};
+  EXPECT_TRUE(factor.Evaluate(ptrs, r_one, jac_full));
+  EXPECT_LT((J_all - full[1]).norm(), 1e-12);
+  for (int k = 0; k < 15; ++k) EXPECT_DOUBLE_EQ(r_all[k], r_one[k]);
+}
+
+// A landmark seen from two random frames: exact projections make every visual residual vanish.
+struct StereoScene {
+  Block pose_i, pose_j, ext0, ext1;
+  Eigen::Vector3d obs_i_left, obs_j_left, obs_j_right, obs_i_right;
+  double inv_depth;
+};
+
+Eigen::Vector3d projectTo(const Eigen::Vector3d& pw, const Block& body, const Block& ext) {
+  const Eigen::Vector3d p_wb(body[0], body[1], body[2]), p_bc(ext[0], ext[1], ext[2]);
+  const Eigen::Quaterniond q_wb(body[6], body[3], body[4], body[5]), q_bc(ext[6], ext[3], ext[4], ext[5]);
+  const Eigen::Vector3d pc = q_bc.inverse() * (q_wb.inverse() * (pw - p_wb) - p_bc);
+  return pc / pc.z();
+}
+
+StereoScene randomScene(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  StereoScene s;
+  // Cameras looking along +z of the body; EuRoC-like 11 cm baseline with a small relative rotation.
+  const Eigen::Quaterniond q_bc0 = expQ(Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.3);
+  s.ext0 = pose(Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.1, q_bc0);
+  s.ext1 = pose(Eigen::Vector3d(s.ext0[0] + 0.11, s.ext0[1], s.ext0[2]),
+                q_bc0 * expQ(Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.05));
+  s.pose_i = pose(Eigen::Vector3d(u(rng), u(rng), u(rng)), expQ(Eigen::Vector3d(u(rng), u(rng), u(rng))));
+  s.pose_j = pose(Eigen::Vector3d(s.pose_i[0] + u(rng), s.pose_i[1] + u(rng), s.pose_i[2] + u(rng)),
+                  Eigen::Quaterniond(s.pose_i[6], s.pose_i[3], s.pose_i[4], s.pose_i[5]) *
+                      expQ(Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.3));
+  // Landmark 3-8 m in front of camera i.
+  const double depth = 3.0 + 5.0 * (u(rng) + 0.3) / 0.6;
+  const Eigen::Vector3d pc_i(u(rng) * depth, u(rng) * depth, depth);
+  const Eigen::Vector3d p_bc0(s.ext0[0], s.ext0[1], s.ext0[2]);
+  const Eigen::Quaterniond q_wbi(s.pose_i[6], s.pose_i[3], s.pose_i[4], s.pose_i[5]);
+  const Eigen::Vector3d pw = q_wbi * (q_bc0 * pc_i + p_bc0) + Eigen::Vector3d(s.pose_i[0], s.pose_i[1], s.pose_i[2]);
+  s.inv_depth = 1.0 / depth;
+  s.obs_i_left = pc_i / depth;
+  s.obs_i_right = projectTo(pw, s.pose_i, s.ext1);
+  s.obs_j_left = projectTo(pw, s.pose_j, s.ext0);
+  s.obs_j_right = projectTo(pw, s.pose_j, s.ext1);
+  return s;
+}
+
+const double kSqrtInfo = 458.0 / 1.5;
+
+TEST(ReprojectionFactors, ResidualVanishesAtTrueStates) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    StereoScene s = randomScene(rng);
+    Block lam = {s.inv_depth};
+    double r[2];
+    MonoReprojectionFactor mono(s.obs_i_left, s.obs_j_left, kSqrtInfo);
+    const double* pm[4] = {s.pose_i.data(), s.pose_j.data(), s.ext0.data(), lam.data()};
+    ASSERT_TRUE(mono.Evaluate(pm, r, nullptr));
+    EXPECT_LT(Eigen::Vector2d(r[0], r[1]).norm(), 1e-9);
+    StereoReprojectionFactor stereo(s.obs_i_left, s.obs_j_right, kSqrtInfo);
+    const double* ps[5] = {s.pose_i.data(), s.pose_j.data(), s.ext0.data(), s.ext1.data(), lam.data()};
+    ASSERT_TRUE(stereo.Evaluate(ps, r, nullptr));
+    EXPECT_LT(Eigen::Vector2d(r[0], r[1]).norm(), 1e-9);
+    StereoSameFrameFactor same(s.obs_i_left, s.obs_i_right, kSqrtInfo);
+    const double* pf[3] = {s.ext0.data(), s.ext1.data(), lam.data()};
+    ASSERT_TRUE(same.Evaluate(pf, r, nullptr));
+    EXPECT_LT(Eigen::Vector2d(r[0], r[1]).norm(), 1e-9);
+    // A 1 px error on the right observation shows up as sqrt_info * (1 px / focal) = 1 / sigma.
+    const Eigen::Vector3d shifted = s.obs_i_right + Eigen::Vector3d(1.0 / 458.0, 0.0, 0.0);
+    StereoSameFrameFactor off(s.obs_i_left, shifted, kSqrtInfo);
+    ASSERT_TRUE(off.Evaluate(pf, r, nullptr));
+    EXPECT_NEAR(r[0], -1.0 / 1.5, 1e-9);
+  }
+}
+
+TEST(ReprojectionFactors, SameFrameEqualsStereoWithEqualPoses) {
+  std::mt19937 rng(12);
+  StereoScene s = randomScene(rng);
+  Block lam = {s.inv_depth * 1.1};
+  StereoReprojectionFactor stereo(s.obs_i_left, s.obs_i_right, kSqrtInfo);
+  StereoSameFrameFactor same(s.obs_i_left, s.obs_i_right, kSqrtInfo);
+  double r1[2], r2[2];
+  const double* ps[5] = {s.pose_i.data(), s.pose_i.data(), s.ext0.data(), s.ext1.data(), lam.data()};
+  const double* pf[3] = {s.ext0.data(), s.ext1.data(), lam.data()};
+  ASSERT_TRUE(stereo.Evaluate(ps, r1, nullptr));
+  ASSERT_TRUE(same.Evaluate(pf, r2, nullptr));
+  EXPECT_GT(std::abs(r1[0]) + std::abs(r1[1]), 1e-3);  // the wrong depth is visible
+  EXPECT_NEAR(r1[0], r2[0], 1e-10);
+  EXPECT_NEAR(r1[1], r2[1], 1e-10);
+}
+
+TEST(ReprojectionFactors, JacobiansMatchCentralDifferences) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> noise(-0.01, 0.01);
+  double worst[3] = {0, 0, 0};
+  for (int trial = 0; trial < 10; ++trial) {
+    StereoScene s = randomScene(rng);
+    // Off the true states so that the residuals are not zero.
+    Block lam = {s.inv_depth * (1.0 + 10 * noise(rng))};
+    const Eigen::Vector3d obs_j(s.obs_j_left.x() + noise(rng), s.obs_j_left.y() + noise(rng), 1.0);
+    MonoReprojectionFactor mono(s.obs_i_left, obs_j, kSqrtInfo);
+    worst[0] = std::max(worst[0], maxRelativeJacobianError(mono, {s.pose_i, s.pose_j, s.ext0, lam}));
+    StereoReprojectionFactor stereo(s.obs_i_left, s.obs_j_right, kSqrtInfo);
+    worst[1] = std::max(worst[1], maxRelativeJacobianError(stereo, {s.pose_i, s.pose_j, s.ext0, s.ext1, lam}));
+    StereoSameFrameFactor same(s.obs_i_left, s.obs_i_right, kSqrtInfo);
+    worst[2] = std::max(worst[2], maxRelativeJacobianError(same, {s.ext0, s.ext1, lam}));
+    if (trial < 3) {
+      expectGradientCheckerPasses(&mono, {s.pose_i, s.pose_j, s.ext0, lam});
+      expectGradientCheckerPasses(&stereo, {s.pose_i, s.pose_j, s.ext0, s.ext1, lam});
+      expectGradientCheckerPasses(&same, {s.ext0, s.ext1, lam});
+    }
+  }
+  std::printf("worst relative Jacobian error: mono %.2e, stereo %.2e, same-frame %.2e\n", worst[0], worst[1],
+              worst[2]);
+}
+
+TEST(PoseManifold, MinusJacobianMatchesCentralDifferences) {
+  std::mt19937 rng(14);
+  const PoseManifold manifold;
+  for (int trial = 0; trial < 20; ++trial) {
+    Block x0 = randomPose(rng);
+    std::normal_distribution<double> n(0.0, 0.4);
+    double d[6] = {n(rng), n(rng), n(rng), n(rng), n(rng), n(rng)};
+    Block y(7);
+    manifold.Plus(x0.data(), d, y.data());
+    const Eigen::Matrix<double, 6, 7> J = poseMinusJacobian(y.data(), x0.data());
+    // Along the tangent of y: d Minus(Plus(y, e), x0) / d e = J * PlusJacobian(y).
+    Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+    manifold.PlusJacobian(y.data(), P.data());
+    Eigen::Matrix<double, 6, 6> J_num;
+    const double h = 1e-6;
+    for (int k = 0; k < 6; ++k) {
+      double e[6] = {0, 0, 0, 0, 0, 0};
+      Block yp(7), ym(7);
+      e[k] = h;
+      manifold.Plus(y.data(), e, yp.data());
+      e[k] = -h;
+      manifold.Plus(y.data(), e, ym.data());
+      Eigen::Matrix<double, 6, 1> dp, dm;
+      manifold.Minus(yp.data(), x0.data(), dp.data());
+      manifold.Minus(ym.data(), x0.data(), dm.data());
+      J_num.col(k) = (dp - dm) / (2 * h);
+    }
+    const Eigen::Matrix<double, 6, 6> J_an = J * P;
+    EXPECT_LT((J_an - J_num).norm() / J_num.norm(), 1e-6) << J_an << "\n\n" << J_num;
+  }
+}
+
+TEST(MathUtils, AmbientRotationJacobianIsTheTangentDerivative) {
+  // quatAmbientRotJacobian(q) * PlusJacobian = d theta_right / d tangent = 2 R^T for EigenQuaternionManifold.
+  std::mt19937 rng(15);
+  const ceres::EigenQuaternionManifold m;
+  for (int trial = 0; trial < 5; ++trial) {
+    Block x = randomPose(rng);
+    const Eigen::Quaterniond q(x[6], x[3], x[4], x[5]);
+    Eigen::Matrix<double, 4, 3, Eigen::RowMajor> P;
+    m.PlusJacobian(x.data() + 3, P.data());
+    const Eigen::Matrix3d D = quatAmbientRotJacobian(q) * P;
+    EXPECT_LT((D - 2.0 * q.toRotationMatrix().transpose()).norm(), 1e-12);
+    EXPECT_LT((quatAmbientRotJacobian(q) * Eigen::Vector4d(q.x(), q.y(), q.z(), q.w())).norm(), 1e-12);
+  }
+}
+
+TEST(MathUtils, YawPitchRollRoundTripAndGravityAlignment) {
+  std::mt19937 rng(16);
+  std::uniform_real_distribution<double> u(-1.2, 1.2);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Vector3d ypr(2.5 * u(rng), u(rng), 2.5 * u(rng));
+    EXPECT_LT((yawPitchRoll(rotationFromYawPitchRoll(ypr)) - ypr).norm(), 1e-12);
+    // Gravity seen in some camera frame: the aligned rotation maps it onto +z with zero yaw.
+    const Eigen::Vector3d g_c = rotationFromYawPitchRoll(ypr).transpose() * Eigen::Vector3d(0, 0, 9.81);
+    const Eigen::Matrix3d R = gravityAlignedRotation(g_c);
+    EXPECT_LT((R * g_c - Eigen::Vector3d(0, 0, 9.81)).norm(), 1e-9);
+    EXPECT_NEAR(yawPitchRoll(R).x(), 0.0, 1e-12);
+    EXPECT_LT((R * R.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+    // exp / log are inverse, and deltaQ agrees with expQ to second order.
+    const Eigen::Vector3d phi = 0.5 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    EXPECT_LT((logQ(expQ(phi)) - phi).norm(), 1e-12);
+    EXPECT_LT(logQ(expQ(1e-3 * phi).inverse() * deltaQ(1e-3 * phi)).norm(), 1e-8);
+  }
+  // Right Jacobian: Exp(phi + d) = Exp(phi) Exp(Jr d) to first order.
+  const Eigen::Vector3d phi(0.3, -0.5, 0.2), d(1e-6, -2e-6, 1.5e-6);
+  EXPECT_LT((logQ(expQ(phi).inverse() * expQ(phi + d)) - rightJacobianSO3(phi) * d).norm(), 1e-11);
+}
+
+}  // namespace
+}  // namespace vins_estimator

@@ -1,0 +1,464 @@
+// Marginalization (eq. 18 prior): on a linear-Gaussian problem the solution with the prior equals the full
+// solution (issue 5: to 1e-6), also after chaining two marginalizations; the prior factor's Jacobians on pose
+// blocks against central differences; bad use is refused with a message.
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <unordered_map>
+#include <vector>
+
+#include <ceres/ceres.h>
+#include <gtest/gtest.h>
+
+#include "vins_estimator/factors/imu_factor.h"
+#include "vins_estimator/factors/pose_manifold.h"
+#include "vins_estimator/factors/reprojection_factor.h"
+#include "vins_estimator/marginalization.h"
+#include "vins_estimator/math_utils.h"
+
+namespace vins_estimator {
+namespace {
+
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// r = sum_k A_k x_k - z: a linear-Gaussian measurement of some blocks.
+class LinearCost : public ceres::CostFunction {
+ public:
+  LinearCost(std::vector<Eigen::MatrixXd> A, Eigen::VectorXd z) : A_(std::move(A)), z_(std::move(z)) {
+    set_num_residuals(static_cast<int>(z_.size()));
+    for (const auto& a : A_) mutable_parameter_block_sizes()->push_back(static_cast<int>(a.cols()));
+  }
+  bool Evaluate(double const* const* x, double* residuals, double** jacobians) const override {
+    Eigen::Map<Eigen::VectorXd> r(residuals, z_.size());
+    r = -z_;
+    for (size_t k = 0; k < A_.size(); ++k) {
+      r += A_[k] * Eigen::Map<const Eigen::VectorXd>(x[k], A_[k].cols());
+      if (jacobians && jacobians[k]) {
+        Eigen::Map<RowMat>(jacobians[k], A_[k].rows(), A_[k].cols()) = A_[k];
+      }
+    }
+    return true;
+  }
+
+ private:
+  std::vector<Eigen::MatrixXd> A_;
+  Eigen::VectorXd z_;
+};
+
+struct LinearProblem {
+  // Blocks a(3), b(2), c(3), d(1); factors by the indices of the blocks they touch.
+  std::vector<int> sizes;
+  std::vector<std::vector<int>> touches;
+  std::vector<std::vector<Eigen::MatrixXd>> A;
+  std::vector<Eigen::VectorXd> z;
+  explicit LinearProblem(unsigned seed, std::vector<int> block_sizes = {3, 2, 3, 1},
+                         std::vector<std::vector<int>> factor_blocks = {{0}, {0, 1}, {0, 2}, {1, 2}, {2, 3}, {3}, {1, 3}, {1}})
+      : sizes(std::move(block_sizes)), touches(std::move(factor_blocks)) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, 1.0);
+    for (const auto& t : touches) {
+      const int rows = 3;
+      std::vector<Eigen::MatrixXd> a;
+      for (int b : t) {
+        Eigen::MatrixXd m(rows, sizes[b]);
+        for (int i = 0; i < m.size(); ++i) m.data()[i] = n(rng);
+        a.push_back(m);
+      }
+      A.push_back(a);
+      Eigen::VectorXd zz(rows);
+      for (int i = 0; i < rows; ++i) zz(i) = n(rng);
+      z.push_back(zz);
+    }
+  }
+  ceres::CostFunction* cost(size_t f) const { return new LinearCost(A[f], z[f]); }
+};
+
+void solve(ceres::Problem& problem) {
+  ceres::Solver::Options opts;
+  opts.linear_solver_type = ceres::DENSE_QR;
+  opts.function_tolerance = opts.gradient_tolerance = opts.parameter_tolerance = 1e-16;
+  opts.max_num_iterations = 20;
+  ceres::Solver::Summary summary;
+  ceres::Solve(opts, &problem, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
+}
+
+TEST(Marginalization, LinearGaussianPriorReproducesTheFullSolution) {
+  const LinearProblem lp(3);
+  std::vector<std::vector<double>> full = {{0, 0, 0}, {0, 0}, {0, 0, 0}, {0}};
+  {
+    ceres::Problem problem;
+    for (size_t f = 0; f < lp.touches.size(); ++f) {
+      std::vector<double*> blocks;
+      for (int b : lp.touches[f]) blocks.push_back(full[b].data());
+      problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
+    }
+    solve(problem);
+  }
+
+  // Linearize at an arbitrary point (the prior is exact for a linear problem), drop block a.
+  std::vector<std::vector<double>> x = {{0.3, -1.0, 2.0}, {0.5, 0.1}, {-0.2, 0.7, 1.1}, {0.9}};
+  auto info = std::make_shared<MarginalizationInfo>();
+  std::vector<size_t> rest;
+  for (size_t f = 0; f < lp.touches.size(); ++f) {
+    const auto& t = lp.touches[f];
+    if (std::find(t.begin(), t.end(), 0) == t.end()) {
+      rest.push_back(f);
+      continue;
+    }
+    std::vector<double*> blocks;
+    std::vector<int> drop;
+    for (size_t k = 0; k < t.size(); ++k) {
+      blocks.push_back(x[t[k]].data());
+      if (t[k] == 0) drop.push_back(static_cast<int>(k));
+    }
+    info->addResidualBlock(ResidualBlockInfo(lp.cost(f), nullptr, blocks, drop));
+  }
+  info->preMarginalize();
+  info->marginalize();
+  ASSERT_TRUE(info->valid);
+  EXPECT_EQ(info->m, 3);
+  EXPECT_EQ(info->n, 5);  // b and c remain in the prior
+  std::unordered_map<long, double*> shift;
+  for (auto& b : x) shift[reinterpret_cast<long>(b.data())] = b.data();
+  const std::vector<double*> kept = info->getParameterBlocks(shift);
+  ASSERT_EQ(kept.size(), 2u);
+
+  // Second step: drop b from (prior, remaining factors on b) - chaining as the window does.
+  auto info2 = std::make_shared<MarginalizationInfo>();
+  {
+    std::vector<int> drop;
+    for (size_t k = 0; k < kept.size(); ++k)
+      if (kept[k] == x[1].data()) drop.push_back(static_cast<int>(k));
+    info2->addResidualBlock(ResidualBlockInfo(new MarginalizationFactor(info), nullptr, kept, drop));
+  }
+  std::vector<size_t> rest2;
+  for (size_t f : rest) {
+    const auto& t = lp.touches[f];
+    std::vector<double*> blocks;
+    std::vector<int> drop;
+    for (size_t k = 0; k < t.size(); ++k) {
+      blocks.push_back(x[t[k]].data());
+      if (t[k] == 1) drop.push_back(static_cast<int>(k));
+    }
+    if (drop.empty()) {
+      rest2.push_back(f);
+      continue;
+    }
+    info2->addResidualBlock(ResidualBlockInfo(lp.cost(f), nullptr, blocks, drop));
+  }
+  info2->preMarginalize();
+  info2->marginalize();
+  ASSERT_TRUE(info2->valid);
+  const std::vector<double*> kept2 = info2->getParameterBlocks(shift);
+
+  // Solve with the first prior, and with the chained prior.
+  std::vector<std::vector<double>> x1 = x;
+  {
+    std::unordered_map<long, double*> to_x1;
+    for (size_t b = 0; b < x.size(); ++b) to_x1[reinterpret_cast<long>(x[b].data())] = x1[b].data();
+    ceres::Problem problem;
+    problem.AddResidualBlock(new MarginalizationFactor(info), nullptr, info->getParameterBlocks(to_x1));
+    for (size_t f : rest) {
+      std::vector<double*> blocks;
+      for (int b : lp.touches[f]) blocks.push_back(x1[b].data());
+      problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
+    }
+    solve(problem);
+  }
+  std::vector<std::vector<double>> x2 = x;
+  {
+    std::unordered_map<long, double*> to_x2;
+    for (size_t b = 0; b < x.size(); ++b) to_x2[reinterpret_cast<long>(x[b].data())] = x2[b].data();
+    ceres::Problem problem;
+    problem.AddResidualBlock(new MarginalizationFactor(info2), nullptr, info2->getParameterBlocks(to_x2));
+    for (size_t f : rest2) {
+      std::vector<double*> blocks;
+      for (int b : lp.touches[f]) blocks.push_back(x2[b].data());
+      problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
+    }
+    solve(problem);
+  }
+  double worst1 = 0.0, worst2 = 0.0;
+  for (int b = 1; b < 4; ++b)
+    for (size_t i = 0; i < full[b].size(); ++i) {
+      worst1 = std::max(worst1, std::abs(x1[b][i] - full[b][i]));
+      if (b >= 2) worst2 = std::max(worst2, std::abs(x2[b][i] - full[b][i]));
+    }
+  std::printf("max |x_prior - x_full|: one step %.2e, chained %.2e\n", worst1, worst2);
+  EXPECT_LT(worst1, 1e-6);
+  EXPECT_LT(worst2, 1e-6);
+  (void)kept2;
+}
+
+// Dropped scalar blocks (inverse-depth-like, eliminated first through the diagonal of H) next to a dropped
+// 3-dim block that couples them: still the full solution.
+TEST(Marginalization, LinearGaussianWithDroppedScalarBlocks) {
+  // Blocks: 0 = P (3, dropped), 1..4 = scalars (dropped), 5 = K1 (2), 6 = K2 (3), 7 = s (1, kept scalar).
+  const LinearProblem lp(9, {3, 1, 1, 1, 1, 2, 3, 1},
+                         {{0}, {0, 1, 5}, {0, 2, 6}, {0, 3, 5}, {0, 4, 7}, {1, 6}, {2, 7}, {5, 6}, {6}, {7, 5}, {3}});
+  const std::vector<bool> dropped = {true, true, true, true, true, false, false, false};
+  std::vector<std::vector<double>> full, x;
+  for (int sz : lp.sizes) {
+    full.emplace_back(sz, 0.0);
+    x.emplace_back(sz, 0.5);
+  }
+  {
+    ceres::Problem problem;
+    for (size_t f = 0; f < lp.touches.size(); ++f) {
+      std::vector<double*> blocks;
+      for (int b : lp.touches[f]) blocks.push_back(full[b].data());
+      problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
+    }
+    solve(problem);
+  }
+  auto info = std::make_shared<MarginalizationInfo>();
+  std::vector<size_t> rest;
+  for (size_t f = 0; f < lp.touches.size(); ++f) {
+    std::vector<double*> blocks;
+    std::vector<int> drop;
+    for (size_t k = 0; k < lp.touches[f].size(); ++k) {
+      blocks.push_back(x[lp.touches[f][k]].data());
+      if (dropped[lp.touches[f][k]]) drop.push_back(static_cast<int>(k));
+    }
+    if (drop.empty()) {
+      rest.push_back(f);
+    } else {
+      info->addResidualBlock(ResidualBlockInfo(lp.cost(f), nullptr, blocks, drop));
+    }
+  }
+  info->preMarginalize();
+  info->marginalize();
+  ASSERT_TRUE(info->valid);
+  EXPECT_EQ(info->m, 7);
+  EXPECT_EQ(info->n, 6);
+  std::vector<std::vector<double>> y = x;
+  std::unordered_map<long, double*> to_y;
+  for (size_t b = 0; b < x.size(); ++b) to_y[reinterpret_cast<long>(x[b].data())] = y[b].data();
+  ceres::Problem problem;
+  problem.AddResidualBlock(new MarginalizationFactor(info), nullptr, info->getParameterBlocks(to_y));
+  for (size_t f : rest) {
+    std::vector<double*> blocks;
+    for (int b : lp.touches[f]) blocks.push_back(y[b].data());
+    problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
+  }
+  solve(problem);
+  double worst = 0.0;
+  for (int b = 5; b < 8; ++b)
+    for (size_t i = 0; i < y[b].size(); ++i) worst = std::max(worst, std::abs(y[b][i] - full[b][i]));
+  std::printf("with dropped scalars: max |x_prior - x_full| %.2e\n", worst);
+  EXPECT_LT(worst, 1e-6);
+}
+
+// Pose-like blocks: the prior's ambient Jacobians (Minus Jacobian chain) against central differences
+// through PoseManifold, away from the linearization point and across a quaternion sign flip.
+TEST(Marginalization, PriorFactorJacobiansOnPoseBlocks) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  feature_tracker::ImuNoise noise;
+  noise.acc_n = 0.08;
+  noise.gyr_n = 0.004;
+  noise.acc_w = 4e-4;
+  noise.gyr_w = 2e-5;
+  ImuPreintegration pre(Eigen::Vector3d(0.1, 0.2, 9.8), Eigen::Vector3d(0.1, -0.2, 0.3), Eigen::Vector3d::Zero(),
+                        Eigen::Vector3d::Zero(), noise);
+  for (int k = 0; k < 20; ++k) pre.push(0.005, Eigen::Vector3d(0.1 * n(rng), 0.2, 9.8), Eigen::Vector3d(0.1, -0.2, 0.3));
+  const Eigen::Quaterniond q0 = expQ(Eigen::Vector3d(0.2, -0.1, 0.4)), q1 = expQ(Eigen::Vector3d(0.25, -0.1, 0.5));
+  std::vector<double> pose0 = {0, 0, 0, q0.x(), q0.y(), q0.z(), q0.w()};
+  std::vector<double> pose1 = {0.1, 0.02, 0.0, q1.x(), q1.y(), q1.z(), q1.w()};
+  std::vector<double> sb0 = {1, 0, 0, 0, 0, 0, 0, 0, 0}, sb1 = {1, 0.01, 0, 0, 0, 0, 0, 0, 0};
+  const Eigen::Quaterniond qe = expQ(Eigen::Vector3d(-1.5, 0.0, -1.5));
+  std::vector<double> ext = {0.0, 0.05, 0.0, qe.x(), qe.y(), qe.z(), qe.w()};
+  std::vector<double> lam = {0.25};
+
+  auto info = std::make_shared<MarginalizationInfo>();
+  info->addResidualBlock(ResidualBlockInfo(new ImuFactor(&pre, Eigen::Vector3d(0, 0, 9.81)), nullptr,
+                                           {pose0.data(), sb0.data(), pose1.data(), sb1.data()}, {0, 1}));
+  ceres::CauchyLoss cauchy(1.0);
+  info->addResidualBlock(ResidualBlockInfo(
+      new MonoReprojectionFactor(Eigen::Vector3d(0.1, 0.05, 1.0), Eigen::Vector3d(0.12, 0.04, 1.0), 300.0), &cauchy,
+      {pose0.data(), pose1.data(), ext.data(), lam.data()}, {0, 3}));
+  info->preMarginalize();
+  info->marginalize();
+  ASSERT_TRUE(info->valid);
+  EXPECT_EQ(info->m, 6 + 9 + 1);
+  EXPECT_EQ(info->n, 6 + 9 + 6);  // pose1, sb1, ext in their tangent sizes
+  MarginalizationFactor prior(info);
+  ASSERT_EQ(prior.parameter_block_sizes(), (std::vector<int32_t>{7, 9, 7}));
+  EXPECT_EQ(prior.num_residuals(), 21);
+
+  const PoseManifold manifold;
+  std::vector<std::vector<double>> x = {pose1, sb1, ext};
+  for (int k = 0; k < 9; ++k) x[1][k] += 0.05 * n(rng);
+  double d[6] = {0.01, -0.02, 0.03, 0.05, -0.04, 0.02};
+  manifold.Plus(pose1.data(), d, x[0].data());
+  for (bool flip : {false, true}) {
+    if (flip) for (int k = 3; k < 7; ++k) x[2][k] = -x[2][k];  // same rotation, other sign
+    std::vector<double*> ptrs = {x[0].data(), x[1].data(), x[2].data()};
+    std::vector<RowMat> J = {RowMat(21, 7), RowMat(21, 9), RowMat(21, 7)};
+    double* jp[3] = {J[0].data(), J[1].data(), J[2].data()};
+    Eigen::VectorXd r(21);
+    ASSERT_TRUE(prior.Evaluate(ptrs.data(), r.data(), jp));
+    const double h = 1e-6;
+    for (int b = 0; b < 3; ++b) {
+      const bool pose = b != 1;
+      const int local = pose ? 6 : 9;
+      Eigen::MatrixXd J_an = J[b];
+      if (pose) {
+        Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+        manifold.PlusJacobian(x[b].data(), P.data());
+        J_an = J[b] * P;
+      }
+      Eigen::MatrixXd J_num(21, local);
+      const std::vector<double> keep = x[b];
+      for (int k = 0; k < local; ++k) {
+        Eigen::VectorXd rp(21), rm(21);
+        for (int s : {1, -1}) {
+          Eigen::VectorXd e = Eigen::VectorXd::Zero(local);
+          e(k) = s * h;
+          if (pose) {
+            manifold.Plus(keep.data(), e.data(), x[b].data());
+          } else {
+            for (int c = 0; c < local; ++c) x[b][c] = keep[c] + e(c);
+          }
+          ASSERT_TRUE(prior.Evaluate(ptrs.data(), (s > 0 ? rp : rm).data(), nullptr));
+        }
+        x[b] = keep;
+        J_num.col(k) = (rp - rm) / (2 * h);
+      }
+      EXPECT_LT((J_an - J_num).norm() / J_num.norm(), 1e-6) << "block " << b << " flip " << flip;
+    }
+    if (flip) {  // the residual does not see the sign
+      for (int k = 3; k < 7; ++k) x[2][k] = -x[2][k];
+      Eigen::VectorXd r2(21);
+      std::vector<double*> p2 = {x[0].data(), x[1].data(), x[2].data()};
+      ASSERT_TRUE(prior.Evaluate(p2.data(), r2.data(), nullptr));
+      EXPECT_LT((r - r2).norm(), 1e-12);
+    }
+  }
+}
+
+// Absolute prior on a pose block (fixes the gauge of the nonlinear test): r = 10 [p - p_ref; 2 vec(q_ref^-1 q)].
+struct PosePrior {
+  Eigen::Vector3d p_ref;
+  Eigen::Quaterniond q_ref;
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    const Eigen::Quaternion<T> q(x[6], x[3], x[4], x[5]);
+    const Eigen::Quaternion<T> e = q_ref.conjugate().cast<T>() * q;
+    for (int k = 0; k < 3; ++k) {
+      r[k] = T(10.0) * (x[k] - T(p_ref[k]));
+      r[3 + k] = T(20.0) * e.vec()[k];
+    }
+    return true;
+  }
+  static ceres::CostFunction* Create(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+    return new ceres::AutoDiffCostFunction<PosePrior, 6, 7>(new PosePrior{p, q});
+  }
+};
+
+// Nonlinear check of the prior: for a small move of the kept blocks, minimizing the full cost over the
+// dropped blocks changes the cost like the prior does, up to third order.
+TEST(Marginalization, PriorMatchesEliminatedCostToSecondOrder) {
+  // Twelve landmarks anchored in pose0 (dropped with it) and seen again from pose1 (kept). Exact
+  // observations: at this linearization point every residual is zero and the dropped blocks are optimal, so
+  // the Gauss-Newton prior must match the eliminated cost up to third order in the move of pose1.
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  const Eigen::Quaterniond qa = expQ(Eigen::Vector3d(0.05, 0.1, 0.0)), qb = expQ(Eigen::Vector3d(0.0, 0.12, 0.02));
+  const Eigen::Vector3d pa(0, 0, 0), pb(0.3, 0.0, 0.05);
+  std::vector<double> pose0 = {pa.x(), pa.y(), pa.z(), qa.x(), qa.y(), qa.z(), qa.w()};
+  std::vector<double> pose1 = {pb.x(), pb.y(), pb.z(), qb.x(), qb.y(), qb.z(), qb.w()};
+  std::vector<double> ext = {0, 0, 0, 0, 0, 0, 1};
+  std::vector<std::vector<double>> lams;
+  std::vector<Eigen::Vector3d> obs_i, obs_j;
+  for (int k = 0; k < 12; ++k) {
+    obs_i.emplace_back(u(rng), u(rng), 1.0);
+    const double depth = 2.0 + 10.0 * (u(rng) + 0.3);
+    lams.push_back({1.0 / depth});
+    const Eigen::Vector3d pw = qa * (obs_i.back() * depth) + pa;
+    const Eigen::Vector3d pc = qb.inverse() * (pw - pb);
+    obs_j.push_back(pc / pc.z());
+  }
+  auto make = [&](size_t k) { return new MonoReprojectionFactor(obs_i[k], obs_j[k], 1.0); };
+  auto info = std::make_shared<MarginalizationInfo>();
+  for (size_t k = 0; k < lams.size(); ++k)
+    info->addResidualBlock(ResidualBlockInfo(make(k), nullptr, {pose0.data(), pose1.data(), ext.data(), lams[k].data()},
+                                             {0, 3}));
+  const Eigen::Vector3d p_ref = pa;
+  const Eigen::Quaterniond q_ref = qa;
+  info->addResidualBlock(ResidualBlockInfo(PosePrior::Create(p_ref, q_ref), nullptr, {pose0.data()}, {0}));
+  info->preMarginalize();
+  info->marginalize();
+  ASSERT_TRUE(info->valid);
+  MarginalizationFactor prior(info);
+
+  // Full cost minimized over the dropped blocks (pose0, landmarks) with pose1 fixed at x.
+  auto eliminated = [&](const std::vector<double>& p1) {
+    std::vector<double> q0 = pose0, q1 = p1, e = ext;
+    std::vector<std::vector<double>> l = lams;
+    ceres::Problem problem;
+    for (size_t k = 0; k < l.size(); ++k)
+      problem.AddResidualBlock(make(k), nullptr, q0.data(), q1.data(), e.data(), l[k].data());
+    problem.AddResidualBlock(PosePrior::Create(p_ref, q_ref), nullptr, q0.data());
+    problem.SetManifold(q0.data(), makePoseManifold());
+    problem.SetParameterBlockConstant(q1.data());
+    problem.SetParameterBlockConstant(e.data());
+    ceres::Solver::Options opts;
+    opts.linear_solver_type = ceres::DENSE_QR;
+    opts.function_tolerance = opts.gradient_tolerance = opts.parameter_tolerance = 1e-16;
+    opts.max_num_iterations = 50;
+    ceres::Solver::Summary summary;
+    ceres::Solve(opts, &problem, &summary);
+    return summary.final_cost;
+  };
+  auto prior_cost = [&](const std::vector<double>& p1) {
+    const double* ptrs[2] = {p1.data(), ext.data()};
+    Eigen::VectorXd r(prior.num_residuals());
+    prior.Evaluate(ptrs, r.data(), nullptr);
+    return 0.5 * r.squaredNorm();
+  };
+  const PoseManifold manifold;
+  const double base_full = eliminated(pose1), base_prior = prior_cost(pose1);
+  double prev = 0.0;
+  EXPECT_LT(base_full, 1e-20);
+  EXPECT_LT(base_prior, 1e-20);
+  for (double s : {0.02, 0.01}) {
+    const double d[6] = {s, -0.5 * s, 0.3 * s, 0.4 * s, 0.2 * s, -0.3 * s};
+    std::vector<double> p1(7);
+    manifold.Plus(pose1.data(), d, p1.data());
+    const double dfull = eliminated(p1) - base_full, dprior = prior_cost(p1) - base_prior;
+    const double err = std::abs(dfull - dprior);
+    std::printf("step %.3f: cost change full %.4e prior %.4e, difference %.2e\n", s, dfull, dprior, err);
+    EXPECT_LT(err, 0.05 * std::abs(dfull));
+    if (prev > 0) {
+      EXPECT_GT(prev / err, 4.0);  // third order: ~8x
+    }
+    prev = err;
+  }
+}
+
+TEST(Marginalization, BadUseIsRefusedWithAMessage) {
+  std::vector<double> a = {1.0, 2.0};
+  Eigen::MatrixXd A = Eigen::MatrixXd::Identity(2, 2);
+  EXPECT_THROW(ResidualBlockInfo(new LinearCost({A}, Eigen::Vector2d::Zero()), nullptr, {a.data()}, {3}),
+               std::invalid_argument);
+  EXPECT_THROW(ResidualBlockInfo(new LinearCost({A}, Eigen::Vector2d::Zero()), nullptr, {a.data(), a.data()}, {0}),
+               std::invalid_argument);
+  MarginalizationInfo nothing;
+  nothing.addResidualBlock(ResidualBlockInfo(new LinearCost({A}, Eigen::Vector2d::Zero()), nullptr, {a.data()}, {}));
+  EXPECT_THROW(nothing.marginalize(), std::runtime_error);  // preMarginalize not called
+  nothing.preMarginalize();
+  EXPECT_THROW(nothing.marginalize(), std::runtime_error);  // nothing to drop
+  std::vector<double> b = {0.0, 0.0};
+  MarginalizationInfo info;
+  info.addResidualBlock(ResidualBlockInfo(new LinearCost({A, A}, Eigen::Vector2d::Ones()), nullptr,
+                                          {a.data(), b.data()}, {0}));
+  info.preMarginalize();
+  info.marginalize();
+  std::unordered_map<long, double*> empty;
+  EXPECT_THROW(info.getParameterBlocks(empty), std::out_of_range);
+}
+
+}  // namespace
+}  // namespace vins_estimator

@@ -1,0 +1,131 @@
+// IMU-rate propagation (paper 3.1) along an analytic trajectory, reset with re-application of buffered
+// samples, and rejected samples.
+#include <cmath>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "vins_estimator/math_utils.h"
+#include "vins_estimator/propagator.h"
+
+namespace vins_estimator {
+namespace {
+
+const Eigen::Vector3d kGravity(0, 0, 9.81);
+
+struct Truth {
+  Eigen::Vector3d p, v, a, omega_b;
+  Eigen::Quaterniond q;
+};
+// Lissajous position and ZYX Euler attitude with closed-form derivatives (rates ~1-2 rad/s).
+Truth truthAt(double t) {
+  Truth s;
+  s.p = {2.0 * std::sin(1.3 * t), 1.5 * std::cos(0.9 * t), 0.5 * std::sin(2.1 * t)};
+  s.v = {2.6 * std::cos(1.3 * t), -1.35 * std::sin(0.9 * t), 1.05 * std::cos(2.1 * t)};
+  s.a = {-3.38 * std::sin(1.3 * t), -1.215 * std::cos(0.9 * t), -2.205 * std::sin(2.1 * t)};
+  const double y = 0.8 * std::sin(1.1 * t), dy = 0.88 * std::cos(1.1 * t);
+  const double p = 0.3 * std::sin(1.7 * t), dp = 0.51 * std::cos(1.7 * t);
+  const double r = 0.4 * std::sin(2.3 * t), dr = 0.92 * std::cos(2.3 * t);
+  s.q = Eigen::Quaterniond(rotationFromYawPitchRoll(Eigen::Vector3d(y, p, r)));
+  s.omega_b = {dr - std::sin(p) * dy, std::cos(r) * dp + std::sin(r) * std::cos(p) * dy,
+               -std::sin(r) * dp + std::cos(r) * std::cos(p) * dy};
+  return s;
+}
+
+// Biased IMU readings of the trajectory.
+const Eigen::Vector3d kBa(0.05, -0.03, 0.08), kBg(0.004, -0.002, 0.003);
+Eigen::Vector3d accAt(double t) {
+  const Truth s = truthAt(t);
+  return s.q.inverse() * (s.a + kGravity) + kBa;
+}
+Eigen::Vector3d gyrAt(double t) { return truthAt(t).omega_b + kBg; }
+int64_t ns(double t) { return static_cast<int64_t>(std::llround(t * 1e9)); }
+
+NavState truthState(double t) {
+  const Truth s = truthAt(t);
+  NavState x;
+  x.t_ns = ns(t);
+  x.p = s.p;
+  x.v = s.v;
+  x.q = s.q;
+  x.b_a = kBa;
+  x.b_g = kBg;
+  return x;
+}
+
+struct Errors {
+  double p, v, q_deg;
+};
+Errors errorsAt(const NavState& x, double t) {
+  const Truth s = truthAt(t);
+  return {(x.p - s.p).norm(), (x.v - s.v).norm(), logQ(s.q.inverse() * x.q).norm() * 180.0 / M_PI};
+}
+
+TEST(ImuPropagator, FollowsTheAnalyticTrajectoryOver100ms) {
+  ImuPropagator prop(kGravity);
+  const double t0 = 1.0, dt = 0.005;
+  prop.addImu(ns(t0), accAt(t0), gyrAt(t0));
+  prop.reset(truthState(t0));
+  for (int k = 1; k <= 20; ++k) {
+    const double t = t0 + k * dt;
+    prop.addImu(ns(t), accAt(t), gyrAt(t));
+    EXPECT_EQ(prop.state().t_ns, ns(t));
+  }
+  const Errors e = errorsAt(prop.state(), t0 + 0.1);
+  std::printf("0.1 s at 200 Hz: |dp| %.2e m, |dv| %.2e m/s, |dq| %.2e deg\n", e.p, e.v, e.q_deg);
+  EXPECT_LT(e.p, 1e-4);
+  EXPECT_LT(e.v, 1e-3);
+  EXPECT_LT(e.q_deg, 1e-3);
+  // Without the bias correction the error would be far larger: the bias terms are applied.
+  EXPECT_GT(0.5 * kBa.norm() * 0.01, 10 * e.p);
+}
+
+TEST(ImuPropagator, ResetReappliesBufferedSamplesAfterTheState) {
+  ImuPropagator prop(kGravity);
+  const double t0 = 2.0, dt = 0.005;
+  for (int k = 0; k <= 40; ++k) prop.addImu(ns(t0 + k * dt), accAt(t0 + k * dt), gyrAt(t0 + k * dt));
+  EXPECT_FALSE(prop.initialized());
+  // Optimized state at t0 + 0.0925 s: between two samples (interpolated), 0.1075 s before the newest one.
+  const double t_state = t0 + 0.0925;
+  prop.reset(truthState(t_state));
+  EXPECT_TRUE(prop.initialized());
+  EXPECT_EQ(prop.state().t_ns, ns(t0 + 0.2));
+  const Errors e = errorsAt(prop.state(), t0 + 0.2);
+  std::printf("after reset (0.1075 s re-applied): |dp| %.2e m, |dv| %.2e m/s, |dq| %.2e deg\n", e.p, e.v, e.q_deg);
+  EXPECT_LT(e.p, 2e-4);
+  EXPECT_LT(e.v, 2e-3);
+  EXPECT_LT(e.q_deg, 2e-3);
+  // New samples keep propagating from there.
+  prop.addImu(ns(t0 + 0.205), accAt(t0 + 0.205), gyrAt(t0 + 0.205));
+  EXPECT_LT(errorsAt(prop.state(), t0 + 0.205).p, 2e-4);
+}
+
+TEST(ImuPropagator, ResetNewerThanAllSamplesWaitsForTheNextOne) {
+  ImuPropagator prop(kGravity);
+  prop.reset(truthState(3.0));  // empty buffer
+  EXPECT_EQ(prop.state().t_ns, ns(3.0));
+  for (int k = 1; k <= 20; ++k) prop.addImu(ns(3.0 + k * 0.005), accAt(3.0 + k * 0.005), gyrAt(3.0 + k * 0.005));
+  const Errors e = errorsAt(prop.state(), 3.1);
+  EXPECT_LT(e.p, 1e-3);  // first step holds the first sample back to the state's stamp
+  EXPECT_LT(e.q_deg, 0.05);
+}
+
+TEST(ImuPropagator, RejectsNonFiniteAndOutOfOrderSamples) {
+  ImuPropagator prop(kGravity);
+  prop.addImu(ns(1.0), accAt(1.0), gyrAt(1.0));
+  prop.reset(truthState(1.0));
+  prop.addImu(ns(1.005), Eigen::Vector3d(NAN, 0, 0), gyrAt(1.005));
+  prop.addImu(ns(1.0), accAt(1.0), gyrAt(1.0));  // duplicate stamp
+  EXPECT_EQ(prop.rejectedSamples(), 2);
+  EXPECT_EQ(prop.bufferedSamples(), 1u);
+  EXPECT_EQ(prop.state().t_ns, ns(1.0));
+  prop.addImu(ns(1.005), accAt(1.005), gyrAt(1.005));
+  EXPECT_TRUE(prop.state().p.allFinite());
+  EXPECT_LT(errorsAt(prop.state(), 1.005).p, 1e-5);
+  prop.clear();
+  EXPECT_FALSE(prop.initialized());
+  EXPECT_EQ(prop.bufferedSamples(), 0u);
+}
+
+}  // namespace
+}  // namespace vins_estimator
