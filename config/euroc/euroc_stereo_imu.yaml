@@ -40,13 +40,15 @@ feature_tracker:
   max_cnt: 200                 # maximum features per frame (paper 2.1, typ. 100-200)
   min_dist: 25                 # circular mask radius around existing features [px]
   detection_rate: 10.0         # Shi-Tomasi detection rate [Hz]; tracking runs every frame (paper 3.1)
-  quality_level: 0.01          # Shi-Tomasi quality level
+  quality_level: 0.003         # Shi-Tomasi quality level (relative to the strongest corner in the mask)
+  detection_level: 1           # Shi-Tomasi on this pyramid level (1 = half resolution, 1/4 of the cost)
   F_threshold: 1.0             # fundamental-matrix RANSAC threshold [px]
   epipolar_max_px: 1.5         # d_max,pixel of eq. 14
   stereo_offset_gain: 0.9      # K_s of eq. 7
   use_imu_prediction: true     # eqs. 1-5 initial guess for KLT
-  flow_back: true              # reverse KLT check
-  klt_window: 21               # KLT window size [px]
+  flow_back: true              # reverse KLT check of the temporal tracks
+  stereo_flow_back: false      # reverse KLT check of the stereo matches (eq. 14 + F-RANSAC filter them; ~1 ms)
+  klt_window: 11               # KLT window size [px] (cost ~ window^2)
   klt_pyramid_levels: 3
   stereo_sync_tolerance_ms: 3.0
   equalize: false              # CLAHE before tracking

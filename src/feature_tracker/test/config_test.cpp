@@ -98,7 +98,7 @@ TEST(TrackerConfig, RefusesUnknownCameraModel) {
 }
 
 TEST(TrackerConfig, RefusesBadRanges) {
-  expectRefusal(mutated("klt_window: 21", "klt_window: 20"), "feature_tracker.klt_window");
+  expectRefusal(mutated("klt_window: 11", "klt_window: 10"), "feature_tracker.klt_window");
   expectRefusal(mutated("epipolar_max_px: 1.5", "epipolar_max_px: 0"), "feature_tracker.epipolar_max_px");
 }
 
@@ -111,4 +111,18 @@ TEST(TrackerConfig, LoadsAndChecksTheStereoPolicyKeys) {
   expectRefusal(mutated("stereo_aware_detection: true", "stereo_aware_detection: maybe"),
                 "feature_tracker.stereo_aware_detection");
   expectRefusal(mutated("  stereo_gain_compensation: true[^\n]*\n", ""), "feature_tracker.stereo_gain_compensation");
+}
+
+TEST(TrackerConfig, LoadsAndChecksTheSpeedKeys) {
+  const TrackerConfig c = TrackerConfig::load(kConfig);
+  EXPECT_EQ(c.detection_level, 1);
+  EXPECT_FALSE(c.stereo_flow_back);
+  EXPECT_EQ(c.klt_window, 11);
+  expectRefusal(mutated("detection_level: 1", "detection_level: -1"), "feature_tracker.detection_level");
+  expectRefusal(mutated("detection_level: 1", "detection_level: 3"), "feature_tracker.detection_level");
+  // A level above the pyramid's top cannot be served from the KLT pyramid.
+  expectRefusal(mutated("klt_pyramid_levels: 3", "klt_pyramid_levels: 0"), "feature_tracker.detection_level");
+  expectRefusal(mutated("  detection_level: 1[^\n]*\n", ""), "feature_tracker.detection_level");
+  expectRefusal(mutated("stereo_flow_back: false", "stereo_flow_back: 2"), "feature_tracker.stereo_flow_back");
+  expectRefusal(mutated("  stereo_flow_back: false[^\n]*\n", ""), "feature_tracker.stereo_flow_back");
 }

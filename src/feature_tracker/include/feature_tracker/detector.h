@@ -12,6 +12,9 @@ struct DetectorOptions {
   int max_cnt = 200;          // total features wanted (existing + new)
   int min_dist = 25;          // [px], mask radius and the corners' minimum spacing
   double quality_level = 0.01;
+  // Pyramid level of the image given to detectNewFeatures (each level halves the size). Shi-Tomasi on level 1 costs
+  // a quarter of full resolution; `existing`, `allowed`, min_dist and the corners stay in full-resolution pixels.
+  int level = 0;
 };
 
 // Learned stereo co-visibility of the left image: per grid cell, the decayed rate of successful stereo matches.
@@ -31,8 +34,11 @@ class StereoCoverage {
   cv::Mat tries_, hits_;  // CV_32F, one element per cell
 };
 
-// Returns at most max_cnt - existing.size() new corners, none within min_dist of an existing point.
+// Returns at most max_cnt - existing.size() new corners, none within min_dist of an existing point. `image` is the
+// left image at pyramid level opt.level; `allowed` (optional) is full-resolution. With opt.level > 0 and `full_res`
+// (the level-0 image) given, each corner is refined there with cv::cornerSubPix, so it sits on the corner again.
 std::vector<cv::Point2f> detectNewFeatures(const cv::Mat& image, const std::vector<cv::Point2f>& existing,
-                                           const DetectorOptions& opt, const cv::Mat& allowed = cv::Mat());
+                                           const DetectorOptions& opt, const cv::Mat& allowed = cv::Mat(),
+                                           const cv::Mat& full_res = cv::Mat());
 
 }  // namespace feature_tracker

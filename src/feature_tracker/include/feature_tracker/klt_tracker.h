@@ -13,6 +13,7 @@ struct KltOptions {
   int levels = 3;
   bool flow_back = true;
   double flow_back_max_px = 0.5;  // forward-backward disagreement that drops a track
+  int flow_back_levels = 0;       // pyramid levels above 0 for the reverse pass (it starts at the source point)
   // Per-level stopping rule. 0.03 px is well below the accuracy that matters (eq. 14 threshold 1.5 px); features
   // that do not converge stop after 20 steps instead of OpenCV's 30, which is most of the stereo KLT cost.
   int max_iterations = 20;
@@ -21,7 +22,9 @@ struct KltOptions {
 
 using Pyramid = std::vector<cv::Mat>;
 
-Pyramid buildPyramid(const cv::Mat& image, const KltOptions& opt);
+// with_derivatives: also store the Scharr derivatives of every level. Only a pyramid that serves as the source
+// ("a" below) of some KLT call needs them; calcOpticalFlowPyrLK recomputes them per call otherwise.
+Pyramid buildPyramid(const cv::Mat& image, const KltOptions& opt, bool with_derivatives = true);
 
 enum class KltResult : unsigned char { kOk, kLost, kFlowBack, kOutside };
 

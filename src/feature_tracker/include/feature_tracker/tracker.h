@@ -28,8 +28,11 @@ class ImageError : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+// Wall time of each module; the *_cpu_ms twins are this thread's CPU time (what the frame costs on a shared machine).
 struct FrontendTiming {
   double prediction_ms = 0, tracking_ms = 0, stereo_ms = 0, detection_ms = 0, ransac_ms = 0, total_ms = 0;
+  double prediction_cpu_ms = 0, tracking_cpu_ms = 0, stereo_cpu_ms = 0, detection_cpu_ms = 0, ransac_cpu_ms = 0,
+         total_cpu_ms = 0;
   bool detected = false;
   int num_features = 0, num_stereo = 0;
 };
@@ -89,7 +92,8 @@ class StereoTracker {
 
   TrackerConfig cfg_;
   std::shared_ptr<const CameraModel> cam_l_, cam_r_;
-  KltOptions klt_;
+  KltOptions klt_;         // temporal tracking
+  KltOptions stereo_klt_;  // left -> right matching
   RotationPredictor predictor_;
   StereoMatcher stereo_;
   StereoCoverage coverage_;

@@ -17,12 +17,14 @@ struct TrackerConfig {
   int min_dist = 25;               // circular mask radius [px]
   double detection_rate = 10.0;    // Shi-Tomasi detection rate [Hz] (paper 3.1)
   double quality_level = 0.01;     // Shi-Tomasi quality
+  int detection_level = 0;         // pyramid level Shi-Tomasi runs on (1: half resolution, a quarter of the cost)
   double F_threshold = 1.0;        // fundamental-matrix RANSAC threshold [px]
   double epipolar_max_px = 1.5;    // d_max,pixel of eq. 14
   double stereo_offset_gain = 0.9; // K_s of eq. 7
   bool use_imu_prediction = true;  // eqs. 1-5
-  bool flow_back = true;           // reverse KLT check
-  int klt_window = 21;
+  bool flow_back = true;           // reverse KLT check of the temporal tracks
+  bool stereo_flow_back = false;   // reverse KLT check of the stereo matches (eq. 14 and F-RANSAC already filter)
+  int klt_window = 15;
   int klt_pyramid_levels = 3;
   double stereo_sync_tolerance_ms = 3.0;
   bool equalize = false;

@@ -1,17 +1,46 @@
 #include "feature_tracker/detector.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <opencv2/imgproc.hpp>
 
 namespace feature_tracker {
 
 std::vector<cv::Point2f> detectNewFeatures(const cv::Mat& image, const std::vector<cv::Point2f>& existing,
-                                           const DetectorOptions& opt, const cv::Mat& allowed) {
+                                           const DetectorOptions& opt, const cv::Mat& allowed,
+                                           const cv::Mat& full_res) {
   std::vector<cv::Point2f> corners;
   const int wanted = opt.max_cnt - static_cast<int>(existing.size());
   if (wanted <= 0) return corners;
-  cv::Mat mask = allowed.empty() ? cv::Mat(image.size(), CV_8UC1, cv::Scalar(255)) : allowed.clone();
-  for (const auto& p : existing) cv::circle(mask, p, opt.min_dist, cv::Scalar(0), cv::FILLED);
-  cv::goodFeaturesToTrack(image, corners, wanted, opt.quality_level, opt.min_dist, mask);
+  // Level l pixel x is level 0 pixel x * 2^l (the convention of calcOpticalFlowPyrLK).
+  const float scale = static_cast<float>(1 << std::max(0, opt.level));
+  cv::Mat mask;
+  if (allowed.empty())
+    mask = cv::Mat(image.size(), CV_8UC1, cv::Scalar(255));
+  else if (allowed.size() == image.size())
+    mask = allowed.clone();
+  else
+    cv::resize(allowed, mask, image.size(), 0, 0, cv::INTER_NEAREST);
+  const int min_dist = std::max(1, static_cast<int>(std::lround(opt.min_dist / scale)));
+  for (const auto& p : existing) cv::circle(mask, p / scale, min_dist, cv::Scalar(0), cv::FILLED);
+  // The quality threshold is relative to the strongest corner inside the mask, so Shi-Tomasi on the bounding box
+  // of the free pixels (plus a margin covering the 3x3 Sobel, the 3x3 block and the 3x3 non-maximum dilation)
+  // returns the same corners as on the whole image, for less work once tracks cover most of it.
+  constexpr int kMargin = 4;
+  cv::Rect box = cv::boundingRect(mask);
+  if (box.area() == 0) return corners;
+  box = cv::Rect(box.x - kMargin, box.y - kMargin, box.width + 2 * kMargin, box.height + 2 * kMargin) &
+        cv::Rect(0, 0, image.cols, image.rows);
+  cv::goodFeaturesToTrack(image(box), corners, wanted, opt.quality_level, min_dist, mask(box));
+  const cv::Point2f off(static_cast<float>(box.x), static_cast<float>(box.y));
+  for (cv::Point2f& p : corners) p = (p + off) * scale;
+  if (opt.level > 0 && !full_res.empty() && !corners.empty()) {
+    // A level-l corner is only known to 2^l px; a few Gauss-Newton steps on the full image put it back on the corner.
+    const int half = 1 << opt.level;
+    cv::cornerSubPix(full_res, corners, cv::Size(half + 1, half + 1), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.05));
+  }
   return corners;
 }
 

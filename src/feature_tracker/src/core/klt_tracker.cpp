@@ -4,9 +4,9 @@
 
 namespace feature_tracker {
 
-Pyramid buildPyramid(const cv::Mat& image, const KltOptions& opt) {
+Pyramid buildPyramid(const cv::Mat& image, const KltOptions& opt, bool with_derivatives) {
   Pyramid pyr;
-  cv::buildOpticalFlowPyramid(image, pyr, cv::Size(opt.window, opt.window), opt.levels, true);
+  cv::buildOpticalFlowPyramid(image, pyr, cv::Size(opt.window, opt.window), opt.levels, with_derivatives);
   return pyr;
 }
 
@@ -31,11 +31,12 @@ std::vector<KltResult> trackKlt(const Pyramid& a, const Pyramid& b, const std::v
     if (p.x < 1 || p.y < 1 || p.x > sz.width - 2 || p.y > sz.height - 2) res[i] = KltResult::kOutside;
   }
   if (!opt.flow_back) return res;
-  // Reverse check: the result tracked back must return to where it came from. One pyramid level suffices
-  // because the guess (the source point) is already within a pixel for a good track.
+  // Reverse check: the result tracked back must return to where it came from. The source point is the guess, within
+  // flow_back_max_px for a good track, so the full image level alone (flow_back_levels = 0) is enough.
   std::vector<cv::Point2f> back = from;
   std::vector<cv::Point2f> fwd = *to;
-  cv::calcOpticalFlowPyrLK(b, a, fwd, back, st, err, win, 1, crit, cv::OPTFLOW_USE_INITIAL_FLOW);
+  cv::calcOpticalFlowPyrLK(b, a, fwd, back, st, err, win, opt.flow_back_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
   const double max2 = opt.flow_back_max_px * opt.flow_back_max_px;
   for (size_t i = 0; i < from.size(); ++i) {
     if (res[i] != KltResult::kOk) continue;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <time.h>
+
 #include <opencv2/imgproc.hpp>
 
 #include "feature_tracker/detector.h"
@@ -14,9 +16,24 @@ namespace feature_tracker {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+double threadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
+// Wall and thread-CPU time since construction or the last restart().
+struct Stopwatch {
+  Clock::time_point wall = Clock::now();
+  double cpu = threadCpuMs();
+  void restart() {
+    wall = Clock::now();
+    cpu = threadCpuMs();
+  }
+  void addTo(double* wall_ms, double* cpu_ms) const {
+    *wall_ms += std::chrono::duration<double, std::milli>(Clock::now() - wall).count();
+    *cpu_ms += threadCpuMs() - cpu;
+  }
+};
 cv::Point2f toCv(const Eigen::Vector2d& v) { return cv::Point2f(static_cast<float>(v.x()), static_cast<float>(v.y())); }
 // Median intensity from the histogram of every second pixel of every second row (robust to a bright occluder in
 // one view, unlike the mean).
@@ -50,6 +67,8 @@ StereoTracker::StereoTracker(const TrackerConfig& cfg)
   klt_.window = cfg.klt_window;
   klt_.levels = cfg.klt_pyramid_levels;
   klt_.flow_back = cfg.flow_back;
+  stereo_klt_ = klt_;
+  stereo_klt_.flow_back = cfg.stereo_flow_back;
 }
 
 void StereoTracker::addImu(int64_t t_ns, const Eigen::Vector3d& gyro) { predictor_.addGyro(t_ns, gyro); }
@@ -90,12 +109,12 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
     os << "stereo pair stamp " << stamp_ns << " ns is not after the previous one (" << prev_stamp_ << " ns)";
     throw ImageError(os.str());
   }
-  const auto t_start = Clock::now();
+  const Stopwatch t_start;
   timing_ = FrontendTiming();
   stats_ = TrackingStats();
 
   cv::Mat left, right;  // never written in place: they may share the caller's buffers
-  auto t0 = Clock::now();
+  Stopwatch t0;
   if (cfg_.equalize) {
     cv::Ptr<cv::CLAHE> clahe = cv::createCLAHE(3.0, cv::Size(8, 8));
     clahe->apply(left_in, left);
@@ -104,11 +123,11 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
     left = left_in;
     right = right_in;
   }
-  Pyramid left_pyr = buildPyramid(left, klt_);
-  timing_.tracking_ms += msSince(t0);
+  Pyramid left_pyr = buildPyramid(left, klt_);  // with derivatives: the source of three KLT calls
+  t0.addTo(&timing_.tracking_ms, &timing_.tracking_cpu_ms);
 
   // ---- eqs. 1-5: predict the previous left features in this frame ----
-  t0 = Clock::now();
+  t0.restart();
   std::vector<cv::Point2f> prev_uv(tracks_.size());
   for (size_t i = 0; i < tracks_.size(); ++i) prev_uv[i] = tracks_[i].uv;
   std::vector<cv::Point2f> guess = prev_uv;
@@ -121,10 +140,10 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
       stats_.prediction_used = true;
     }
   }
-  timing_.prediction_ms = msSince(t0);
+  t0.addTo(&timing_.prediction_ms, &timing_.prediction_cpu_ms);
 
   // ---- temporal KLT with the prediction as initial guess, reverse check ----
-  t0 = Clock::now();
+  t0.restart();
   std::vector<cv::Point2f> cur_uv;
   const std::vector<KltResult> st = trackKlt(prev_left_pyr_, left_pyr, prev_uv, guess, &cur_uv, klt_);
   std::vector<Track> next;
@@ -162,10 +181,10 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
     stats_.mean_guess_error_px = s / guess_err.size();
     stats_.median_guess_error_px = median(guess_err);
   }
-  timing_.tracking_ms += msSince(t0);
+  t0.addTo(&timing_.tracking_ms, &timing_.tracking_cpu_ms);
 
   // ---- F-RANSAC between the last two left frames ----
-  t0 = Clock::now();
+  t0.restart();
   {
     std::vector<cv::Point2f> a(next.size()), b(next.size());
     for (size_t i = 0; i < next.size(); ++i) {
@@ -186,7 +205,7 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
     next.resize(j);
     prev_of.resize(j);
   }
-  timing_.ransac_ms += msSince(t0);
+  t0.addTo(&timing_.ransac_ms, &timing_.ransac_cpu_ms);
   stats_.tracked = static_cast<int>(next.size());
 
   // Debug: predictions of the surviving tracks.
@@ -204,16 +223,20 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
 
   // ---- Shi-Tomasi detection at detection_rate ----
   const size_t num_tracked = next.size();
-  if (detectionDue(stamp_ns)) {
-    t0 = Clock::now();
+  const bool detect_now = detectionDue(stamp_ns);
+  if (detect_now && static_cast<int>(next.size()) < cfg_.max_cnt) {  // else no corner is wanted: skip the masks
+    t0.restart();
     std::vector<cv::Point2f> existing(next.size());
     for (size_t i = 0; i < next.size(); ++i) existing[i] = next[i].uv;
     DetectorOptions d;
     d.max_cnt = cfg_.max_cnt;
     d.min_dist = cfg_.min_dist;
     d.quality_level = cfg_.quality_level;
+    d.level = 2 * cfg_.detection_level < static_cast<int>(left_pyr.size()) ? cfg_.detection_level : 0;
+    // The pyramid stores [image, derivatives] per level; level 0 is `left` itself.
+    const cv::Mat& det_img = d.level == 0 ? left : left_pyr[2 * d.level];
     const cv::Mat allowed = cfg_.stereo_aware_detection ? coverage_.detectionMask() : cv::Mat();
-    for (const cv::Point2f& p : detectNewFeatures(left, existing, d, allowed)) {
+    for (const cv::Point2f& p : detectNewFeatures(det_img, existing, d, allowed, left)) {
       Track t;
       if (!cam_l_->liftNormalized(Eigen::Vector2d(p.x, p.y), &t.norm)) continue;
       t.id = next_id_++;
@@ -222,13 +245,16 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
       next.push_back(t);
       ++stats_.detected;
     }
+    t0.addTo(&timing_.detection_ms, &timing_.detection_cpu_ms);
+  }
+
+  if (detect_now) {
     last_detection_ns_ = stamp_ns;
     timing_.detected = true;
-    timing_.detection_ms = msSince(t0);
   }
 
   // ---- stereo matching, eqs. 6-14 ----
-  t0 = Clock::now();
+  t0.restart();
   // KLT assumes equal brightness; EuRoC's right camera is ~20 % darker, which breaks matches on weak texture.
   cv::Mat right_matched;  // a new buffer: `right` may be the caller's image
   if (cfg_.stereo_gain_compensation) {
@@ -240,7 +266,8 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
     }
   }
   if (right_matched.empty()) right_matched = right;
-  Pyramid right_pyr = buildPyramid(right_matched, klt_);
+  // Derivatives only when the reverse check tracks from the right image back into the left.
+  Pyramid right_pyr = buildPyramid(right_matched, stereo_klt_, stereo_klt_.flow_back);
   {
     std::vector<cv::Point2f> luv(next.size());
     std::vector<Eigen::Vector3d> lnorm(next.size());
@@ -248,7 +275,7 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
       luv[i] = next[i].uv;
       lnorm[i] = next[i].norm;
     }
-    const std::vector<StereoMatch> m = stereo_.match(left_pyr, right_pyr, luv, lnorm, klt_);
+    const std::vector<StereoMatch> m = stereo_.match(left_pyr, right_pyr, luv, lnorm, stereo_klt_);
     stats_.stereo_attempted = static_cast<int>(m.size());
     for (size_t i = 0; i < m.size(); ++i) {
       if (m[i].klt != KltResult::kOk) ++stats_.stereo_klt_failed;
@@ -260,10 +287,10 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
     }
     stats_.mean_disparity_px = stereo_.meanDisparity();
   }
-  timing_.stereo_ms = msSince(t0);
+  t0.addTo(&timing_.stereo_ms, &timing_.stereo_cpu_ms);
 
   // ---- F-RANSAC on the stereo pair and between the last two right frames ----
-  t0 = Clock::now();
+  t0.restart();
   {
     std::vector<size_t> idx;
     std::vector<cv::Point2f> a, b;
@@ -300,7 +327,7 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
     coverage_.update(t.uv, t.has_right);
     t.mono_frames = t.has_right ? 0 : t.mono_frames + 1;
   }
-  timing_.ransac_ms += msSince(t0);
+  t0.addTo(&timing_.ransac_ms, &timing_.ransac_cpu_ms);
 
   // ---- output ----
   FeatureFrame frame;
@@ -336,12 +363,16 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
   prev_left_pyr_ = std::move(left_pyr);
   prev_stamp_ = stamp_ns;
   predictor_.discardBefore(stamp_ns);
-  // Copies: the caller may reuse its image buffers before drawDebug() is called.
-  left.copyTo(left_img_);
-  right.copyTo(right_img_);
+  // For drawDebug(): level 0 of each pyramid is already a copy (buildOpticalFlowPyramid pads it), so the caller may
+  // reuse its buffers; copy only if the pyramid adopted the caller's buffer. The right one is gain-compensated.
+  auto own = [](const cv::Mat& level0, const cv::Mat& caller) {
+    return level0.datastart == caller.datastart ? level0.clone() : level0;
+  };
+  left_img_ = own(prev_left_pyr_[0], left_in);
+  right_img_ = own(right_pyr[0], right_in);
   timing_.num_features = static_cast<int>(frame.features.size());
   timing_.num_stereo = stats_.stereo_matched;
-  timing_.total_ms = msSince(t_start);
+  t_start.addTo(&timing_.total_ms, &timing_.total_cpu_ms);
   return frame;
 }
 

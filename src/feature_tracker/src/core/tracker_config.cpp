@@ -1,13 +1,15 @@
 #include "feature_tracker/tracker_config.h"
 
+#include <algorithm>
+
 namespace feature_tracker {
 
 TrackerConfig TrackerConfig::load(const std::string& path) {
   const YamlConfig cfg(path);
   cfg.rejectUnknownKeys("", knownTopLevelKeys());
   cfg.rejectUnknownKeys("feature_tracker",
-                        {"max_cnt", "min_dist", "detection_rate", "quality_level", "F_threshold", "epipolar_max_px",
-                         "stereo_offset_gain", "use_imu_prediction", "flow_back", "klt_window", "klt_pyramid_levels",
+                        {"max_cnt", "min_dist", "detection_rate", "quality_level", "detection_level", "F_threshold", "epipolar_max_px",
+                         "stereo_offset_gain", "use_imu_prediction", "flow_back", "stereo_flow_back", "klt_window", "klt_pyramid_levels",
                          "stereo_sync_tolerance_ms", "equalize", "stereo_gain_compensation",
                          "max_mono_frames", "stereo_aware_detection",
                          "publish_debug_image"});
@@ -24,15 +26,19 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
   c.detection_rate = cfg.getPositive(s + "detection_rate");
   c.quality_level = cfg.getPositive(s + "quality_level");
   if (c.quality_level >= 1.0) cfg.fail(s + "quality_level", "must be below 1");
+  c.detection_level = cfg.getInt(s + "detection_level");
   c.F_threshold = cfg.getPositive(s + "F_threshold");
   c.epipolar_max_px = cfg.getPositive(s + "epipolar_max_px");
   c.stereo_offset_gain = cfg.getNonNegative(s + "stereo_offset_gain");
   c.use_imu_prediction = cfg.getBool(s + "use_imu_prediction");
   c.flow_back = cfg.getBool(s + "flow_back");
+  c.stereo_flow_back = cfg.getBool(s + "stereo_flow_back");
   c.klt_window = cfg.getPositiveInt(s + "klt_window");
   if (c.klt_window < 5 || c.klt_window % 2 == 0) cfg.fail(s + "klt_window", "must be an odd number >= 5");
   c.klt_pyramid_levels = cfg.getInt(s + "klt_pyramid_levels");
   if (c.klt_pyramid_levels < 0 || c.klt_pyramid_levels > 6) cfg.fail(s + "klt_pyramid_levels", "must be 0..6");
+  if (c.detection_level < 0 || c.detection_level > std::min(2, c.klt_pyramid_levels))
+    cfg.fail(s + "detection_level", "must be 0..min(2, klt_pyramid_levels)");
   c.stereo_sync_tolerance_ms = cfg.getPositive(s + "stereo_sync_tolerance_ms");
   c.equalize = cfg.getBool(s + "equalize");
   c.stereo_gain_compensation = cfg.getBool(s + "stereo_gain_compensation");

@@ -1,6 +1,7 @@
 // ft_bench: runs the stereo front end (no ROS) over an ASL folder, prints per-frame statistics and the median / p95
 // of every module, optionally writes timing_frontend.csv (docs/architecture.md). A benchmark, not a test.
 //   ft_bench --asl DIR --config CFG [--no-imu-prediction] [--max-cnt N] [--csv FILE] [--threads N] [--quiet]
+//            [--max-frames N]   (the first N pairs only, e.g. under valgrind --tool=callgrind)
 #include <time.h>
 
 #include <algorithm>
@@ -22,7 +23,7 @@ namespace {
 
 void usage() {
   std::cerr << "usage: ft_bench --asl DIR --config CFG [--no-imu-prediction] [--max-cnt N] [--csv FILE]\n"
-               "                [--threads N] [--quiet] [--gyro-bias BX,BY,BZ]\n";
+               "                [--threads N] [--quiet] [--gyro-bias BX,BY,BZ] [--max-frames N]\n";
 }
 
 double quantile(std::vector<double> v, double q) {
@@ -39,7 +40,7 @@ double quantile(std::vector<double> v, double q) {
 int main(int argc, char** argv) {
   std::string asl, config, csv;
   bool no_pred = false, quiet = false;
-  int max_cnt = -1, threads = 1;
+  int max_cnt = -1, threads = 1, max_frames = -1;
   Eigen::Vector3d bias = Eigen::Vector3d::Zero();
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
       else if (a == "--quiet") quiet = true;
       else if (a == "--max-cnt") max_cnt = std::stoi(next("a number"));
       else if (a == "--threads") threads = std::stoi(next("a number"));
+      else if (a == "--max-frames") max_frames = std::stoi(next("a number"));
       else if (a == "--gyro-bias") {
         const std::string s = next("BX,BY,BZ");
         if (std::sscanf(s.c_str(), "%lf,%lf,%lf", &bias.x(), &bias.y(), &bias.z()) != 3)
@@ -96,6 +98,7 @@ int main(int argc, char** argv) {
     std::cerr << "ft_bench: " << asl << ": no stereo pairs\n";
     return 1;
   }
+  if (max_frames > 0 && static_cast<size_t>(max_frames) < seq.frames.size()) seq.frames.resize(max_frames);
   if (seq.imu.empty() && cfg.use_imu_prediction)
     std::cerr << "ft_bench: warning: " << seq.root << " has no imu0/data.csv, tracking without prediction\n";
 
@@ -113,6 +116,7 @@ int main(int argc, char** argv) {
   }
 
   std::vector<double> pred, trk, ster, det, ran, tot, cpu, guess_err, epi;
+  std::vector<double> pred_c, trk_c, ster_c, det_c, ran_c;  // per-module thread CPU time
   auto threadCpuMs = [] {
     timespec ts;
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -167,6 +171,11 @@ int main(int argc, char** argv) {
     ran.push_back(t.ransac_ms);
     tot.push_back(t.total_ms);
     cpu.push_back(cpu_ms);
+    pred_c.push_back(t.prediction_cpu_ms);
+    trk_c.push_back(t.tracking_cpu_ms);
+    ster_c.push_back(t.stereo_cpu_ms);
+    det_c.push_back(t.detection_cpu_ms);
+    ran_c.push_back(t.ransac_cpu_ms);
     if (frames > 1) {
       klt_attempted += s.klt_attempted;
       klt_failed += s.klt_lost + s.flow_back_rejected;
@@ -200,7 +209,13 @@ int main(int argc, char** argv) {
   row("detection", det);
   row("ransac", ran);
   row("total", tot);
-  row("total_cpu", cpu);  // thread CPU time: what the frame costs when the machine is shared
+  // Thread CPU time: what the frame costs when the machine is shared (wall time above includes waiting for a core).
+  row("predict_cpu", pred_c);
+  row("track_cpu", trk_c);
+  row("stereo_cpu", ster_c);
+  row("detect_cpu", det_c);
+  row("ransac_cpu", ran_c);
+  row("total_cpu", cpu);
   const double klt_fail_rate = klt_attempted ? static_cast<double>(klt_failed) / klt_attempted : 0.0;
   double ge = 0;
   for (double x : guess_err) ge += x;
@@ -213,12 +228,17 @@ int main(int argc, char** argv) {
   std::printf("SUMMARY {\"frames\": %d, \"skipped\": %d, \"prediction\": %s, \"max_cnt\": %d, "
               "\"median_total_ms\": %.4f, \"p95_total_ms\": %.4f, \"median_cpu_ms\": %.4f, \"p95_cpu_ms\": %.4f, \"mean_total_ms\": %.4f, "
               "\"median_prediction_ms\": %.4f, \"median_tracking_ms\": %.4f, \"median_stereo_ms\": %.4f, "
-              "\"median_detection_ms\": %.4f, \"median_ransac_ms\": %.4f, \"features_per_frame\": %.2f, "
+              "\"median_detection_ms\": %.4f, \"median_ransac_ms\": %.4f, "
+              "\"median_prediction_cpu_ms\": %.4f, \"median_tracking_cpu_ms\": %.4f, \"median_stereo_cpu_ms\": %.4f, "
+              "\"median_detection_cpu_ms\": %.4f, \"p95_detection_cpu_ms\": %.4f, \"median_ransac_cpu_ms\": %.4f, "
+              "\"features_per_frame\": %.2f, "
               "\"stereo_ratio\": %.4f, \"survival\": %.4f, \"klt_failure_rate\": %.5f, \"guess_error_px\": %.4f, "
               "\"median_epipolar_px\": %.4f, \"prediction_frames\": %d}\n",
               frames, bad_frames, cfg.use_imu_prediction ? "true" : "false", cfg.max_cnt, quantile(tot, 0.5),
               quantile(tot, 0.95), quantile(cpu, 0.5), quantile(cpu, 0.95), [&] { double m = 0; for (double x : tot) m += x; return m / tot.size(); }(),
               quantile(pred, 0.5), quantile(trk, 0.5), quantile(ster, 0.5), quantile(det, 0.5), quantile(ran, 0.5),
+              quantile(pred_c, 0.5), quantile(trk_c, 0.5), quantile(ster_c, 0.5), quantile(det_c, 0.5),
+              quantile(det_c, 0.95), quantile(ran_c, 0.5),
               static_cast<double>(feat_sum) / n, feat_sum ? static_cast<double>(stereo_sum) / feat_sum : 0.0,
               prev_sum ? static_cast<double>(tracked_sum) / prev_sum : 0.0, klt_fail_rate, ge, quantile(epi, 0.5),
               pred_frames);
