@@ -12,6 +12,7 @@ find_package(catkin REQUIRED COMPONENTS feature_tracker roscpp nodelet pluginlib
 find_package(Ceres REQUIRED)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
+find_package(yaml-cpp REQUIRED)  # run_outputs.cpp writes config_used.yaml
 
 catkin_package(
   INCLUDE_DIRS include
@@ -22,7 +23,7 @@ catkin_package(
 file(GLOB_RECURSE CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
 add_library(vins_estimator_core ${CORE_SOURCES})
 target_include_directories(vins_estimator_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${catkin_INCLUDE_DIRS})
-target_link_libraries(vins_estimator_core PUBLIC ${catkin_LIBRARIES} Ceres::ceres ${OpenCV_LIBS})
+target_link_libraries(vins_estimator_core PUBLIC ${catkin_LIBRARIES} Ceres::ceres ${OpenCV_LIBS} yaml-cpp)
 # catkin_LIBRARIES above carries feature_tracker_core (and roscpp, unused by the core's code).
 
 file(GLOB ROS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/ros/*.cpp)

@@ -1,0 +1,93 @@
+// Landmarks of the sliding window (paper 2.2): left/right observations in every window frame, inverse depth
+// anchored at the first left observation (eq. 16's lambda), DLT triangulation (eq. 15), outlier removal after each
+// solve and the keyframe decision by parallax and tracked count (VINS-Mono style).
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <vector>
+
+#include "feature_tracker/feature_frame.h"
+#include "vins_estimator/triangulation.h"
+
+namespace vins_estimator {
+
+struct FeatureObservation {
+  Eigen::Vector3d left = Eigen::Vector3d::UnitZ();   // normalized (x, y, 1)
+  bool has_right = false;
+  Eigen::Vector3d right = Eigen::Vector3d::UnitZ();
+};
+
+struct Landmark {
+  int id = -1;
+  int start_frame = 0;                   // window index of obs[0] (the anchor)
+  std::vector<FeatureObservation> obs;   // one per consecutive window frame from start_frame
+  double inv_depth = -1.0;               // lambda of eq. 16 in the anchor left camera; valid when triangulated
+  bool triangulated = false;
+  int endFrame() const { return start_frame + static_cast<int>(obs.size()) - 1; }
+};
+
+// Body poses of the window frames (R_w_b, p_w_b) and both extrinsics (T_b_c0, T_b_c1).
+struct WindowPoses {
+  std::vector<Eigen::Matrix3d> R;
+  std::vector<Eigen::Vector3d> p;
+  Eigen::Matrix3d R_b_c[2];
+  Eigen::Vector3d p_b_c[2];
+  // Camera `cam` of frame k in the world.
+  Eigen::Matrix3d R_w_c(int k, int cam) const { return R[k] * R_b_c[cam]; }
+  Eigen::Vector3d p_w_c(int k, int cam) const { return R[k] * p_b_c[cam] + p[k]; }
+};
+
+struct FeatureManagerOptions {
+  double focal = 460.0;               // [px], converts pixel thresholds to the normalized plane
+  double keyframe_parallax_px = 10.0;
+  int min_tracked_for_keyframe = 20;
+  TriangulationChecks checks;
+  double outlier_reproj_px = 3.0;     // mean reprojection error above which a landmark is removed after a solve
+};
+
+class FeatureManager {
+ public:
+  explicit FeatureManager(const FeatureManagerOptions& o) : opt_(o) {}
+
+  // Adds the observations of window frame `frame_index`; returns whether it is a keyframe: too few tracked
+  // features, or average parallax between the two frames before it of at least keyframe_parallax px.
+  bool addFrame(int frame_index, const feature_tracker::FeatureFrame& f);
+  double lastParallaxPx() const { return last_parallax_px_; }
+  int lastTrackedCount() const { return last_track_num_; }
+
+  // Triangulates every landmark without a depth over all its left and right observations (eq. 15).
+  // Returns how many were triangulated.
+  int triangulate(const WindowPoses& poses);
+  // Forgets every depth (after initialization or re-anchoring the window).
+  void clearDepths();
+
+  // Reprojection error [px] of every observation of a triangulated landmark (left and right).
+  std::vector<double> reprojectionErrorsPx(const Landmark& lm, const WindowPoses& poses) const;
+  // Removes triangulated landmarks whose mean reprojection error exceeds outlier_reproj_px; returns the count.
+  int removeOutliers(const WindowPoses& poses);
+  // Removes landmarks whose depth became invalid (non-finite or outside the depth range after a solve).
+  int removeInvalidDepths();
+
+  // Sliding window. removeOldest re-anchors the depths of landmarks first seen in frame 0 to their next frame,
+  // using the poses before the slide (nullptr: drop those depths instead).
+  void removeOldest(const WindowPoses* poses_before);
+  void removeFrame(int frame_index);  // any frame but the oldest (the second newest in practice)
+  void reset() { landmarks_.clear(); }
+
+  Eigen::Vector3d worldPoint(const Landmark& lm, const WindowPoses& poses) const;
+  // Landmarks observed in `frame_index` that have a depth.
+  int trackedIn(int frame_index) const;
+
+  std::map<int, Landmark>& landmarks() { return landmarks_; }
+  const std::map<int, Landmark>& landmarks() const { return landmarks_; }
+  const FeatureManagerOptions& options() const { return opt_; }
+
+ private:
+  FeatureManagerOptions opt_;
+  std::map<int, Landmark> landmarks_;  // ordered: deterministic problem construction
+  double last_parallax_px_ = 0.0;
+  int last_track_num_ = 0;
+};
+
+}  // namespace vins_estimator

@@ -1,0 +1,61 @@
+// Thread-safe, ROS-free buffer between the callbacks and the processing thread (DESIGN.md "Threads"): IMU samples
+// and feature frames in, (frame, IMU samples covering (previous frame, frame] plus the first sample past it) out,
+// in time order. Out-of-order or duplicate frames and IMU samples are dropped and counted.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <vector>
+
+#include "feature_tracker/feature_frame.h"
+#include <Eigen/Core>
+
+namespace vins_estimator {
+
+// One raw IMU sample (body frame): accelerometer [m/s^2] and gyro [rad/s].
+struct ImuSample {
+  int64_t t_ns = 0;
+  Eigen::Vector3d acc = Eigen::Vector3d::Zero(), gyr = Eigen::Vector3d::Zero();
+};
+
+struct Measurement {
+  feature_tracker::FeatureFrame frame;
+  // Samples with t in (previous frame stamp, frame stamp], then the first sample after the stamp (if the last
+  // one is not exactly at the stamp) so the estimator can interpolate to the frame stamp.
+  std::vector<ImuSample> imu;
+};
+
+class MeasurementBuffer {
+ public:
+  void addImu(const ImuSample& s);
+  void addFrame(const feature_tracker::FeatureFrame& f);
+
+  // Pops the oldest frame once an IMU sample at or after its stamp has arrived. Returns false if none is ready.
+  bool tryPop(Measurement* out);
+  // Same, waiting up to `timeout`; returns false on timeout or after close().
+  bool waitPop(Measurement* out, std::chrono::milliseconds timeout);
+  void close();  // wakes the waiting thread for shutdown
+
+  int64_t droppedFrames() const;
+  int64_t droppedImu() const;
+  size_t pendingFrames() const;
+
+ private:
+  bool readyLocked() const;
+  void popLocked(Measurement* out);
+
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<ImuSample> imu_;
+  std::deque<feature_tracker::FeatureFrame> frames_;
+  int64_t last_frame_ns_ = INT64_MIN;   // last accepted frame stamp
+  int64_t last_imu_ns_ = INT64_MIN;
+  int64_t last_popped_frame_ns_ = INT64_MIN;
+  int64_t dropped_frames_ = 0, dropped_imu_ = 0;
+  bool closed_ = false;
+};
+
+}  // namespace vins_estimator

@@ -1,0 +1,80 @@
+// Writers of the files of one run (docs/architecture.md "Outputs of one run"), shared by the nodelets and the
+// offline runner so both produce byte-compatible results. ROS-free.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "feature_tracker/tracker.h"
+#include "vins_estimator/estimator.h"
+#include "vins_estimator/init_log.h"
+#include "vins_estimator/nav_state.h"
+
+namespace vins_estimator {
+
+// What summary.json holds. init_time_s < 0 means the run never initialized.
+struct RunSummary {
+  std::string source;              // bag, ASL folder or "ros"
+  std::string runner;              // "vins_offline" or "nodelet"
+  int64_t frames = 0;              // feature frames given to the estimator
+  int64_t keyframes = 0;
+  int64_t resets = 0;
+  int64_t imu_samples = 0;
+  int64_t dropped_frames = 0;      // images or feature frames skipped (unpaired, bad, out of order)
+  int64_t dropped_imu = 0;         // IMU samples skipped (out of order, non-finite)
+  double first_frame_s = -1.0;     // stamp of the first frame [s]
+  double init_time_s = -1.0;       // first successful initialization minus first frame [s]
+  double data_s = 0.0;             // span of the data processed [s]
+  double wall_s = 0.0, cpu_s = 0.0;  // process wall and CPU time spent in the run
+  bool imu_prediction = true;
+};
+
+// Process CPU time (user + system) [s], for summary.json and the real-time factor.
+double processCpuSeconds();
+
+// Escapes a string for a JSON string literal (quotes, backslashes, control characters).
+std::string jsonEscape(const std::string& s);
+
+// Opens every file of a run in `dir` (created with its parents). Throws std::runtime_error naming the path when a
+// file cannot be written. Lines are flushed as they are written so that an interrupted run leaves valid files.
+class RunOutputs {
+ public:
+  explicit RunOutputs(const std::string& dir);
+  ~RunOutputs();
+  RunOutputs(const RunOutputs&) = delete;
+  RunOutputs& operator=(const RunOutputs&) = delete;
+
+  const std::string& dir() const { return dir_; }
+
+  // config_used.yaml: the YAML of `source_yaml` with `overrides` ("section.key" -> YAML scalar text) applied.
+  void writeConfigUsed(const std::string& source_yaml, const std::map<std::string, std::string>& overrides);
+
+  void addTrajectory(const NavState& s);     // trajectory.tum (window rate)
+  void addImuPropagate(const NavState& s);   // imu_propagate.tum (IMU rate)
+  void addFrontendTiming(int64_t stamp_ns, const feature_tracker::FrontendTiming& t);
+  void addBackendTiming(int64_t stamp_ns, const BackendTiming& t);
+  void addInitAttempt(const InitAttempt& a);
+  void addEvent(int64_t stamp_ns, const std::string& event, const std::string& reason);
+  void writeSummary(const RunSummary& s);    // summary.json (rewritten each call)
+  void flush();
+
+  // TUM line `t tx ty tz qx qy qz qw` (t in seconds), the one formatter of both trajectory files.
+  static std::string tumLine(const NavState& s);
+
+  // After each Estimator::processFrame: backend timing, the trajectory line (when tracking), the new init attempts
+  // and the estimator's events; keeps the counters of `summary` (frames, keyframes, resets, init time).
+  void recordUpdate(const feature_tracker::FeatureFrame& frame, EstimatorStatus status, Estimator& est,
+                    RunSummary* summary);
+
+ private:
+  struct File;
+  std::string dir_;
+  std::unique_ptr<File> traj_, imu_, fe_, be_, init_, events_;
+  int64_t imu_lines_ = 0;
+  size_t init_written_ = 0;  // entries of Estimator::initLog() already written
+};
+
+}  // namespace vins_estimator

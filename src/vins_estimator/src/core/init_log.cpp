@@ -1,0 +1,54 @@
+#include "vins_estimator/init_log.h"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace vins_estimator {
+
+std::string toString(InitResult r) {
+  switch (r) {
+    case InitResult::kWaiting: return "waiting";
+    case InitResult::kFailed: return "failed";
+    case InitResult::kSuccess: return "success";
+  }
+  return "unknown";
+}
+
+namespace {
+std::string escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+// JSON has no NaN/Inf: write null.
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.6g", v);
+  return buf;
+}
+}  // namespace
+
+std::string toJson(const InitAttempt& a) {
+  std::ostringstream o;
+  o << "{\"stamp_ns\": " << a.stamp_ns << ", \"t_since_first_s\": " << num(a.t_since_first_s)
+    << ", \"result\": \"" << toString(a.result) << "\", \"reason\": \"" << escape(a.reason)
+    << "\", \"num_features\": " << a.num_features << ", \"parallax_px\": " << num(a.parallax_px)
+    << ", \"pnp_inliers\": " << a.pnp_inliers << ", \"gravity_error\": " << num(a.gravity_error)
+    << ", \"residual\": " << num(a.residual) << "}";
+  return o.str();
+}
+
+}  // namespace vins_estimator

@@ -1,0 +1,88 @@
+#include "vins_estimator/measurement_buffer.h"
+
+namespace vins_estimator {
+
+void MeasurementBuffer::addImu(const ImuSample& s) {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    if (s.t_ns <= last_imu_ns_) {
+      ++dropped_imu_;
+      return;
+    }
+    last_imu_ns_ = s.t_ns;
+    imu_.push_back(s);
+  }
+  cv_.notify_one();
+}
+
+void MeasurementBuffer::addFrame(const feature_tracker::FeatureFrame& f) {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    if (f.stamp_ns <= last_frame_ns_) {  // duplicate or out of order
+      ++dropped_frames_;
+      return;
+    }
+    last_frame_ns_ = f.stamp_ns;
+    frames_.push_back(f);
+  }
+  cv_.notify_one();
+}
+
+bool MeasurementBuffer::readyLocked() const {
+  return !frames_.empty() && !imu_.empty() && imu_.back().t_ns >= frames_.front().stamp_ns;
+}
+
+void MeasurementBuffer::popLocked(Measurement* out) {
+  out->frame = std::move(frames_.front());
+  frames_.pop_front();
+  const int64_t t = out->frame.stamp_ns;
+  out->imu.clear();
+  // Samples at or before the previous frame were consumed by it (or predate the first frame).
+  while (!imu_.empty() && imu_.front().t_ns <= last_popped_frame_ns_) imu_.pop_front();
+  while (!imu_.empty() && imu_.front().t_ns <= t) {
+    out->imu.push_back(imu_.front());
+    imu_.pop_front();
+  }
+  // The first sample past the stamp stays buffered (the next interval starts with it) and is copied for
+  // interpolation.
+  if (!imu_.empty() && (out->imu.empty() || out->imu.back().t_ns < t)) out->imu.push_back(imu_.front());
+  last_popped_frame_ns_ = t;
+}
+
+bool MeasurementBuffer::tryPop(Measurement* out) {
+  std::lock_guard<std::mutex> lk(mu_);
+  if (!readyLocked()) return false;
+  popLocked(out);
+  return true;
+}
+
+bool MeasurementBuffer::waitPop(Measurement* out, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lk(mu_);
+  if (!cv_.wait_for(lk, timeout, [this] { return closed_ || readyLocked(); })) return false;
+  if (closed_ && !readyLocked()) return false;
+  popLocked(out);
+  return true;
+}
+
+void MeasurementBuffer::close() {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    closed_ = true;
+  }
+  cv_.notify_all();
+}
+
+int64_t MeasurementBuffer::droppedFrames() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return dropped_frames_;
+}
+int64_t MeasurementBuffer::droppedImu() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return dropped_imu_;
+}
+size_t MeasurementBuffer::pendingFrames() const {
+  std::lock_guard<std::mutex> lk(mu_);
+  return frames_.size();
+}
+
+}  // namespace vins_estimator

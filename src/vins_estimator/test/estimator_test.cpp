@@ -1,0 +1,195 @@
+// The estimator on feature-level synthetic data (ground-truth landmarks projected with 0.5 px noise, IMU with
+// noise and bias random walk, no images): ATE after posyaw alignment, failure injection with reset and
+// re-initialization, and bad input (duplicated / out-of-order / empty frames).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <limits>
+
+#include "sim_helpers.h"
+#include "vins_estimator/estimator.h"
+
+using namespace vins_estimator;
+
+namespace {
+
+const std::string kConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml";
+
+// The shared config with the simulator's calibration and noise. The pixel sigma is the simulated 0.5 px, and
+// the solver time cap is lifted so that results depend on the iteration limit only, not on the machine's load.
+EstimatorConfig simConfig(const vins_sim::SimOptions& so) {
+  EstimatorConfig c = EstimatorConfig::load(kConfig);
+  c.reprojection_sigma_px = so.pixel_noise;
+  c.max_solver_time = 2.0;
+  c.calib = vins_sim::simCalib();
+  c.imu.rate_hz = so.imu_rate_hz;
+  c.imu.acc_n = so.acc_n;
+  c.imu.gyr_n = so.gyr_n;
+  c.imu.acc_w = so.acc_w;
+  c.imu.gyr_w = so.gyr_w;
+  c.imu.g_norm = so.g;
+  return c;
+}
+
+struct RunResult {
+  std::vector<Eigen::Vector3d> est, gt;
+  std::vector<int64_t> stamps;
+  std::vector<EstimatorStatus> status;
+  double max_update_ms = 0;
+};
+
+RunResult run(Estimator& e, const vins_sim::SimData& d, const std::vector<vins_estimator::ImuSample>& imu) {
+  RunResult r;
+  int64_t prev = std::numeric_limits<int64_t>::min();
+  for (size_t f = 0; f < d.frames.size(); ++f) {
+    const auto& fr = d.frames[f];
+    const EstimatorStatus s = e.processFrame(fr, vins_sim::imuBetween(imu, prev, fr.stamp_ns));
+    prev = fr.stamp_ns;
+    r.status.push_back(s);
+    if (s == EstimatorStatus::kTracking) {
+      r.est.push_back(e.latestState().p);
+      r.gt.push_back(d.truth[f].p);
+      r.stamps.push_back(fr.stamp_ns);
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+// 10 Hz frames (the paper's back-end rate) keep the runtime down.
+TEST(Estimator, SixtySecondFlightAtePosYawBelowTwoCentimetres) {
+  vins_sim::SimOptions so;
+  so.duration_s = 60.0;
+  so.cam_rate_hz = 10.0;
+  const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  Estimator e(simConfig(so));
+  const RunResult r = run(e, d, d.imu);
+  ASSERT_GT(r.est.size(), d.frames.size() * 9 / 10) << "tracked too few frames";
+  EXPECT_EQ(e.resetCount(), 0) << e.lastResetReason();
+  const vins_sim::PosYaw al = vins_sim::alignPosYaw(r.est, r.gt);
+  const double ate = al.rmse;
+  const NavState s = e.latestState();
+  std::printf("ATE posyaw %.4f m over %zu frames, keyframes %d, b_a err %.4f, b_g err %.5f\n", ate, r.est.size(),
+              e.keyframes(), (s.b_a - d.bias_a.back()).norm(), (s.b_g - d.bias_g.back()).norm());
+  EXPECT_LT(ate, 0.02);
+  EXPECT_LT((s.b_g - d.bias_g.back()).norm(), 0.002);
+  EXPECT_TRUE(e.hasPrior());
+  EXPECT_FALSE(e.initLog().empty());
+  EXPECT_EQ(e.initLog().back().result, InitResult::kSuccess);
+  // Landmarks of the window lie on the room's walls, floor or ceiling: median distance 0.08 m measured (points
+  // 4-8 m away, depth noise ~ z^2 sigma / baseline); points spread through the room would give ~1 m.
+  auto pts = e.landmarks();
+  ASSERT_GT(pts.size(), 50u);
+  std::vector<double> dist;
+  for (auto& p : pts) {
+    p = al.R * p + al.t;  // into the simulator's world
+    dist.push_back(std::min({std::abs(6 - std::abs(p.x())), std::abs(6 - std::abs(p.y())), std::abs(p.z()),
+                             std::abs(4 - p.z())}));
+  }
+  std::sort(dist.begin(), dist.end());
+  std::printf("landmarks: %zu, median distance to the room %.3f m\n", pts.size(), dist[dist.size() / 2]);
+  EXPECT_LT(dist[dist.size() / 2], 0.15);
+}
+
+TEST(Estimator, StaticStartInitializesAndHolds) {
+  vins_sim::SimOptions so;
+  so.duration_s = 4.0;
+  vins_sim::Trajectory still;
+  still.moving = false;
+  const auto d = vins_sim::simulate(still, so);
+  Estimator e(simConfig(so));
+  const RunResult r = run(e, d, d.imu);
+  ASSERT_FALSE(r.est.empty()) << (e.initLog().empty() ? "" : e.initLog().back().reason);
+  // Initialized on the first full window (11 frames at 20 Hz).
+  EXPECT_LE(r.stamps.front(), vins_sim::secToNs(0.55));
+  double drift = 0;
+  for (const auto& p : r.est) drift = std::max(drift, (p - r.est.front()).norm());
+  EXPECT_LT(drift, 0.01);
+  EXPECT_LT(e.latestState().v.norm(), 0.01);
+}
+
+TEST(Estimator, NanImuBurstResetsAndReinitializes) {
+  vins_sim::SimOptions so;
+  so.duration_s = 12.0;
+  so.cam_rate_hz = 10.0;
+  const double dt = 1.0 / so.cam_rate_hz;
+  const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  auto imu = d.imu;
+  for (auto& m : imu)
+    if (m.t_ns > vins_sim::secToNs(5.0) && m.t_ns < vins_sim::secToNs(5.2))
+      m.acc.x() = std::numeric_limits<double>::quiet_NaN();
+  Estimator e(simConfig(so));
+  const RunResult r = run(e, d, imu);
+  EXPECT_GE(e.resetCount(), 1);
+  EXPECT_NE(e.lastResetReason().find("non-finite IMU"), std::string::npos) << e.lastResetReason();
+  // Tracking again within 1.5 s of the burst and until the end.
+  int last_reset = -1;
+  for (size_t i = 0; i < r.status.size(); ++i)
+    if (r.status[i] == EstimatorStatus::kReset) last_reset = static_cast<int>(i);
+  ASSERT_GE(last_reset, 0);
+  EXPECT_LT(last_reset * dt, 5.35);
+  for (size_t i = static_cast<size_t>(6.7 / dt); i < r.status.size(); ++i)
+    ASSERT_EQ(r.status[i], EstimatorStatus::kTracking) << "frame " << i;
+  // No teleport: across the gap in the published trajectory the estimate moves as far as the truth did
+  // (without re-anchoring it would restart at the origin of a new world, metres away).
+  double worst = 0;
+  for (size_t i = 1; i < r.est.size(); ++i) {
+    if (r.stamps[i] - r.stamps[i - 1] < vins_sim::secToNs(1.5 * dt)) continue;
+    const double step_est = (r.est[i] - r.est[i - 1]).norm(), step_gt = (r.gt[i] - r.gt[i - 1]).norm();
+    std::printf("NaN burst: gap of %.1f s in the output, estimate moved %.3f m, truth %.3f m\n",
+                (r.stamps[i] - r.stamps[i - 1]) * 1e-9, step_est, step_gt);
+    worst = std::max(worst, std::abs(step_est - step_gt));
+  }
+  EXPECT_LT(worst, 0.3);
+  std::printf("resets %d (%s)\n", e.resetCount(), e.lastResetReason().c_str());
+}
+
+TEST(Estimator, FeatureBlackoutResetsAndReinitializes) {
+  vins_sim::SimOptions so;
+  so.duration_s = 12.0;
+  so.cam_rate_hz = 10.0;
+  const double dt = 1.0 / so.cam_rate_hz;
+  auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  for (auto& f : d.frames)
+    if (f.stamp_ns >= vins_sim::secToNs(5.0) && f.stamp_ns < vins_sim::secToNs(7.0)) f.features.clear();
+  Estimator e(simConfig(so));
+  const RunResult r = run(e, d, d.imu);
+  EXPECT_EQ(e.resetCount(), 1);
+  EXPECT_NE(e.lastResetReason().find("too few tracked features"), std::string::npos) << e.lastResetReason();
+  for (size_t i = static_cast<size_t>(8.3 / dt); i < r.status.size(); ++i)
+    ASSERT_EQ(r.status[i], EstimatorStatus::kTracking) << "frame " << i;
+  bool logged_wait = false;
+  for (const auto& a : e.initLog())
+    if (a.result == InitResult::kWaiting && a.reason.find("too few features") != std::string::npos) logged_wait = true;
+  EXPECT_TRUE(logged_wait);
+  const auto events = e.takeEvents();
+  int resets = 0;
+  for (const auto& ev : events) resets += ev.event == "reset";
+  EXPECT_EQ(resets, 1);
+}
+
+TEST(Estimator, DuplicatedOutOfOrderAndEmptyFrames) {
+  vins_sim::SimOptions so;
+  so.duration_s = 2.0;
+  const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  Estimator e(simConfig(so));
+  int64_t prev = std::numeric_limits<int64_t>::min();
+  for (size_t f = 0; f < d.frames.size(); ++f) {
+    const auto imu = vins_sim::imuBetween(d.imu, prev, d.frames[f].stamp_ns);
+    e.processFrame(d.frames[f], imu);
+    if (f == 20) {
+      e.processFrame(d.frames[f], {});      // duplicate
+      e.processFrame(d.frames[f - 3], {});  // out of order
+    }
+    prev = d.frames[f].stamp_ns;
+  }
+  EXPECT_EQ(e.droppedFrames(), 2);
+  EXPECT_EQ(e.status(), EstimatorStatus::kTracking);
+  // An empty frame with no IMU: no crash, the window restarts.
+  feature_tracker::FeatureFrame empty;
+  empty.stamp_ns = d.frames.back().stamp_ns + 50000000;
+  EXPECT_NO_THROW(e.processFrame(empty, {}));
+  EXPECT_NE(e.status(), EstimatorStatus::kTracking);
+}

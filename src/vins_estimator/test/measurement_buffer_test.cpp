@@ -1,0 +1,95 @@
+// MeasurementBuffer: pairing frames with IMU samples, dropping out-of-order and duplicate inputs, thread safety.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "vins_estimator/measurement_buffer.h"
+
+using namespace vins_estimator;
+
+namespace {
+ImuSample imu(int64_t t_ms) {
+  ImuSample s;
+  s.t_ns = t_ms * 1000000;
+  s.acc = Eigen::Vector3d(0, 0, 9.81);
+  s.gyr = Eigen::Vector3d(0.001 * t_ms, 0, 0);
+  return s;
+}
+feature_tracker::FeatureFrame frame(int64_t t_ms) {
+  feature_tracker::FeatureFrame f;
+  f.stamp_ns = t_ms * 1000000;
+  return f;
+}
+}  // namespace
+
+TEST(MeasurementBuffer, PairsFramesWithTheirImuInterval) {
+  MeasurementBuffer b;
+  for (int t = 0; t <= 100; t += 5) b.addImu(imu(t));
+  b.addFrame(frame(0));
+  b.addFrame(frame(47));
+  b.addFrame(frame(95));
+  b.addFrame(frame(120));  // no IMU at or past 120 ms yet
+  Measurement m;
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.frame.stamp_ns, 0);
+  ASSERT_EQ(m.imu.size(), 1u);  // the sample at the stamp
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.frame.stamp_ns, 47000000);
+  // (0, 47]: 5..45 (9 samples) plus the first one past the stamp (50) for interpolation.
+  ASSERT_EQ(m.imu.size(), 10u);
+  EXPECT_EQ(m.imu.front().t_ns, 5000000);
+  EXPECT_EQ(m.imu.back().t_ns, 50000000);
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.frame.stamp_ns, 95000000);
+  // (47, 95]: 50..95, ends exactly at the stamp: no extra sample.
+  ASSERT_EQ(m.imu.size(), 10u);
+  EXPECT_EQ(m.imu.front().t_ns, 50000000);
+  EXPECT_EQ(m.imu.back().t_ns, 95000000);
+  EXPECT_FALSE(b.tryPop(&m));
+  EXPECT_EQ(b.pendingFrames(), 1u);
+  b.addImu(imu(125));
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.frame.stamp_ns, 120000000);
+  ASSERT_EQ(m.imu.size(), 2u);  // 100, then 125 past the stamp
+}
+
+TEST(MeasurementBuffer, DropsAndCountsOutOfOrderAndDuplicates) {
+  MeasurementBuffer b;
+  for (int t = 0; t <= 200; t += 5) b.addImu(imu(t));
+  b.addImu(imu(100));  // out of order
+  b.addImu(imu(200));  // duplicate
+  b.addFrame(frame(50));
+  b.addFrame(frame(50));   // duplicate
+  b.addFrame(frame(40));   // out of order
+  b.addFrame(frame(100));
+  b.addFrame(frame(75));   // out of order
+  EXPECT_EQ(b.droppedFrames(), 3);
+  EXPECT_EQ(b.droppedImu(), 2);
+  std::vector<int64_t> stamps;
+  Measurement m;
+  while (b.tryPop(&m)) stamps.push_back(m.frame.stamp_ns / 1000000);
+  EXPECT_EQ(stamps, (std::vector<int64_t>{50, 100}));
+}
+
+TEST(MeasurementBuffer, ProducerAndConsumerThreads) {
+  MeasurementBuffer b;
+  std::thread producer([&] {
+    for (int t = 0; t <= 2000; t += 5) {
+      b.addImu(imu(t));
+      if (t % 50 == 0) b.addFrame(frame(t));
+    }
+  });
+  int got = 0;
+  int64_t imu_total = 0;
+  Measurement m;
+  while (got < 41 && b.waitPop(&m, std::chrono::milliseconds(2000))) {
+    ++got;
+    for (const auto& s : m.imu)
+      if (s.t_ns <= m.frame.stamp_ns) ++imu_total;
+  }
+  producer.join();
+  EXPECT_EQ(got, 41);
+  EXPECT_EQ(imu_total, 401);  // every sample handed over exactly once up to its frame
+  b.close();
+  EXPECT_FALSE(b.waitPop(&m, std::chrono::milliseconds(10)));
+}
