@@ -10,8 +10,11 @@ RESULTS="$ROOT/results/tests"
 rm -rf "$RESULTS"; mkdir -p "$RESULTS/gtest" "$RESULTS/rostest" "$RESULTS/fixtures"
 EXPECTED=()   # result files that must exist afterwards
 
+# colcon's setup scripts read unset variables (COLCON_TRACE, ...): source them without -u.
+set +u
 # shellcheck disable=SC1091
 source "$ROOT/install/setup.bash"
+set -u
 
 echo "=== gtest"
 for bin in $(find "$ROOT/build/feature_tracker/gtest" "$ROOT/build/vins_estimator/gtest" -maxdepth 1 -type f -perm -u+x -name '*_gtest' 2>/dev/null | sort); do
@@ -31,6 +34,32 @@ echo "=== rostest"
 if [ -d "$VINS_SHARED_DATA/euroc_micro" ]; then
   "$ROOT/.venv/bin/vins-tools" euroc2bag "$VINS_SHARED_DATA/euroc_micro" "$RESULTS/fixtures/micro.bag" --quiet \
     > "$RESULTS/fixtures/micro.log" 2>&1 || echo "euroc2bag of the excerpt failed (see $RESULTS/fixtures/micro.log)"
+fi
+# Synthetic sequences of the pipeline rostests (vins-tools simulate: OUT/sim.bag + OUT/sim.gt.tum). Rendering takes
+# minutes, so they are cached in results/fixture_cache under a key of the simulator's sources, the config and the
+# arguments: an unchanged simulator reuses them, any change renders again.
+sim_fixture() {  # NAME SIMULATE-ARGS...
+  local name="$1"; shift
+  local key cache
+  key="$( (cat "$ROOT"/src/vins_py_tools/vins_py_tools/sim/*.py "$ROOT"/src/vins_py_tools/vins_py_tools/dataset/*.py \
+           "$ROOT/config/euroc/euroc_stereo_imu.yaml"; echo "$*") | sha1sum | cut -c1-12)"
+  cache="$ROOT/results/fixture_cache/$name-$key"
+  if [ ! -f "$cache/sim.bag" ]; then
+    rm -rf "$ROOT/results/fixture_cache/$name-"*
+    mkdir -p "$ROOT/results/fixture_cache"
+    if "$ROOT/.venv/bin/vins-tools" simulate "$cache.tmp" "$@" --overwrite --quiet > "$RESULTS/fixtures/$name.log" 2>&1; then
+      mv "$cache.tmp" "$cache"
+    else
+      echo "simulate $name failed (see $RESULTS/fixtures/$name.log)"; rm -rf "$cache.tmp"; return 0
+    fi
+  fi
+  ln -sfn "$cache" "$RESULTS/fixtures/$name"
+}
+if [ -d "$VINS_SHARED_DATA/euroc_groundtruth" ]; then
+  sim_fixture v1_02_synth --trajectory "$VINS_SHARED_DATA/euroc_groundtruth/V1_02_medium.txt" --duration 40 \
+      --seed 2 --imu synthetic
+  sim_fixture v1_01_real_imu --trajectory "$VINS_SHARED_DATA/euroc_groundtruth/V1_01_easy.csv" --duration 60 \
+      --seed 3 --imu real --real-imu "$VINS_SHARED_DATA/euroc_micro/mav0/imu0/data.csv"
 fi
 export VINS_TEST_FIXTURES="$RESULTS/fixtures"
 for t in $(find "$ROOT/tests/rostest" -name '*.test' | sort); do

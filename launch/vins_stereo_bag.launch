@@ -1,0 +1,30 @@
+<!-- VINS-Stereo on a bag: vins_stereo.launch plus rosbag play of bag:= at rate:=, and a recording of the outputs
+     into output_dir/vins_output.bag. The player is required: when the bag ends, roslaunch shuts every node down
+     (the estimator first processes what it has buffered and writes summary.json) and exits.
+     Note: roslaunch's own exit code is 0 even when a required node died; callers that need to tell "bag ended"
+     from "node died" read the "REQUIRED process [...] has died" line or output_dir/summary.json. -->
+<launch>
+  <arg name="bag"/>
+  <arg name="rate" default="1.0"/>
+  <arg name="config" default="$(dirname)/../config/euroc/euroc_stereo_imu.yaml"/>
+  <arg name="output_dir" default="/tmp/vins_stereo_output"/>
+  <arg name="standalone" default="false"/>
+  <arg name="record" default="true"/>
+  <!-- seconds between advertising and the first message, so that every subscriber is connected -->
+  <arg name="delay" default="3"/>
+  <arg name="output" default="screen"/>
+
+  <include file="$(dirname)/vins_stereo.launch">
+    <arg name="config" value="$(arg config)"/>
+    <arg name="output_dir" value="$(arg output_dir)"/>
+    <arg name="standalone" value="$(arg standalone)"/>
+    <arg name="output" value="$(arg output)"/>
+  </include>
+
+  <node pkg="rosbag" type="play" name="player" required="true" output="$(arg output)"
+        args="--quiet -d $(arg delay) -r $(arg rate) $(arg bag)"/>
+  <node if="$(arg record)" pkg="rosbag" type="record" name="recorder" output="log"
+        args="-O $(arg output_dir)/vins_output.bag /vins_estimator/odometry /vins_estimator/imu_propagate
+              /vins_estimator/path /vins_estimator/bias /vins_estimator/extrinsic /vins_estimator/timing
+              /feature_tracker/timing /tf"/>
+</launch>

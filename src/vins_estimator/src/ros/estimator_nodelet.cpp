@@ -1,0 +1,28 @@
+// Nodelet vins_estimator/EstimatorNodelet: the EstimatorRos shell in a nodelet manager (zero-copy features from the
+// tracker nodelet).
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+
+#include <memory>
+
+#include "estimator_ros.h"
+
+namespace vins_estimator {
+
+class EstimatorNodelet : public nodelet::Nodelet {
+ private:
+  void onInit() override {
+    try {
+      // Single-threaded callback queue; the solve runs on EstimatorRos's own thread.
+      shell_ = std::make_unique<EstimatorRos>(getNodeHandle(), getPrivateNodeHandle(), "nodelet");
+    } catch (const std::exception& e) {
+      NODELET_FATAL("vins_estimator cannot start: %s", e.what());
+      ros::requestShutdown();  // ends the manager: roslaunch (required="true") stops instead of hanging
+    }
+  }
+  std::unique_ptr<EstimatorRos> shell_;
+};
+
+}  // namespace vins_estimator
+
+PLUGINLIB_EXPORT_CLASS(vins_estimator::EstimatorNodelet, nodelet::Nodelet)

@@ -1,0 +1,284 @@
+#include "estimator_ros.h"
+
+#include <geometry_msgs/PoseArray.h>
+#include <nav_msgs/Odometry.h>
+
+#include "feature_tracker/feature_msg.h"
+
+namespace vins_estimator {
+
+namespace {
+
+EstimatorConfig loadConfig(const ros::NodeHandle& pnh, std::string* config_file) {
+  if (!pnh.getParam("config_file", *config_file) || config_file->empty())
+    throw std::runtime_error("parameter " + pnh.resolveName("config_file") + " is not set (path of the YAML)");
+  return EstimatorConfig::load(*config_file);  // throws ConfigError naming file and key
+}
+
+geometry_msgs::Pose toPose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  geometry_msgs::Pose m;
+  m.position.x = p.x();
+  m.position.y = p.y();
+  m.position.z = p.z();
+  m.orientation.x = q.x();
+  m.orientation.y = q.y();
+  m.orientation.z = q.z();
+  m.orientation.w = q.w();
+  return m;
+}
+
+nav_msgs::OdometryPtr toOdometry(const NavState& s, const std::string& world, const std::string& body) {
+  nav_msgs::OdometryPtr m = boost::make_shared<nav_msgs::Odometry>();
+  m->header.stamp.fromNSec(static_cast<uint64_t>(s.t_ns));
+  m->header.frame_id = world;
+  m->child_frame_id = body;
+  m->pose.pose = toPose(s.p, s.q.normalized());
+  // Odometry twist is in the child frame: v_b = R_w_b^T v_w.
+  const Eigen::Vector3d v_b = s.q.normalized().conjugate() * s.v;
+  m->twist.twist.linear.x = v_b.x();
+  m->twist.twist.linear.y = v_b.y();
+  m->twist.twist.linear.z = v_b.z();
+  // The estimator exposes no marginal covariance: leave the matrices at zero ("unknown" per REP 105 usage).
+  return m;
+}
+
+// Field order of /vins_estimator/timing (the columns of timing_backend.csv after stamp_ns).
+const char* kBackendTimingLabel =
+    "stamp_sec,stamp_nsec,triangulation_ms,local_ba_ms,marginalization_ms,total_ms,keyframe,num_landmarks";
+
+}  // namespace
+
+EstimatorRos::EstimatorRos(ros::NodeHandle nh, ros::NodeHandle pnh, const std::string& runner)
+    : cfg_(loadConfig(pnh, &config_file_)), runner_(runner), propagator_(Eigen::Vector3d(0, 0, cfg_.imu.g_norm)) {
+  pnh.param<std::string>("output_dir", output_dir_, "");
+  if (output_dir_.empty()) output_dir_ = cfg_.output_path;
+  if (output_dir_.empty())
+    throw std::runtime_error("no output directory: set ~output_dir or output_path in " + config_file_);
+  cfg_.output_path = output_dir_;
+  pnh.param<std::string>("world_frame", frame_world_, "world");
+  pnh.param<std::string>("body_frame", frame_body_, "body");
+
+  estimator_ = std::make_unique<Estimator>(cfg_);
+  out_ = std::make_unique<RunOutputs>(output_dir_);  // throws naming the path
+  out_->writeConfigUsed(config_file_, {{"output_path", "\"" + output_dir_ + "\""}});
+  summary_.runner = runner_;
+  summary_.source = "ros";
+  wall0_ = std::chrono::steady_clock::now();
+  cpu0_ = processCpuSeconds();
+  writeSummary();
+
+  pub_imu_prop_ = nh.advertise<nav_msgs::Odometry>("/vins_estimator/imu_propagate", 1000);
+  pub_odom_ = nh.advertise<nav_msgs::Odometry>("/vins_estimator/odometry", 100);
+  pub_path_ = nh.advertise<nav_msgs::Path>("/vins_estimator/path", 10);
+  pub_cloud_ = nh.advertise<sensor_msgs::PointCloud>("/vins_estimator/point_cloud", 10);
+  pub_extrinsic_ = nh.advertise<geometry_msgs::PoseArray>("/vins_estimator/extrinsic", 10);
+  // angular_velocity = gyro bias b_g, linear_acceleration = accelerometer bias b_a (read by the tracker).
+  pub_bias_ = nh.advertise<sensor_msgs::Imu>("/vins_estimator/bias", 10);
+  pub_timing_ = nh.advertise<std_msgs::Float64MultiArray>("/vins_estimator/timing", 100);
+  path_.header.frame_id = frame_world_;
+
+  sub_imu_ = nh.subscribe(cfg_.imu_topic, 4000, &EstimatorRos::imuCallback, this, ros::TransportHints().tcpNoDelay());
+  sub_feature_ = nh.subscribe("/feature_tracker/feature", 2000, &EstimatorRos::featureCallback, this);
+  sub_fe_timing_ = nh.subscribe("/feature_tracker/timing", 2000, &EstimatorRos::frontendTimingCallback, this);
+  worker_ = std::thread(&EstimatorRos::processLoop, this);
+  ROS_INFO("vins_estimator: config %s, IMU %s, features /feature_tracker/feature, outputs in %s",
+           config_file_.c_str(), cfg_.imu_topic.c_str(), output_dir_.c_str());
+}
+
+EstimatorRos::~EstimatorRos() {
+  running_ = false;
+  buffer_.close();
+  if (worker_.joinable()) worker_.join();
+  writeSummary();
+  std::lock_guard<std::mutex> lock(out_mutex_);
+  out_->flush();
+  ROS_INFO("vins_estimator: %lld frames, %lld keyframes, %lld resets; dropped %lld frames, %lld IMU samples, %lld "
+           "bad feature messages; outputs in %s",
+           static_cast<long long>(summary_.frames), static_cast<long long>(summary_.keyframes),
+           static_cast<long long>(summary_.resets), static_cast<long long>(summary_.dropped_frames),
+           static_cast<long long>(summary_.dropped_imu), static_cast<long long>(bad_feature_msgs_),
+           output_dir_.c_str());
+}
+
+void EstimatorRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
+  ImuSample s;
+  s.t_ns = static_cast<int64_t>(msg->header.stamp.toNSec());
+  s.acc = Eigen::Vector3d(msg->linear_acceleration.x, msg->linear_acceleration.y, msg->linear_acceleration.z);
+  s.gyr = Eigen::Vector3d(msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z);
+  if (!s.acc.allFinite() || !s.gyr.allFinite() || s.t_ns <= last_imu_ns_) {
+    std::lock_guard<std::mutex> lock(out_mutex_);
+    ++summary_.dropped_imu;
+    out_->addEvent(s.t_ns, "dropped_imu", s.t_ns <= last_imu_ns_ ? "not after the previous sample" : "non-finite");
+    ROS_WARN_THROTTLE(5.0, "vins_estimator: %s: skipped %lld IMU samples (non-finite or out of order)",
+                      cfg_.imu_topic.c_str(), static_cast<long long>(summary_.dropped_imu));
+    return;
+  }
+  last_imu_ns_ = s.t_ns;
+  buffer_.addImu(s);
+  NavState st;
+  bool have = false;
+  {
+    std::lock_guard<std::mutex> lock(prop_mutex_);
+    propagator_.addImu(s.t_ns, s.acc, s.gyr);
+    if (propagator_.initialized()) {
+      st = propagator_.state();
+      have = true;
+    }
+  }
+  std::lock_guard<std::mutex> lock(out_mutex_);
+  ++summary_.imu_samples;
+  if (!have) return;
+  out_->addImuPropagate(st);
+  pub_imu_prop_.publish(toOdometry(st, frame_world_, frame_body_));
+}
+
+void EstimatorRos::featureCallback(const sensor_msgs::PointCloudConstPtr& msg) {
+  try {
+    buffer_.addFrame(feature_tracker::decode(*msg));
+  } catch (const feature_tracker::FeatureMsgError& e) {
+    ++bad_feature_msgs_;
+    ROS_WARN("vins_estimator: /feature_tracker/feature: message at %.6f s refused: %s", msg->header.stamp.toSec(),
+             e.what());
+    std::lock_guard<std::mutex> lock(out_mutex_);
+    ++summary_.dropped_frames;
+    out_->addEvent(static_cast<int64_t>(msg->header.stamp.toNSec()), "dropped_frame", e.what());
+  }
+}
+
+void EstimatorRos::frontendTimingCallback(const std_msgs::Float64MultiArrayConstPtr& msg) {
+  // Layout of feature_tracker's /feature_tracker/timing: stamp_sec, stamp_nsec, then the CSV columns.
+  if (msg->data.size() != 11) {
+    ROS_WARN_ONCE("vins_estimator: /feature_tracker/timing has %zu values, expected 11; not recorded",
+                  msg->data.size());
+    return;
+  }
+  const auto& d = msg->data;
+  feature_tracker::FrontendTiming t;
+  t.prediction_ms = d[2];
+  t.tracking_ms = d[3];
+  t.stereo_ms = d[4];
+  t.detection_ms = d[5];
+  t.ransac_ms = d[6];
+  t.total_ms = d[7];
+  t.detected = d[8] > 0.5;
+  t.num_features = static_cast<int>(d[9]);
+  t.num_stereo = static_cast<int>(d[10]);
+  const int64_t stamp = static_cast<int64_t>(d[0]) * 1000000000LL + static_cast<int64_t>(d[1]);
+  std::lock_guard<std::mutex> lock(out_mutex_);
+  out_->addFrontendTiming(stamp, t);
+}
+
+void EstimatorRos::processLoop() {
+  Measurement m;
+  std::chrono::steady_clock::time_point stop_deadline{};
+  for (;;) {
+    // On shutdown (running_ false, buffer closed) the frames already buffered are still solved, for at most 10 s
+    // (roslaunch escalates to SIGTERM after 15 s), so that a bag run ends with complete outputs.
+    if (!buffer_.waitPop(&m, std::chrono::milliseconds(100))) {
+      if (!running_) break;
+      continue;
+    }
+    if (!running_) {
+      if (stop_deadline == std::chrono::steady_clock::time_point{})
+        stop_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      else if (std::chrono::steady_clock::now() > stop_deadline)
+        break;
+    }
+    const EstimatorStatus st = estimator_->processFrame(m.frame, m.imu);
+    {
+      std::lock_guard<std::mutex> lock(out_mutex_);
+      out_->recordUpdate(m.frame, st, *estimator_, &summary_);
+    }
+    if (st == EstimatorStatus::kTracking) {
+      std::lock_guard<std::mutex> lock(prop_mutex_);
+      propagator_.reset(estimator_->latestState());
+    } else if (st == EstimatorStatus::kReset) {
+      std::lock_guard<std::mutex> lock(prop_mutex_);
+      propagator_.clear();
+      ROS_WARN("vins_estimator: reset at %.3f s: %s", 1e-9 * m.frame.stamp_ns,
+               estimator_->lastResetReason().c_str());
+    }
+    std_msgs::Header header;
+    header.stamp.fromNSec(static_cast<uint64_t>(m.frame.stamp_ns));
+    header.frame_id = frame_world_;
+    publishUpdate(header, st);
+    if (summary_.frames % 20 == 0) writeSummary();
+  }
+}
+
+void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus st) {
+  const BackendTiming& t = estimator_->lastTiming();
+  if (pub_timing_.getNumSubscribers() > 0) {
+    std_msgs::Float64MultiArrayPtr m = boost::make_shared<std_msgs::Float64MultiArray>();
+    m->layout.dim.resize(1);
+    m->layout.dim[0].label = kBackendTimingLabel;
+    m->layout.dim[0].size = m->layout.dim[0].stride = 8;
+    m->data = {static_cast<double>(header.stamp.sec), static_cast<double>(header.stamp.nsec), t.triangulation_ms,
+               t.local_ba_ms, t.marginalization_ms, t.total_ms, t.keyframe ? 1.0 : 0.0,
+               static_cast<double>(t.num_landmarks)};
+    pub_timing_.publish(m);
+  }
+  if (st != EstimatorStatus::kTracking) return;
+  const NavState s = estimator_->latestState();
+  pub_odom_.publish(toOdometry(s, frame_world_, frame_body_));
+
+  geometry_msgs::PoseStamped ps;
+  ps.header = header;
+  ps.pose = toPose(s.p, s.q.normalized());
+  path_.header.stamp = header.stamp;
+  path_.poses.push_back(ps);
+  pub_path_.publish(path_);
+
+  tf::Transform T;
+  T.setOrigin(tf::Vector3(s.p.x(), s.p.y(), s.p.z()));
+  const Eigen::Quaterniond q = s.q.normalized();
+  T.setRotation(tf::Quaternion(q.x(), q.y(), q.z(), q.w()));
+  tf_.sendTransform(tf::StampedTransform(T, header.stamp, frame_world_, frame_body_));
+
+  if (pub_cloud_.getNumSubscribers() > 0) {
+    sensor_msgs::PointCloudPtr cloud = boost::make_shared<sensor_msgs::PointCloud>();
+    cloud->header = header;
+    for (const Eigen::Vector3d& p : estimator_->landmarks()) {
+      geometry_msgs::Point32 q32;
+      q32.x = static_cast<float>(p.x());
+      q32.y = static_cast<float>(p.y());
+      q32.z = static_cast<float>(p.z());
+      cloud->points.push_back(q32);
+    }
+    pub_cloud_.publish(cloud);
+  }
+  if (pub_extrinsic_.getNumSubscribers() > 0) {
+    geometry_msgs::PoseArrayPtr ext = boost::make_shared<geometry_msgs::PoseArray>();
+    ext->header.stamp = header.stamp;
+    ext->header.frame_id = frame_body_;
+    for (int c = 0; c < 2; ++c) {  // T_b_c0, T_b_c1
+      const Eigen::Matrix4d T_b_c = estimator_->extrinsic(c);
+      ext->poses.push_back(toPose(T_b_c.topRightCorner<3, 1>(),
+                                  Eigen::Quaterniond(Eigen::Matrix3d(T_b_c.topLeftCorner<3, 3>()))));
+    }
+    pub_extrinsic_.publish(ext);
+  }
+  sensor_msgs::ImuPtr bias = boost::make_shared<sensor_msgs::Imu>();
+  bias->header.stamp = header.stamp;
+  bias->header.frame_id = frame_body_;
+  bias->orientation_covariance[0] = -1;  // no orientation in this message
+  bias->angular_velocity.x = s.b_g.x();
+  bias->angular_velocity.y = s.b_g.y();
+  bias->angular_velocity.z = s.b_g.z();
+  bias->linear_acceleration.x = s.b_a.x();
+  bias->linear_acceleration.y = s.b_a.y();
+  bias->linear_acceleration.z = s.b_a.z();
+  pub_bias_.publish(bias);
+}
+
+void EstimatorRos::writeSummary() {
+  std::lock_guard<std::mutex> lock(out_mutex_);
+  summary_.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+  summary_.cpu_s = processCpuSeconds() - cpu0_;  // the whole process (both nodelets when in one manager)
+  RunSummary s = summary_;
+  s.dropped_frames += buffer_.droppedFrames();
+  s.dropped_imu += buffer_.droppedImu();
+  out_->writeSummary(s);
+}
+
+}  // namespace vins_estimator

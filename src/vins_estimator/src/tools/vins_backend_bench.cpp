@@ -1,0 +1,139 @@
+// Back-end benchmark (issue 5, not a test): the estimator on synthetic feature-level data (window 10, 200
+// features, 20 Hz stereo, 200 Hz IMU), wall and CPU time per update, per module. ROS-free.
+//   vins_backend_bench [--config YAML] [--seconds S] [--features N] [--window N] [--max-solver-time S]
+//                      [--sigma-px PX] [--cam-rate HZ]
+// Also prints the ATE after posyaw alignment, so speed changes can be weighed against accuracy.
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "../../test/sim_helpers.h"
+#include "vins_estimator/estimator.h"
+
+namespace {
+
+double threadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+struct Stats {
+  double median = 0, p95 = 0, mean = 0;
+};
+
+Stats stats(std::vector<double> v) {
+  Stats s;
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.median = v[v.size() / 2];
+  s.p95 = v[std::min(v.size() - 1, static_cast<size_t>(0.95 * v.size()))];
+  for (double x : v) s.mean += x;
+  s.mean /= v.size();
+  return s;
+}
+
+int usage(const char* why) {
+  std::fprintf(stderr, "vins_backend_bench: %s\nusage: vins_backend_bench [--config YAML] [--seconds S] "
+                       "[--features N] [--window N] [--max-solver-time S] [--sigma-px PX] [--cam-rate HZ]\n", why);
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Default: the repository's config, found from this source file (src/vins_estimator/src/tools/).
+  std::string config = std::string(__FILE__);
+  config = config.substr(0, config.rfind("/src/vins_estimator/")) + "/config/euroc/euroc_stereo_imu.yaml";
+  double seconds = 30.0;
+  int features = 200, window = 10;
+  double solver_time = -1, sigma = -1, cam_rate = 20.0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (i + 1 >= argc) return usage(("missing value after " + a).c_str());
+    const std::string v = argv[++i];
+    try {
+      if (a == "--config") config = v;
+      else if (a == "--seconds") seconds = std::stod(v);
+      else if (a == "--features") features = std::stoi(v);
+      else if (a == "--window") window = std::stoi(v);
+      else if (a == "--max-solver-time") solver_time = std::stod(v);
+      else if (a == "--sigma-px") sigma = std::stod(v);
+      else if (a == "--cam-rate") cam_rate = std::stod(v);
+      else return usage(("unknown option " + a).c_str());
+    } catch (const std::exception&) {
+      return usage(("bad value for " + a + ": " + v).c_str());
+    }
+  }
+  if (seconds <= 2 || features < 30 || window < 2) return usage("need --seconds > 2, --features >= 30, --window >= 2");
+  vins_estimator::EstimatorConfig cfg;
+  try {
+    cfg = vins_estimator::EstimatorConfig::load(config);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "vins_backend_bench: %s\n", e.what());
+    return 1;
+  }
+  vins_sim::SimOptions so;
+  so.duration_s = seconds;
+  so.max_features = features;
+  so.cam_rate_hz = cam_rate;
+  cfg.window_size = window;
+  if (solver_time > 0) cfg.max_solver_time = solver_time;
+  if (sigma > 0) cfg.reprojection_sigma_px = sigma;
+  cfg.calib = vins_sim::simCalib();
+  cfg.imu.acc_n = so.acc_n;
+  cfg.imu.gyr_n = so.gyr_n;
+  cfg.imu.acc_w = so.acc_w;
+  cfg.imu.gyr_w = so.gyr_w;
+  cfg.imu.g_norm = so.g;
+  const vins_sim::SimData d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  vins_estimator::Estimator est(cfg);
+  std::vector<double> tri, ba, marg, total, cpu, landmarks;
+  int64_t prev = std::numeric_limits<int64_t>::min();
+  int tracked = 0;
+  std::vector<Eigen::Vector3d> est_p, gt_p;
+  for (size_t fi = 0; fi < d.frames.size(); ++fi) {
+    const auto& f = d.frames[fi];
+    const auto imu = vins_sim::imuBetween(d.imu, prev, f.stamp_ns);
+    prev = f.stamp_ns;
+    const double c0 = threadCpuMs();
+    const bool was_tracking = est.status() == vins_estimator::EstimatorStatus::kTracking;
+    const auto s = est.processFrame(f, imu);
+    const double c1 = threadCpuMs();
+    if (s == vins_estimator::EstimatorStatus::kTracking) {
+      est_p.push_back(est.latestState().p);
+      gt_p.push_back(d.truth[fi].p);
+    }
+    if (!was_tracking || s != vins_estimator::EstimatorStatus::kTracking) continue;  // updates only
+    ++tracked;
+    const auto& t = est.lastTiming();
+    tri.push_back(t.triangulation_ms);
+    ba.push_back(t.local_ba_ms);
+    marg.push_back(t.marginalization_ms);
+    total.push_back(t.total_ms);
+    cpu.push_back(c1 - c0);
+    landmarks.push_back(t.num_landmarks);
+  }
+  std::printf("backend bench: %.0f s synthetic flight at %.0f Hz, window %d, max %d features, %d updates, %d resets, "
+              "keyframes %d\n", seconds, cam_rate, window, features, tracked, est.resetCount(), est.keyframes());
+  std::printf("%-16s %10s %10s %10s\n", "module", "median_ms", "p95_ms", "mean_ms");
+  auto row = [](const char* name, const std::vector<double>& v) {
+    const Stats s = stats(v);
+    std::printf("%-16s %10.2f %10.2f %10.2f\n", name, s.median, s.p95, s.mean);
+  };
+  row("triangulation", tri);
+  row("local_ba", ba);
+  row("marginalization", marg);
+  row("total", total);
+  row("total_cpu", cpu);
+  const Stats l = stats(landmarks);
+  std::printf("landmarks_in_ba median %.0f\n", l.median);
+  if (!est_p.empty()) std::printf("ate_posyaw_m %.4f\n", vins_sim::atePosYaw(est_p, gt_p));
+  return tracked > 0 ? 0 : 1;
+}

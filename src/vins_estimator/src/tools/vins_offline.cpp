@@ -1,0 +1,272 @@
+// vins_offline: the whole VINS-Stereo pipeline (StereoTracker -> MeasurementBuffer -> Estimator, ImuPropagator) on a
+// bag or an ASL folder, with no roscore, as fast as the CPU allows and deterministically: one thread, inputs in time
+// order, and (unless --realtime-solver-cap) no wall-clock cap on the Ceres solve, so the same input gives the same
+// trajectory. Writes the run outputs of docs/architecture.md into --output.
+//
+//   vins_offline --config CFG (--asl DIR | --bag FILE) --output DIR [--no-imu-prediction] [--realtime-solver-cap]
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "feature_tracker/tracker.h"
+#include "offline_input.h"
+#include "vins_estimator/estimator.h"
+#include "vins_estimator/measurement_buffer.h"
+#include "vins_estimator/propagator.h"
+#include "vins_estimator/run_outputs.h"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: vins_offline --config CFG (--asl DIR | --bag FILE) --output DIR [--no-imu-prediction]\n"
+    "                    [--realtime-solver-cap] [--quiet]\n"
+    "  --config FILE          VINS-Stereo YAML (e.g. config/euroc/euroc_stereo_imu.yaml)\n"
+    "  --asl DIR              EuRoC/ASL folder (DIR or DIR/mav0 with cam0, cam1, imu0)\n"
+    "  --bag FILE             ROS 1 bag with the configured image0/image1/imu topics\n"
+    "  --output DIR           run outputs (trajectory.tum, imu_propagate.tum, timing_*.csv, ...)\n"
+    "  --no-imu-prediction    front end without the eq. 1-5 KLT prediction\n"
+    "  --realtime-solver-cap  keep the config's max_solver_time (faster on slow machines, not deterministic)\n";
+
+struct Args {
+  std::string config, asl, bag, output;
+  bool imu_prediction = true, solver_cap = false, quiet = false;
+};
+
+bool parseArgs(int argc, char** argv, Args* a, std::string* err) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&](std::string* dst) {
+      if (i + 1 >= argc) {
+        *err = k + " needs a value";
+        return false;
+      }
+      *dst = argv[++i];
+      return true;
+    };
+    if (k == "--config") {
+      if (!value(&a->config)) return false;
+    } else if (k == "--asl") {
+      if (!value(&a->asl)) return false;
+    } else if (k == "--bag") {
+      if (!value(&a->bag)) return false;
+    } else if (k == "--output") {
+      if (!value(&a->output)) return false;
+    } else if (k == "--no-imu-prediction") {
+      a->imu_prediction = false;
+    } else if (k == "--realtime-solver-cap") {
+      a->solver_cap = true;
+    } else if (k == "--quiet") {
+      a->quiet = true;
+    } else if (k == "-h" || k == "--help") {
+      std::cout << kUsage;
+      std::exit(0);
+    } else {
+      *err = "unknown argument " + k;
+      return false;
+    }
+  }
+  if (a->config.empty()) *err = "--config is required";
+  else if (a->asl.empty() == a->bag.empty()) *err = "give exactly one of --asl DIR or --bag FILE";
+  else if (a->output.empty()) *err = "--output is required";
+  return err->empty();
+}
+
+// The pipeline in one thread. A stereo pair waits until an IMU sample after its stamp has been fed (or the input
+// ends), so the eq. 1-5 prediction always sees the whole interval, whatever the message order in the bag.
+class OfflinePipeline {
+ public:
+  OfflinePipeline(const feature_tracker::TrackerConfig& tcfg, const vins_estimator::EstimatorConfig& ecfg,
+                  vins_estimator::RunOutputs* out, vins_estimator::RunSummary* summary, bool quiet)
+      : tracker_(tcfg), estimator_(ecfg), propagator_(Eigen::Vector3d(0, 0, ecfg.imu.g_norm)), out_(out),
+        summary_(summary), quiet_(quiet) {}
+
+  void imu(int64_t t, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr) {
+    if (!acc.allFinite() || !gyr.allFinite() || t <= last_imu_ns_) {
+      ++summary_->dropped_imu;
+      out_->addEvent(t, "dropped_imu", !acc.allFinite() || !gyr.allFinite() ? "non-finite sample"
+                                                                             : "not after the previous sample");
+      return;
+    }
+    last_imu_ns_ = t;
+    ++summary_->imu_samples;
+    tracker_.addImu(t, gyr);
+    buffer_.addImu({t, acc, gyr});
+    propagator_.addImu(t, acc, gyr);
+    if (propagator_.initialized()) out_->addImuPropagate(propagator_.state());
+    while (!pending_.empty() && pending_.front().t < t) {
+      trackPair(pending_.front());
+      pending_.pop_front();
+    }
+    drain();
+  }
+
+  void stereo(int64_t t, const cv::Mat& left, const cv::Mat& right) {
+    if (last_imu_ns_ > t) {  // IMU already past the stamp: nothing to wait for
+      trackPair({t, left, right});
+      drain();
+    } else {
+      pending_.push_back({t, left, right});
+    }
+  }
+
+  void skipped(const std::string& what, const std::string& reason) {
+    ++summary_->dropped_frames;
+    out_->addEvent(last_imu_ns_, "dropped_frame", what + ": " + reason);
+    if (!quiet_) std::cerr << "vins_offline: skipped " << what << ": " << reason << "\n";
+  }
+
+  void finish() {
+    for (const Pair& p : pending_) trackPair(p);
+    pending_.clear();
+    drain();
+    summary_->dropped_frames += buffer_.droppedFrames();
+  }
+
+  const vins_estimator::Estimator& estimator() const { return estimator_; }
+
+ private:
+  struct Pair {
+    int64_t t;
+    cv::Mat left, right;
+  };
+
+  void trackPair(const Pair& p) {
+    feature_tracker::FeatureFrame frame;
+    try {
+      frame = tracker_.track(p.t, p.left, p.right);
+    } catch (const feature_tracker::ImageError& e) {
+      skipped("stereo pair at " + std::to_string(p.t) + " ns", e.what());
+      return;
+    }
+    out_->addFrontendTiming(p.t, tracker_.lastTiming());
+    buffer_.addFrame(frame);
+  }
+
+  void drain() {
+    vins_estimator::Measurement m;
+    while (buffer_.tryPop(&m)) {
+      const vins_estimator::EstimatorStatus st = estimator_.processFrame(m.frame, m.imu);
+      out_->recordUpdate(m.frame, st, estimator_, summary_);
+      if (st == vins_estimator::EstimatorStatus::kTracking) {
+        const vins_estimator::NavState s = estimator_.latestState();
+        propagator_.reset(s);
+        tracker_.setGyroBias(s.b_g);  // the bias feedback of /vins_estimator/bias
+      } else if (st == vins_estimator::EstimatorStatus::kReset) {
+        propagator_.clear();
+        if (!quiet_) std::cerr << "vins_offline: reset: " << estimator_.lastResetReason() << "\n";
+      }
+    }
+  }
+
+  feature_tracker::StereoTracker tracker_;
+  vins_estimator::MeasurementBuffer buffer_;
+  vins_estimator::Estimator estimator_;
+  vins_estimator::ImuPropagator propagator_;
+  vins_estimator::RunOutputs* out_;
+  vins_estimator::RunSummary* summary_;
+  std::deque<Pair> pending_;
+  int64_t last_imu_ns_ = INT64_MIN;
+  bool quiet_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  std::string err;
+  if (!parseArgs(argc, argv, &args, &err)) {
+    std::cerr << "vins_offline: error: " << err << "\n" << kUsage;
+    return 2;
+  }
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = vins_estimator::processCpuSeconds();
+
+  feature_tracker::TrackerConfig tcfg;
+  vins_estimator::EstimatorConfig ecfg;
+  try {
+    tcfg = feature_tracker::TrackerConfig::load(args.config);
+    ecfg = vins_estimator::EstimatorConfig::load(args.config);
+  } catch (const std::exception& e) {
+    std::cerr << "vins_offline: error: " << e.what() << "\n";
+    return 2;
+  }
+  std::map<std::string, std::string> overrides = {{"output_path", "\"" + args.output + "\""}};
+  if (!args.imu_prediction) {
+    tcfg.use_imu_prediction = false;
+    overrides["feature_tracker.use_imu_prediction"] = "false";
+  }
+  if (!args.solver_cap) {
+    // Determinism: a wall-clock cap would make the result depend on the machine's load; the iteration cap
+    // (max_num_iterations, paper 3.1) still bounds each solve.
+    ecfg.max_solver_time = 1e6;
+    overrides["estimator.max_solver_time"] = "1.0e6";
+  }
+
+  vins_offline::InputSpec spec;
+  spec.imu_topic = tcfg.imu_topic;
+  spec.image0_topic = tcfg.image0_topic;
+  spec.image1_topic = tcfg.image1_topic;
+  spec.pair_tolerance_ns = static_cast<int64_t>(tcfg.stereo_sync_tolerance_ms * 1e6);
+  spec.cam0 = tcfg.calib.cam0;
+  spec.cam1 = tcfg.calib.cam1;
+  spec.config_file = args.config;
+
+  // Every input check happens here, before any output is written.
+  std::unique_ptr<vins_offline::Source> source;
+  try {
+    if (!args.asl.empty())
+      source = std::make_unique<vins_offline::AslSource>(args.asl, spec);
+    else
+      source = std::make_unique<vins_offline::BagSource>(args.bag, spec);
+  } catch (const std::exception& e) {
+    std::cerr << "vins_offline: error: " << e.what() << "\n";
+    return 3;
+  }
+  if (!args.quiet) std::cerr << "vins_offline: " << source->describe() << " -> " << args.output << "\n";
+
+  try {
+    vins_estimator::RunOutputs out(args.output);
+    out.writeConfigUsed(args.config, overrides);
+    vins_estimator::RunSummary summary;
+    summary.runner = "vins_offline";
+    summary.source = args.asl.empty() ? args.bag : args.asl;
+    summary.imu_prediction = tcfg.use_imu_prediction;
+
+    OfflinePipeline pipe(tcfg, ecfg, &out, &summary, args.quiet);
+    vins_offline::Sink sink;
+    sink.imu = [&](int64_t t, const Eigen::Vector3d& a, const Eigen::Vector3d& g) { pipe.imu(t, a, g); };
+    sink.stereo = [&](int64_t t, const cv::Mat& l, const cv::Mat& r) { pipe.stereo(t, l, r); };
+    sink.skipped = [&](const std::string& w, const std::string& r) { pipe.skipped(w, r); };
+    int rc = 0;
+    try {
+      source->run(sink);
+    } catch (const vins_offline::InputError& e) {
+      std::cerr << "vins_offline: error: " << e.what() << "\n";
+      rc = 3;
+    }
+    pipe.finish();
+    summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    summary.cpu_s = vins_estimator::processCpuSeconds() - cpu0;
+    out.writeSummary(summary);
+    out.flush();
+    if (!args.quiet) {
+      std::fprintf(stderr,
+                   "vins_offline: %lld frames, %lld keyframes, %lld resets, init %s, %.1f s of data in %.1f s wall "
+                   "(%.1f s CPU)\n",
+                   static_cast<long long>(summary.frames), static_cast<long long>(summary.keyframes),
+                   static_cast<long long>(summary.resets),
+                   summary.init_time_s >= 0 ? (std::to_string(summary.init_time_s) + " s after the first frame").c_str()
+                                            : "never",
+                   summary.data_s, summary.wall_s, summary.cpu_s);
+    }
+    return rc;
+  } catch (const std::exception& e) {
+    std::cerr << "vins_offline: error: " << e.what() << "\n";
+    return 4;
+  }
+}

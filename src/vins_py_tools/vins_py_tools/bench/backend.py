@@ -1,0 +1,98 @@
+"""`vins-tools bench backend`: back-end time per update and per module (vins_backend_bench, no ROS).
+
+Runs install/vins_estimator/lib/vins_estimator/vins_backend_bench: the estimator on synthetic feature-level data
+(window 10, 200 features, 0.5 px noise, noisy IMU) and prints median and p95 wall time of triangulation, local BA,
+marginalization and the whole update, plus the thread CPU time per update, against the issue's target (median
+total <= 12 ms on one core). Pinned to one core with `taskset` when it exists. A benchmark: nothing is asserted.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+from ..errors import ToolError
+from ..paths import REPO_ROOT, default_config
+
+BACKEND_BENCH = REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimator" / "vins_backend_bench"
+TARGET_MEDIAN_MS = 12.0
+MODULES = ("triangulation", "local_ba", "marginalization", "total", "total_cpu")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--binary", default=str(BACKEND_BENCH), help="vins_backend_bench binary [%(default)s]")
+    p.add_argument("--config", default=str(default_config()), help="estimator config [%(default)s]")
+    p.add_argument("--seconds", type=float, default=30.0, help="simulated flight length [%(default)s]")
+    p.add_argument("--features", type=int, default=200, help="features per frame [%(default)s]")
+    p.add_argument("--window", type=int, default=10, help="window size N [%(default)s]")
+    p.add_argument("--cam-rate", type=float, default=20.0, help="frame rate [Hz] [%(default)s]")
+    p.add_argument("--no-pin", action="store_true", help="do not pin the benchmark to one core with taskset")
+    p.add_argument("--json", default=None, help="also write the results to this JSON file")
+
+
+def bench_env(binary: str) -> dict:
+    """The installed binary finds libvins_estimator_core / libfeature_tracker_core through LD_LIBRARY_PATH."""
+    env = dict(os.environ)
+    install = Path(binary).resolve().parents[2]  # install/vins_estimator
+    libs = [str(install / "lib"), str(install.parent / "feature_tracker" / "lib")]
+    env["LD_LIBRARY_PATH"] = os.pathsep.join(x for x in libs + [env.get("LD_LIBRARY_PATH", "")] if x)
+    return env
+
+
+def parse_output(text: str) -> dict:
+    """Module rows `name median p95 mean` plus the header line, the landmark count and the ATE."""
+    out: dict = {"modules": {}}
+    for line in text.splitlines():
+        f = line.split()
+        if not f:
+            continue
+        if f[0] in MODULES and len(f) == 4:
+            try:
+                out["modules"][f[0]] = {"median_ms": float(f[1]), "p95_ms": float(f[2]), "mean_ms": float(f[3])}
+            except ValueError as exc:
+                raise ToolError(f"vins_backend_bench: cannot parse row {line!r}") from exc
+        elif line.startswith("backend bench:"):
+            out["header"] = line
+        elif f[0] == "landmarks_in_ba":
+            out["landmarks_in_ba"] = float(f[-1])
+        elif f[0] == "ate_posyaw_m":
+            out["ate_posyaw_m"] = float(f[1])
+    missing = [m for m in MODULES if m not in out["modules"]]
+    if missing:
+        raise ToolError(f"vins_backend_bench: output lacks rows {missing}:\n{text}")
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    binary = Path(args.binary)
+    if not binary.is_file():
+        raise ToolError(f"{binary}: vins_backend_bench not built (colcon build --packages-select vins_estimator)")
+    if not Path(args.config).is_file():
+        raise ToolError(f"{args.config}: config file not found")
+    cmd = [str(binary), "--config", str(args.config), "--seconds", str(args.seconds), "--features",
+           str(args.features), "--window", str(args.window), "--cam-rate", str(args.cam_rate)]
+    if not args.no_pin and shutil.which("taskset"):
+        cmd = ["taskset", "-c", "0"] + cmd
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=bench_env(str(binary)))
+    if proc.returncode != 0:
+        raise ToolError(f"{binary} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+    res = parse_output(proc.stdout)
+    print(res.get("header", "backend bench"))
+    print(f"{'module':<16} {'median_ms':>10} {'p95_ms':>10}")
+    for m in MODULES:
+        r = res["modules"][m]
+        print(f"{m:<16} {r['median_ms']:>10.2f} {r['p95_ms']:>10.2f}")
+    total = res["modules"]["total"]["median_ms"]
+    cpu = res["modules"]["total_cpu"]["median_ms"]
+    print(f"landmarks in BA (median): {res.get('landmarks_in_ba', float('nan')):.0f}; "
+          f"ATE posyaw {res.get('ate_posyaw_m', float('nan')):.4f} m")
+    print(f"target median <= {TARGET_MEDIAN_MS:.0f} ms: wall {total:.2f} ms ({total / TARGET_MEDIAN_MS:.2f}x), "
+          f"CPU {cpu:.2f} ms ({cpu / TARGET_MEDIAN_MS:.2f}x)")
+    if args.json:
+        res["command"] = cmd
+        res["target_median_ms"] = TARGET_MEDIAN_MS
+        Path(args.json).write_text(json.dumps(res, indent=2))
+    return 0

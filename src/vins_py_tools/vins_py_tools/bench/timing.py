@@ -1,0 +1,151 @@
+"""`vins-tools bench timing`: Table 2 layout for one full sequence, and CPU seconds per second of data.
+
+1. Offline runner on the sequence (as fast as the CPU allows): per-module mean, median, p95 and rate (timing.py),
+   the whole process's CPU seconds (rusage, all threads) per second of data, and the speed as a multiple of real time.
+2. ROS pipeline (launch/vins_stereo_bag.launch, rosbag play at --rate, private roscore port): the same table from the
+   nodelets' CSVs and the CPU seconds of every process of the launch (psutil at 2 Hz, per process) per second of data.
+Default sequence: the embedded default (hover_then_fly, 65 s); `--sequence NAME` takes one of the accuracy suite.
+`--write-docs` puts the tables into docs/benchmarks.md between `<!-- timing:begin -->` and `<!-- timing:end -->`.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+from pathlib import Path
+
+from .. import run_io, timing
+from ..errors import ToolError
+from ..paths import REPO_ROOT, default_config
+from . import accuracy
+
+
+def table_for(run_dir: Path) -> tuple[str, str, float]:
+    csvs = [p for p in (run_dir / run_io.TIMING_FRONTEND, run_dir / run_io.TIMING_BACKEND) if p.is_file()]
+    if not csvs:
+        raise ToolError(f"{run_dir}: the run wrote no timing_frontend.csv / timing_backend.csv")
+    groups = timing.stats_for_files(csvs)
+    data_s = float("nan")
+    if (run_dir / run_io.TIMING_FRONTEND).is_file():
+        _, t = run_io.read_timing(run_dir / run_io.TIMING_FRONTEND)
+        data_s = timing.observed_seconds(t["stamp_ns"])
+    return timing.format_table(groups), timing.format_table(groups, markdown=True), data_s
+
+
+def bench_offline(args, asl: Path, out: Path) -> dict:
+    res = accuracy.run_offline(Path(args.runner), Path(args.config), asl, out / "offline")
+    status = "ok"
+    if res.exit_code != 0:
+        # still tabulate what it wrote (a crash at exit leaves complete CSVs), but say so and fail the command
+        status = (f"runner killed by {signal.Signals(-res.exit_code).name}" if res.exit_code < 0
+                  else f"runner exit {res.exit_code}") + f" (see {res.log})"
+        print(f"WARNING: {status}", file=sys.stderr)
+    text, md, data_s = table_for(res.run_dir)
+    return {"pipeline": "offline runner", "status": status, "table": text, "markdown": md, "data_s": data_s,
+            "wall_s": res.wall_s,
+            "cpu_s": res.cpu_s, "cpu_per_data_s": res.cpu_s / data_s, "x_real_time": data_s / res.wall_s,
+            "per_process": {"vins_offline": res.cpu_s}}
+
+
+def bench_ros(args, bag: Path, out: Path) -> dict:
+    from .. import demo
+
+    launch = Path(args.launch)
+    demo.check_ros(launch)
+    run_dir = out / "ros"
+    if run_dir.exists():
+        import shutil
+        shutil.rmtree(run_dir)
+    sup = demo.Supervisor()
+    saved = demo.install_signal_handlers()
+    port = demo.free_port()
+    try:
+        wall = demo.run_pipeline(sup, demo.ros_command(launch, bag, args.rate, Path(args.config), run_dir, port),
+                                 run_dir, demo.ros_env(out / "ros_home", port), args.timeout,
+                                 f"roslaunch {launch.name} rate {args.rate:g}")
+    finally:
+        left = sup.shutdown()
+        demo.restore_signal_handlers(saved)
+        if left:
+            print(f"warning: processes {left} did not exit", file=sys.stderr)
+    per: dict[str, float] = {}
+    vins = 0.0
+    for mon in sup.monitors:
+        for s in mon.seen.values():
+            per[s.label] = per.get(s.label, 0.0) + s.cpu_seconds
+            vins += 0.0 if s.infrastructure else s.cpu_seconds
+    text, md, data_s = table_for(run_dir)
+    total = sum(per.values())
+    return {"pipeline": f"ROS pipeline (rate {args.rate:g})", "status": "ok", "table": text, "markdown": md, "data_s": data_s,
+            "wall_s": wall, "cpu_s": total, "cpu_per_data_s": total / data_s, "x_real_time": data_s / wall,
+            "vins_cpu_per_data_s": vins / data_s, "per_process": per}
+
+
+def cpu_lines(r: dict, markdown: bool) -> str:
+    s = (f"{r['pipeline']}: {r['cpu_s']:.1f} CPU s for {r['data_s']:.1f} s of data = "
+         f"**{r['cpu_per_data_s']:.2f} CPU s per s of data** (wall {r['wall_s']:.1f} s, "
+         f"{r['x_real_time']:.1f}x real time)")
+    if "vins_cpu_per_data_s" in r:
+        s += f"; VINS-Stereo processes alone (no roscore, roslaunch, rosbag) {r['vins_cpu_per_data_s']:.2f} CPU s per s"
+    s += "; per process: " + ", ".join(f"{k} {v:.1f} s" for k, v in sorted(r["per_process"].items(),
+                                                                           key=lambda kv: -kv[1]))
+    return s if markdown else s.replace("**", "")
+
+
+def run(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    seqs = {s.name: s for s in accuracy.suite()}
+    if args.sequence not in seqs:
+        raise ToolError(f"unknown sequence {args.sequence}; known: {', '.join(seqs)}")
+    seq = seqs[args.sequence]
+    sim = accuracy.ensure_sequence(seq, args.seed, args.duration, Path(args.cache), bag=not args.no_ros)
+    asl = accuracy.asl_root(sim)
+    results = []
+    if not args.no_offline:
+        results.append(bench_offline(args, asl, out))
+    if not args.no_ros:
+        bags = sorted(sim.rglob("*.bag"))
+        if not bags:
+            raise ToolError(f"{sim}: the simulator wrote no .bag for the ROS pipeline")
+        try:
+            results.append(bench_ros(args, bags[0], out))
+        except ToolError as exc:
+            print(f"ROS pipeline not measured: {exc}", file=sys.stderr)
+            if not results:
+                raise
+    for r in results:
+        print(f"\n=== {r['pipeline']}, {seq.name} ({r['data_s']:.1f} s of data)")
+        print(r["table"])
+        print(cpu_lines(r, markdown=False))
+        if r["status"] != "ok":
+            print(f"status: {r['status']}")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(results, indent=2, default=str) + "\n")
+    if args.write_docs:
+        cmd = "vins-tools bench timing " + " ".join(sys.argv[3:])
+        parts = [f"Command: `{cmd.strip()}` (sequence {seq.name}, seed {args.seed}; {accuracy.machine_line()})."]
+        for r in results:
+            parts += ["", f"**{r['pipeline']}**" + ("" if r["status"] == "ok" else f" ({r['status']})"), "",
+                      r["markdown"], "", cpu_lines(r, markdown=True)]
+        accuracy.write_docs_block("timing", "\n".join(parts), Path(args.docs))
+        print(f"wrote the tables into {args.docs}")
+    return 0 if all(r["status"] == "ok" for r in results) else 1
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--sequence", default="hover_then_fly", help="a sequence of the accuracy suite "
+                   "(`vins-tools bench accuracy --list`)")
+    p.add_argument("--duration", type=float, help="seconds of the sequence (default: full length)")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--rate", type=float, default=1.0, help="rosbag play rate for the ROS pipeline")
+    p.add_argument("--no-ros", action="store_true", help="offline runner only")
+    p.add_argument("--no-offline", action="store_true", help="ROS pipeline only")
+    p.add_argument("--config", default=str(default_config()))
+    p.add_argument("--runner", default=str(accuracy.offline_runner()))
+    p.add_argument("--launch", default=str(REPO_ROOT / "launch" / "vins_stereo_bag.launch"), help=argparse.SUPPRESS)
+    p.add_argument("--timeout", type=float, default=1800.0)
+    p.add_argument("--out", default=str(REPO_ROOT / "results" / "bench_timing"))
+    p.add_argument("--cache", default=str(accuracy.SIM_CACHE))
+    p.add_argument("--write-docs", action="store_true", help="write the tables into docs/benchmarks.md")
+    p.add_argument("--docs", default=str(accuracy.DOCS), help=argparse.SUPPRESS)

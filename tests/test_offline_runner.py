@@ -1,0 +1,172 @@
+"""vins_offline (issue 6 "Offline runner", "Bad input"): determinism and the refusal of bad inputs before any work.
+
+Runs the installed binary (colcon build of vins_estimator) on the real EuRoC excerpt (95 stereo pairs, static MAV)
+and on small hand-made bags.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.rosbag1 import Writer
+from rosbags.typesys import Stores, get_typestore
+
+from conftest import require
+from vins_py_tools.paths import REPO_ROOT
+
+CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
+TS = get_typestore(Stores.ROS1_NOETIC)
+T = TS.types
+
+
+@pytest.fixture(scope="module")
+def vins_offline() -> Path:
+    exe = REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimator" / "vins_offline"
+    require(exe.is_file(), f"{exe} (colcon build of vins_estimator)")
+    return exe
+
+
+def run(exe: Path, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    env = dict(os.environ)
+    # What `source install/setup.bash` would add: the packages' shared libraries (catkin sets no RPATH).
+    libs = [str(REPO_ROOT / "install" / p / "lib") for p in ("vins_estimator", "feature_tracker")]
+    env["LD_LIBRARY_PATH"] = os.pathsep.join(libs + [env.get("LD_LIBRARY_PATH", "")])
+    return subprocess.run([str(exe), "--config", str(CONFIG), *args], capture_output=True, text=True,
+                          timeout=timeout, env=env)
+
+
+def header(stamp_ns: int, frame: str):
+    stamp = T["builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
+    return T["std_msgs/msg/Header"](seq=0, stamp=stamp, frame_id=frame)
+
+
+def image(stamp_ns: int, w: int = 752, h: int = 480):
+    rng = np.random.default_rng(stamp_ns % 1000)
+    data = rng.integers(0, 255, size=w * h, dtype=np.uint8)
+    return T["sensor_msgs/msg/Image"](header=header(stamp_ns, "cam"), height=h, width=w, encoding="mono8",
+                                       is_bigendian=0, step=w, data=data)
+
+
+def imu(stamp_ns: int):
+    v3 = T["geometry_msgs/msg/Vector3"]
+    q = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)
+    cov = np.zeros(9)
+    return T["sensor_msgs/msg/Imu"](header=header(stamp_ns, "imu0"), orientation=q,
+                                     orientation_covariance=np.r_[-1.0, np.zeros(8)],
+                                     angular_velocity=v3(x=0.0, y=0.0, z=0.0), angular_velocity_covariance=cov,
+                                     linear_acceleration=v3(x=0.0, y=0.0, z=9.81),
+                                     linear_acceleration_covariance=cov)
+
+
+def write_bag(path: Path, topics: dict[str, list]) -> Path:
+    """topics: name -> list of (stamp_ns, msg, msgtype)."""
+    with Writer(path) as w:
+        conns = {}
+        for name, msgs in topics.items():
+            if msgs:
+                conns[name] = w.add_connection(name, msgs[0][2], typestore=TS)
+        for name, stamp, msg, mtype in sorted(((n, s, m, t) for n, ms in topics.items() for s, m, t in ms),
+                                              key=lambda r: r[1]):
+            w.write(conns[name], stamp, TS.serialize_ros1(msg, mtype))
+    return path
+
+
+def small_bag(path: Path, cams=("/cam0/image_raw", "/cam1/image_raw"), with_imu=True, size=(752, 480)) -> Path:
+    t0 = 1_000_000_000_000
+    topics: dict[str, list] = {}
+    for c in cams:
+        topics[c] = [(t0 + k * 50_000_000, image(t0 + k * 50_000_000, *size), "sensor_msgs/msg/Image")
+                     for k in range(3)]
+    if with_imu:
+        topics["/imu0"] = [(t0 + k * 5_000_000, imu(t0 + k * 5_000_000), "sensor_msgs/msg/Imu") for k in range(30)]
+    return write_bag(path, topics)
+
+
+# --------------------------------------------------------------------------------------------- determinism
+def test_same_input_gives_the_same_trajectory(vins_offline: Path, euroc_micro: Path, tmp_path: Path) -> None:
+    outs = []
+    for k in range(2):
+        out = tmp_path / f"run{k}"
+        r = run(vins_offline, "--asl", str(euroc_micro), "--output", str(out))
+        assert r.returncode == 0, r.stderr
+        outs.append(out)
+    traj = [(o / "trajectory.tum").read_text() for o in outs]
+    n = len(traj[0].splitlines())
+    # The static excerpt initializes early: most of its 95 frames must produce a pose, or the check is vacuous.
+    assert n >= 50, f"only {n} poses in {outs[0]}/trajectory.tum"
+    assert traj[0] == traj[1], "two runs on the same input gave different trajectories"
+    assert (outs[0] / "imu_propagate.tum").read_text() == (outs[1] / "imu_propagate.tum").read_text()
+    for name in ("timing_frontend.csv", "timing_backend.csv", "init_log.jsonl", "events.jsonl", "summary.json",
+                 "config_used.yaml"):
+        assert (outs[0] / name).is_file(), name
+    fe = (outs[0] / "timing_frontend.csv").read_text().splitlines()
+    assert len(fe) == 96, f"{len(fe) - 1} front-end timing rows for 95 stereo pairs"
+    print(f"determinism: {n} identical poses in two runs")
+
+
+# --------------------------------------------------------------------------------------------- bad input
+def assert_refused(r: subprocess.CompletedProcess, out: Path, *needles: str) -> None:
+    assert r.returncode != 0, f"accepted bad input:\n{r.stderr}"
+    for n in needles:
+        assert n in r.stderr, f"error does not name {n!r}:\n{r.stderr}"
+    assert not (out / "trajectory.tum").exists(), "outputs were written before the input was checked"
+    assert "Traceback" not in r.stderr and "terminate called" not in r.stderr
+
+
+def test_bag_missing_a_topic_is_refused_naming_it(vins_offline: Path, tmp_path: Path) -> None:
+    bag = small_bag(tmp_path / "no_cam1.bag", cams=("/cam0/image_raw",))
+    out = tmp_path / "out"
+    assert_refused(run(vins_offline, "--bag", str(bag), "--output", str(out)), out, "/cam1/image_raw")
+
+
+def test_bag_without_imu_is_refused_naming_the_topic(vins_offline: Path, tmp_path: Path) -> None:
+    bag = small_bag(tmp_path / "no_imu.bag", with_imu=False)
+    out = tmp_path / "out"
+    assert_refused(run(vins_offline, "--bag", str(bag), "--output", str(out)), out, "/imu0")
+
+
+def test_empty_bag_is_refused(vins_offline: Path, tmp_path: Path) -> None:
+    bag = write_bag(tmp_path / "empty.bag", {})
+    out = tmp_path / "out"
+    assert_refused(run(vins_offline, "--bag", str(bag), "--output", str(out)), out, "empty", str(bag))
+
+
+def test_corrupt_bag_is_refused(vins_offline: Path, tmp_path: Path) -> None:
+    good = small_bag(tmp_path / "good.bag")
+    data = good.read_bytes()
+    truncated = tmp_path / "truncated.bag"
+    truncated.write_bytes(data[: len(data) // 2])
+    garbage = tmp_path / "garbage.bag"
+    garbage.write_bytes(b"this is not a bag\n" * 100)
+    for bag in (truncated, garbage):
+        out = tmp_path / f"out_{bag.stem}"
+        assert_refused(run(vins_offline, "--bag", str(bag), "--output", str(out)), out, str(bag))
+
+
+def test_images_of_another_size_are_refused(vins_offline: Path, tmp_path: Path) -> None:
+    bag = small_bag(tmp_path / "small_images.bag", size=(640, 480))
+    out = tmp_path / "out"
+    assert_refused(run(vins_offline, "--bag", str(bag), "--output", str(out)), out, "640x480", "752x480",
+                   "/cam0/image_raw")
+
+
+def test_asl_folder_without_imu_is_refused(vins_offline: Path, euroc_micro: Path, tmp_path: Path) -> None:
+    asl = tmp_path / "asl" / "mav0"
+    for cam in ("cam0", "cam1"):
+        (asl / cam).mkdir(parents=True)
+        shutil.copy(euroc_micro / "mav0" / cam / "data.csv", asl / cam / "data.csv")
+        os.symlink(euroc_micro / "mav0" / cam / "data", asl / cam / "data")
+    out = tmp_path / "out"
+    assert_refused(run(vins_offline, "--asl", str(asl.parent), "--output", str(out)), out, "imu0/data.csv")
+
+
+def test_missing_input_and_bad_arguments_are_refused(vins_offline: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    assert_refused(run(vins_offline, "--bag", str(tmp_path / "nope.bag"), "--output", str(out)), out, "nope.bag")
+    assert_refused(run(vins_offline, "--asl", str(tmp_path / "nofolder"), "--output", str(out)), out, "nofolder")
+    r = run(vins_offline, "--output", str(out))
+    assert r.returncode != 0 and "--asl" in r.stderr
