@@ -54,6 +54,8 @@ install(TARGETS vins_estimator_core ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DES
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/vins_estimator/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# rostest checker of the ROS outputs (tests/rostest/estimator_outputs.test)
+install(PROGRAMS test/check_estimator_outputs.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(GTest REQUIRED)

@@ -23,6 +23,7 @@
   <depend>libceres-dev</depend>
   <test_depend>gtest</test_depend>
   <test_depend>rostest</test_depend>
+  <test_depend>rospy</test_depend>
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
   </export>

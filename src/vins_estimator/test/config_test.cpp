@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "vins_estimator/estimator_config.h"
+#include "vins_estimator/solver_options.h"
 
 using feature_tracker::ConfigError;
 using vins_estimator::EstimatorConfig;
@@ -65,4 +66,25 @@ TEST(EstimatorConfig, RefusesZeroImageSize) { expectRefusal(mutated("image_heigh
 TEST(EstimatorConfig, RefusesUnknownKeyAndStrategy) {
   expectRefusal(mutated("  window_size: 10", "  window_size: 10\n  windowsize: 11"), "estimator.windowsize");
   expectRefusal(mutated("trust_region: dogleg", "trust_region: newton"), "estimator.trust_region");
+}
+
+// Paper 3.1 solver settings as the local BA receives them: Dogleg, at most 5 iterations, the time cap, a Schur solver.
+TEST(EstimatorConfig, LocalBaSolverOptionsFollowTheConfig) {
+  EstimatorConfig c = EstimatorConfig::load(kConfig);
+  ceres::Solver::Options o = vins_estimator::localBaSolverOptions(c);
+  EXPECT_EQ(o.trust_region_strategy_type, ceres::DOGLEG);
+  EXPECT_EQ(o.linear_solver_type, ceres::DENSE_SCHUR);
+  EXPECT_EQ(o.max_num_iterations, 5);
+  EXPECT_DOUBLE_EQ(o.max_solver_time_in_seconds, c.max_solver_time);
+  EXPECT_GT(c.max_solver_time, 0.0);
+  EXPECT_EQ(o.num_threads, 1);
+  std::string why;
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  c.trust_region = vins_estimator::TrustRegion::kLevenbergMarquardt;
+  c.max_num_iterations = 3;
+  c.max_solver_time = 0.01;
+  o = vins_estimator::localBaSolverOptions(c);
+  EXPECT_EQ(o.trust_region_strategy_type, ceres::LEVENBERG_MARQUARDT);
+  EXPECT_EQ(o.max_num_iterations, 3);
+  EXPECT_DOUBLE_EQ(o.max_solver_time_in_seconds, 0.01);
 }

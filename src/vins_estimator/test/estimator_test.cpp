@@ -37,6 +37,7 @@ struct RunResult {
   std::vector<int64_t> stamps;
   std::vector<EstimatorStatus> status;
   double max_update_ms = 0;
+  int max_ba_iterations = 0, ba_solves = 0, ba_capped = 0;
 };
 
 RunResult run(Estimator& e, const vins_sim::SimData& d, const std::vector<vins_estimator::ImuSample>& imu) {
@@ -47,6 +48,11 @@ RunResult run(Estimator& e, const vins_sim::SimData& d, const std::vector<vins_e
     const EstimatorStatus s = e.processFrame(fr, vins_sim::imuBetween(imu, prev, fr.stamp_ns));
     prev = fr.stamp_ns;
     r.status.push_back(s);
+    if (e.lastTiming().local_ba_ms > 0) {
+      ++r.ba_solves;
+      r.max_ba_iterations = std::max(r.max_ba_iterations, e.lastTiming().ba_iterations);
+      r.ba_capped += e.lastTiming().ba_time_capped;
+    }
     if (s == EstimatorStatus::kTracking) {
       r.est.push_back(e.latestState().p);
       r.gt.push_back(d.truth[f].p);
@@ -54,6 +60,24 @@ RunResult run(Estimator& e, const vins_sim::SimData& d, const std::vector<vins_e
     }
   }
   return r;
+}
+
+// Across every gap of the published trajectory (frames not tracked, around a reset) the estimate moves as far as
+// the truth did: the largest |estimated step - true step| [m]. Without re-anchoring the output would restart at the
+// origin of a new world, metres away; without dead reckoning it would freeze for the length of the outage.
+double worstStepMismatchAcrossGaps(const RunResult& r, double dt, const char* what) {
+  double worst = 0;
+  int gaps = 0;
+  for (size_t i = 1; i < r.est.size(); ++i) {
+    if (r.stamps[i] - r.stamps[i - 1] < vins_sim::secToNs(1.5 * dt)) continue;
+    ++gaps;
+    const double step_est = (r.est[i] - r.est[i - 1]).norm(), step_gt = (r.gt[i] - r.gt[i - 1]).norm();
+    std::printf("%s: gap of %.1f s in the output, estimate moved %.3f m, truth %.3f m\n", what,
+                (r.stamps[i] - r.stamps[i - 1]) * 1e-9, step_est, step_gt);
+    worst = std::max(worst, std::abs(step_est - step_gt));
+  }
+  EXPECT_GE(gaps, 1) << what << ": no gap in the output, so no reset was seen";
+  return worst;
 }
 
 }  // namespace
@@ -75,6 +99,12 @@ TEST(Estimator, SixtySecondFlightAtePosYawBelowTwoCentimetres) {
               e.keyframes(), (s.b_a - d.bias_a.back()).norm(), (s.b_g - d.bias_g.back()).norm());
   EXPECT_LT(ate, 0.02);
   EXPECT_LT((s.b_g - d.bias_g.back()).norm(), 0.002);
+  // Paper 3.1: at most max_num_iterations (5) Dogleg steps per update; the 2 s cap of simConfig never binds.
+  std::printf("local BA: %d solves, at most %d iterations, %d capped\n", r.ba_solves, r.max_ba_iterations,
+              r.ba_capped);
+  EXPECT_GT(r.ba_solves, 500);
+  EXPECT_EQ(r.max_ba_iterations, 5);
+  EXPECT_EQ(r.ba_capped, 0);
   EXPECT_TRUE(e.hasPrior());
   EXPECT_FALSE(e.initLog().empty());
   EXPECT_EQ(e.initLog().back().result, InitResult::kSuccess);
@@ -132,17 +162,8 @@ TEST(Estimator, NanImuBurstResetsAndReinitializes) {
   EXPECT_LT(last_reset * dt, 5.35);
   for (size_t i = static_cast<size_t>(6.7 / dt); i < r.status.size(); ++i)
     ASSERT_EQ(r.status[i], EstimatorStatus::kTracking) << "frame " << i;
-  // No teleport: across the gap in the published trajectory the estimate moves as far as the truth did
-  // (without re-anchoring it would restart at the origin of a new world, metres away).
-  double worst = 0;
-  for (size_t i = 1; i < r.est.size(); ++i) {
-    if (r.stamps[i] - r.stamps[i - 1] < vins_sim::secToNs(1.5 * dt)) continue;
-    const double step_est = (r.est[i] - r.est[i - 1]).norm(), step_gt = (r.gt[i] - r.gt[i - 1]).norm();
-    std::printf("NaN burst: gap of %.1f s in the output, estimate moved %.3f m, truth %.3f m\n",
-                (r.stamps[i] - r.stamps[i - 1]) * 1e-9, step_est, step_gt);
-    worst = std::max(worst, std::abs(step_est - step_gt));
-  }
-  EXPECT_LT(worst, 0.3);
+  // No teleport: measured 0.02 m with dead reckoning of the last good state through the reset (0.11 m without).
+  EXPECT_LT(worstStepMismatchAcrossGaps(r, dt, "NaN burst"), 0.05);
   std::printf("resets %d (%s)\n", e.resetCount(), e.lastResetReason().c_str());
 }
 
@@ -168,6 +189,9 @@ TEST(Estimator, FeatureBlackoutResetsAndReinitializes) {
   int resets = 0;
   for (const auto& ev : events) resets += ev.event == "reset";
   EXPECT_EQ(resets, 1);
+  // No teleport and no freeze: the truth moves about 3 m between the last frame before the blackout and the first
+  // frame after re-initialization; the IMU-carried anchor keeps the output on it.
+  EXPECT_LT(worstStepMismatchAcrossGaps(r, dt, "feature blackout"), 0.05);
 }
 
 TEST(Estimator, DuplicatedOutOfOrderAndEmptyFrames) {
@@ -192,4 +216,66 @@ TEST(Estimator, DuplicatedOutOfOrderAndEmptyFrames) {
   empty.stamp_ns = d.frames.back().stamp_ns + 50000000;
   EXPECT_NO_THROW(e.processFrame(empty, {}));
   EXPECT_NE(e.status(), EstimatorStatus::kTracking);
+}
+
+// The solver time cap (max_solver_time) ends the solve: with a cap far below one iteration no step is taken.
+TEST(Estimator, SolverTimeCapStopsTheLocalBa) {
+  vins_sim::SimOptions so;
+  so.duration_s = 1.5;
+  const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  EstimatorConfig c = simConfig(so);
+  c.max_solver_time = 1e-9;
+  Estimator e(c);
+  const RunResult r = run(e, d, d.imu);
+  ASSERT_GT(r.ba_solves, 5);
+  EXPECT_EQ(r.ba_capped, r.ba_solves);
+  EXPECT_EQ(r.max_ba_iterations, 0);
+}
+
+// IMU gaps over 50 ms inside a frame interval are integrated, marked, counted and reported as events.
+TEST(Estimator, ImuGapOver50msIsMarkedAndWarned) {
+  vins_sim::SimOptions so;
+  so.duration_s = 4.0;
+  so.cam_rate_hz = 10.0;
+  const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  std::vector<vins_estimator::ImuSample> imu;
+  // 60 ms between samples inside the interval (2.0, 2.1] s; 30 ms inside (3.0, 3.1] is no gap.
+  for (const auto& m : d.imu)
+    if (!(m.t_ns > vins_sim::secToNs(2.02) && m.t_ns < vins_sim::secToNs(2.08)) &&
+        !(m.t_ns > vins_sim::secToNs(3.03) && m.t_ns < vins_sim::secToNs(3.06)))
+      imu.push_back(m);
+  Estimator e(simConfig(so));
+  const RunResult r = run(e, d, imu);
+  EXPECT_EQ(e.imuGaps(), 1);
+  int gap_events = 0;
+  for (const auto& ev : e.takeEvents())
+    if (ev.event == "imu_gap") {
+      ++gap_events;
+      EXPECT_EQ(ev.stamp_ns, vins_sim::secToNs(2.1));
+      EXPECT_NE(ev.reason.find("60 ms"), std::string::npos) << ev.reason;  // samples 2.020 -> 2.080 s
+    }
+  EXPECT_EQ(gap_events, 1);
+  EXPECT_EQ(e.resetCount(), 0);  // a marked gap is integrated, not a failure
+  EXPECT_EQ(r.status.back(), EstimatorStatus::kTracking);
+}
+
+// A large accelerometer bias (0.25 m/s^2, not estimated by the initializer) moves the estimate far from the
+// preintegrations' linearization point: they are repropagated, and the estimate stays accurate.
+TEST(Estimator, LargeBiasChangeRepropagatesThePreintegration) {
+  vins_sim::SimOptions so;
+  so.duration_s = 20.0;
+  so.cam_rate_hz = 10.0;
+  so.b_a = Eigen::Vector3d(0.15, -0.12, 0.16);
+  const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  Estimator e(simConfig(so));
+  const RunResult r = run(e, d, d.imu);
+  ASSERT_GT(r.est.size(), d.frames.size() * 8 / 10);
+  EXPECT_EQ(e.resetCount(), 0) << e.lastResetReason();
+  const double ate = vins_sim::alignPosYaw(r.est, r.gt).rmse;
+  const double ba_err = (e.latestState().b_a - d.bias_a.back()).norm();
+  std::printf("b_a 0.25 m/s^2: %d repropagations, ATE posyaw %.4f m, b_a error %.4f m/s^2\n", e.repropagations(), ate,
+              ba_err);
+  EXPECT_GE(e.repropagations(), 10);  // every interval of the first window at least
+  EXPECT_LT(ate, 0.02);
+  EXPECT_LT(ba_err, 0.05);
 }

@@ -86,7 +86,6 @@ WindowResult runWindow(bool moving, int first, int stride, bool noisy = true) {
     for (int k = 0; k < frames; ++k) {
       const Eigen::Vector3d gt = R_w_c0.transpose() * (d.truth[idx[k]].p - d.truth[idx[0]].p);
       max_dp = std::max(max_dp, (sol.p_c0_b[k] - sol.p_c0_b[0] - gt).norm());
-      const Eigen::Vector3d e = sol.p_c0_b[k] - sol.p_c0_b[0] - gt;
     }
     r.max_pos_err = max_dp;
   }

@@ -21,13 +21,17 @@
 #include "vins_estimator/marginalization.h"
 #include "vins_estimator/measurement_buffer.h"  // ImuSample
 #include "vins_estimator/nav_state.h"
+#include "vins_estimator/propagator.h"
 
 namespace vins_estimator {
 
 struct BackendTiming {
-  double triangulation_ms = 0, local_ba_ms = 0, marginalization_ms = 0, total_ms = 0;
+  double triangulation_ms = 0, local_ba_ms = 0, marginalization_ms = 0, total_ms = 0;  // wall time
+  double triangulation_cpu_ms = 0, local_ba_cpu_ms = 0, marginalization_cpu_ms = 0, total_cpu_ms = 0;  // thread CPU
   bool keyframe = false;
   int num_landmarks = 0;  // landmarks in the local BA
+  int ba_iterations = 0;  // Ceres iterations (steps tried) of the local BA, <= max_num_iterations
+  bool ba_time_capped = false;  // the solve stopped at max_solver_time
 };
 
 enum class EstimatorStatus { kInitializing, kTracking, kReset };
@@ -61,6 +65,7 @@ class Estimator {
   std::vector<EstimatorEvent> takeEvents();  // events since the last call
   int droppedFrames() const { return dropped_frames_; }
   int imuGaps() const { return imu_gaps_; }
+  int repropagations() const { return repropagations_; }  // preintegrations re-run after a large bias change
   int keyframes() const { return keyframes_; }
   Eigen::Matrix4d extrinsic(int cam) const;  // T_b_c of cam 0 / 1 (estimated when estimate_extrinsic)
   bool hasPrior() const { return prior_ != nullptr; }
@@ -72,12 +77,15 @@ class Estimator {
                     std::string* invalid_reason);
   void predictNewest(int idx);
   bool tryInitialize(int idx, const feature_tracker::FeatureFrame& frame);
-  void optimize(int idx);
+  void optimize(int idx);      // local BA (eq. 18) and outlier removal, timed
+  void solveLocalBa(int idx);  // builds and solves the Ceres problem
   void marginalizeOldest(int idx);
   void marginalizeSecondNewest(int idx);
   void slideWindow(bool keyframe, bool tracking);
   void clearWindow();
-  void reset(int64_t stamp_ns, const std::string& reason);
+  // imu: the samples of the frame that failed (carry the anchor up to its stamp).
+  void reset(int64_t stamp_ns, const std::string& reason, const std::vector<ImuSample>& imu);
+  void feedDeadReckoning(const std::vector<ImuSample>& imu, int64_t stamp_ns);
   void repropagateIfBiasMoved(int idx);
   WindowPoses windowPoses(int idx) const;
   NavState stateAt(int k) const;
@@ -114,13 +122,18 @@ class Estimator {
   bool have_prev_newest_ = false;
   Eigen::Vector3d prev_p_ = Eigen::Vector3d::Zero();
   Eigen::Quaterniond prev_q_ = Eigen::Quaterniond::Identity();
-  bool have_anchor_ = false;  // last good state before a reset: the re-initialized window is placed on it
-  NavState anchor_;
+  NavState prev_state_;        // newest state after the last good update
+  // After a reset the last good state is dead-reckoned with the IMU (for at most kMaxDeadReckonSeconds) and the
+  // re-initialized window's first frame is placed on it: the output does not teleport.
+  bool have_anchor_ = false;
+  ImuPropagator dead_reckon_;
+  NavState window_anchor_;      // dead-reckoned state at the first frame of the current window
+  bool have_window_anchor_ = false;
 
   BackendTiming timing_;
   std::vector<InitAttempt> init_log_;
   std::vector<EstimatorEvent> events_;
-  int resets_ = 0, dropped_frames_ = 0, imu_gaps_ = 0, keyframes_ = 0;
+  int resets_ = 0, dropped_frames_ = 0, imu_gaps_ = 0, keyframes_ = 0, repropagations_ = 0;
   std::string last_reset_reason_;
 };
 

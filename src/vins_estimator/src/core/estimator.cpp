@@ -4,6 +4,8 @@
 
 #include <ceres/ceres.h>
 
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -14,6 +16,7 @@
 #include "vins_estimator/factors/reprojection_factor.h"
 #include "vins_estimator/failure_detector.h"
 #include "vins_estimator/math_utils.h"
+#include "vins_estimator/solver_options.h"
 
 namespace vins_estimator {
 
@@ -23,11 +26,25 @@ using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
+double threadCpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+// Wall and thread CPU time of one module (CPU time is what a shared machine does not inflate).
+struct Stopwatch {
+  Clock::time_point wall0 = Clock::now();
+  double cpu0 = threadCpuMs();
+  double wallMs() const { return msSince(wall0); }
+  double cpuMs() const { return threadCpuMs() - cpu0; }
+};
 
 // Gaps longer than this make the preintegration meaningless: the window is restarted.
 constexpr double kMaxImuIntervalSeconds = 0.5;
 // Repropagate a preintegration when the estimated bias has moved this far from its linearization point.
 constexpr double kRepropagateBa = 0.1, kRepropagateBg = 0.01;
+// IMU dead reckoning of the last good state after a reset: position error grows with t^2, so not for long.
+constexpr double kMaxDeadReckonSeconds = 3.0;
 
 bool finiteSample(const ImuSample& s) { return s.acc.allFinite() && s.gyr.allFinite(); }
 
@@ -80,7 +97,8 @@ Estimator::Estimator(const EstimatorConfig& cfg)
       fm_(fmOptions(cfg)),
       initializer_(initOptions(cfg)),
       pose_manifold_(makePoseManifold()),
-      cauchy_(new ceres::CauchyLoss(cfg.cauchy_scale)) {
+      cauchy_(new ceres::CauchyLoss(cfg.cauchy_scale)),
+      dead_reckon_(Eigen::Vector3d(0.0, 0.0, cfg.imu.g_norm)) {
   const int frames = cfg_.window_size + 1;
   pose_.resize(frames);
   sb_.resize(frames);
@@ -171,20 +189,29 @@ void Estimator::clearWindow() {
   init_first_stamp_ = INT64_MIN;
 }
 
-void Estimator::reset(int64_t stamp_ns, const std::string& reason) {
-  // Keep the last good state: the next initialization is placed on it so outputs do not teleport.
+void Estimator::reset(int64_t stamp_ns, const std::string& reason, const std::vector<ImuSample>& imu) {
+  // Keep the last good state and carry it forward with the IMU until the next initialization is placed on it.
   if (tracking_ && have_prev_newest_) {
     have_anchor_ = true;
-    anchor_ = NavState();
-    anchor_.t_ns = stamp_ns;
-    anchor_.p = prev_p_;
-    anchor_.q = prev_q_;
+    dead_reckon_.clear();
+    dead_reckon_.reset(prev_state_);
   }
   ++resets_;
   last_reset_reason_ = reason;
   addEvent(stamp_ns, "reset", reason);
   clearWindow();
   status_ = EstimatorStatus::kReset;
+  feedDeadReckoning(imu, stamp_ns);
+}
+
+void Estimator::feedDeadReckoning(const std::vector<ImuSample>& imu, int64_t stamp_ns) {
+  if (!have_anchor_ || !dead_reckon_.initialized()) return;
+  for (const auto& s : imu) {
+    if (s.t_ns > stamp_ns) break;  // the sample past the stamp comes again with the next frame
+    if (s.t_ns <= dead_reckon_.state().t_ns) continue;
+    if ((s.t_ns - prev_state_.t_ns) * 1e-9 > kMaxDeadReckonSeconds) break;
+    dead_reckon_.addImu(s.t_ns, s.acc, s.gyr);  // non-finite samples are skipped (bridged) by the propagator
+  }
 }
 
 // Preintegrates (previous frame, frame] into pre_[n_] (eqs. 21-23); interpolates the last sample to the stamp.
@@ -309,7 +336,7 @@ void Estimator::predictNewest(int idx) {
 
 EstimatorStatus Estimator::processFrame(const feature_tracker::FeatureFrame& frame,
                                         const std::vector<ImuSample>& imu) {
-  const auto t_start = Clock::now();
+  const Stopwatch sw_total;
   timing_ = BackendTiming();
   if (frame.stamp_ns <= last_stamp_) {
     ++dropped_frames_;
@@ -318,11 +345,12 @@ EstimatorStatus Estimator::processFrame(const feature_tracker::FeatureFrame& fra
   }
   last_stamp_ = frame.stamp_ns;
   if (status_ == EstimatorStatus::kReset) status_ = EstimatorStatus::kInitializing;
+  if (!tracking_) feedDeadReckoning(imu, frame.stamp_ns);
 
   std::string imu_problem;
   if (!integrateImu(frame, imu, &imu_problem)) {
     if (tracking_) {
-      reset(frame.stamp_ns, imu_problem);
+      reset(frame.stamp_ns, imu_problem, imu);
     } else {
       addEvent(frame.stamp_ns, "imu_invalid", imu_problem + "; initialization window restarted");
       clearWindow();
@@ -356,6 +384,8 @@ EstimatorStatus Estimator::processFrame(const feature_tracker::FeatureFrame& fra
   if (idx == 0) {
     pre_[0].reset();
     if (init_first_stamp_ == INT64_MIN) init_first_stamp_ = frame.stamp_ns;
+    have_window_anchor_ = have_anchor_ && dead_reckon_.initialized();
+    if (have_window_anchor_) window_anchor_ = dead_reckon_.state();
   }
   if (idx > 0) predictNewest(idx);
   n_ = idx + 1;
@@ -367,23 +397,26 @@ EstimatorStatus Estimator::processFrame(const feature_tracker::FeatureFrame& fra
     if (tryInitialize(idx, frame)) {
       tracking_ = true;
       status_ = EstimatorStatus::kTracking;
-      const auto t_tri = Clock::now();
+      const Stopwatch sw_tri;
       fm_.clearDepths();
       fm_.triangulate(windowPoses(idx));
-      timing_.triangulation_ms = msSince(t_tri);
+      timing_.triangulation_ms = sw_tri.wallMs();
+      timing_.triangulation_cpu_ms = sw_tri.cpuMs();
       optimize(idx);
       have_prev_newest_ = false;  // no jump check against the pre-reset trajectory
     }
   } else {
-    const auto t_tri = Clock::now();
+    const Stopwatch sw_tri;
     fm_.triangulate(windowPoses(idx));
-    timing_.triangulation_ms = msSince(t_tri);
+    timing_.triangulation_ms = sw_tri.wallMs();
+    timing_.triangulation_cpu_ms = sw_tri.cpuMs();
     const int tracked = fm_.trackedIn(idx);
     if (tracked < cfg_.min_tracked_features) {
       std::ostringstream s;
       s << "too few tracked features (" << tracked << " < " << cfg_.min_tracked_features << ")";
-      reset(frame.stamp_ns, s.str());
-      timing_.total_ms = msSince(t_start);
+      reset(frame.stamp_ns, s.str(), imu);
+      timing_.total_ms = sw_total.wallMs();
+      timing_.total_cpu_ms = sw_total.cpuMs();
       return status_;
     }
     optimize(idx);
@@ -400,8 +433,9 @@ EstimatorStatus Estimator::processFrame(const feature_tracker::FeatureFrame& fra
     in.q_now = s.q;
     const std::string why = detectFailure(in, cfg_);
     if (!why.empty()) {
-      reset(frame.stamp_ns, why);
-      timing_.total_ms = msSince(t_start);
+      reset(frame.stamp_ns, why, imu);
+      timing_.total_ms = sw_total.wallMs();
+      timing_.total_cpu_ms = sw_total.cpuMs();
       return status_;
     }
   }
@@ -409,15 +443,18 @@ EstimatorStatus Estimator::processFrame(const feature_tracker::FeatureFrame& fra
     const NavState s = stateAt(idx);
     prev_p_ = s.p;
     prev_q_ = s.q;
+    prev_state_ = s;
     have_prev_newest_ = true;
   }
 
   if (n_ == cfg_.window_size + 1) {
-    const auto t_marg = Clock::now();
+    const Stopwatch sw_marg;
     slideWindow(newest_keyframe_, tracking_);
-    timing_.marginalization_ms = msSince(t_marg);
+    timing_.marginalization_ms = sw_marg.wallMs();
+    timing_.marginalization_cpu_ms = sw_marg.cpuMs();
   }
-  timing_.total_ms = msSince(t_start);
+  timing_.total_ms = sw_total.wallMs();
+  timing_.total_cpu_ms = sw_total.cpuMs();
   return status_;
 }
 
@@ -444,14 +481,14 @@ bool Estimator::tryInitialize(int idx, const feature_tracker::FeatureFrame& fram
   if (!ok) return false;
 
   // Re-anchor after a reset: rotate (yaw only: gravity fixes roll and pitch) and translate the new world so the
-  // window's first frame sits on the last good pose; the trajectory stays continuous.
+  // window's first frame sits on the last good state dead-reckoned to its stamp; the trajectory stays continuous.
   Eigen::Matrix3d R_anchor = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t_anchor = Eigen::Vector3d::Zero();
-  if (have_anchor_) {
-    const double yaw_old = yawPitchRoll(anchor_.q.toRotationMatrix()).x();
+  if (have_window_anchor_) {
+    const double yaw_old = yawPitchRoll(window_anchor_.q.toRotationMatrix()).x();
     const double yaw_new = yawPitchRoll(sol.R_w_b[0]).x();
     R_anchor = rotationFromYawPitchRoll(Eigen::Vector3d(yaw_old - yaw_new, 0, 0));
-    t_anchor = anchor_.p - R_anchor * sol.p_w_b[0];
+    t_anchor = window_anchor_.p - R_anchor * sol.p_w_b[0];
   }
   for (int k = 0; k <= idx; ++k) {
     setPose(pose_[k], R_anchor * sol.p_w_b[k] + t_anchor, Eigen::Quaterniond(R_anchor * sol.R_w_b[k]));
@@ -459,6 +496,7 @@ bool Estimator::tryInitialize(int idx, const feature_tracker::FeatureFrame& fram
     Eigen::Map<Eigen::Vector3d>(sb_[k].data() + 3) = sol.b_a;
     Eigen::Map<Eigen::Vector3d>(sb_[k].data() + 6) = sol.b_g;
   }
+  have_anchor_ = have_window_anchor_ = false;
   addEvent(frame.stamp_ns, "init", a.reason);
   return true;
 }
@@ -467,15 +505,27 @@ void Estimator::repropagateIfBiasMoved(int idx) {
   for (int k = 1; k <= idx; ++k) {
     if (!pre_[k]) continue;
     const Eigen::Map<const Eigen::Vector3d> ba(sb_[k - 1].data() + 3), bg(sb_[k - 1].data() + 6);
-    if ((ba - pre_[k]->linearized_ba).norm() > kRepropagateBa || (bg - pre_[k]->linearized_bg).norm() > kRepropagateBg)
-      pre_[k]->repropagate(ba, bg);
+    if ((ba - pre_[k]->linearized_ba).norm() <= kRepropagateBa &&
+        (bg - pre_[k]->linearized_bg).norm() <= kRepropagateBg)
+      continue;
+    pre_[k]->repropagate(ba, bg);  // the first-order bias correction no longer holds: re-run eqs. 21-23
+    ++repropagations_;
   }
 }
 
 // Local BA of eq. 18 over the window.
 void Estimator::optimize(int idx) {
-  const auto t0 = Clock::now();
+  const Stopwatch sw;
   repropagateIfBiasMoved(idx);
+  solveLocalBa(idx);
+  // Outliers by reprojection error after each solve (part of the module's time, as is the Problem's teardown).
+  fm_.removeInvalidDepths();
+  fm_.removeOutliers(windowPoses(idx));
+  timing_.local_ba_ms = sw.wallMs();
+  timing_.local_ba_cpu_ms = sw.cpuMs();
+}
+
+void Estimator::solveLocalBa(int idx) {
   ceres::Problem::Options popt;
   popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -529,22 +579,26 @@ void Estimator::optimize(int idx) {
     }
   }
   timing_.num_landmarks = used;
-  ceres::Solver::Options opt;
-  opt.linear_solver_type = ceres::DENSE_SCHUR;
-  opt.trust_region_strategy_type =
-      cfg_.trust_region == TrustRegion::kDogleg ? ceres::DOGLEG : ceres::LEVENBERG_MARQUARDT;
-  opt.max_num_iterations = cfg_.max_num_iterations;
-  opt.max_solver_time_in_seconds = cfg_.max_solver_time;
-  opt.num_threads = 1;
-  opt.minimizer_progress_to_stdout = false;
-  opt.logging_type = ceres::SILENT;
+  // Landmarks (1-dim inverse depths) are eliminated first: the reduced system holds poses and speed-biases.
+  ceres::Solver::Options opt = localBaSolverOptions(cfg_);
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (auto& kv : fm_.landmarks())
+    if (problem.HasParameterBlock(&kv.second.inv_depth)) ordering->AddElementToGroup(&kv.second.inv_depth, 0);
+  for (int k = 0; k <= idx; ++k) {
+    ordering->AddElementToGroup(pose_[k].data(), 1);
+    ordering->AddElementToGroup(sb_[k].data(), 1);
+  }
+  for (int c = 0; c < 2; ++c) ordering->AddElementToGroup(ext_[c].data(), 1);
+  opt.linear_solver_ordering = ordering;
   ceres::Solver::Summary summary;
   ceres::Solve(opt, &problem, &summary);
+  // iterations[0] is the evaluation at the start point, not a step.
+  timing_.ba_iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
+  // Ceres ends a capped solve with NO_CONVERGENCE and "Maximum solver time reached."
+  timing_.ba_time_capped = summary.termination_type == ceres::NO_CONVERGENCE &&
+                           summary.message.find("Maximum solver time") != std::string::npos;
   // Quaternion blocks stay unit (the manifold keeps them so); guard against drift of the sign convention.
   for (int k = 0; k <= idx; ++k) Eigen::Map<Eigen::Quaterniond>(pose_[k].data() + 3).normalize();
-  timing_.local_ba_ms = msSince(t0);
-  fm_.removeInvalidDepths();
-  fm_.removeOutliers(windowPoses(idx));
 }
 
 // Marginalize the oldest frame (pose, speed-bias and the depths anchored in it) into the prior of eq. 18.

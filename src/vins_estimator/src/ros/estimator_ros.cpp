@@ -184,7 +184,14 @@ void EstimatorRos::processLoop() {
       else if (std::chrono::steady_clock::now() > stop_deadline)
         break;
     }
+    const int gaps_before = estimator_->imuGaps(), dropped_before = estimator_->droppedFrames();
     const EstimatorStatus st = estimator_->processFrame(m.frame, m.imu);
+    if (estimator_->imuGaps() > gaps_before)
+      ROS_WARN("vins_estimator: %s: IMU gap over 50 ms before the frame at %.3f s (marked; %d gaps so far)",
+               cfg_.imu_topic.c_str(), 1e-9 * m.frame.stamp_ns, estimator_->imuGaps());
+    if (estimator_->droppedFrames() > dropped_before)
+      ROS_WARN_THROTTLE(5.0, "vins_estimator: /feature_tracker/feature: frame at %.3f s dropped (duplicate or out of "
+                        "order; %d so far)", 1e-9 * m.frame.stamp_ns, estimator_->droppedFrames());
     {
       std::lock_guard<std::mutex> lock(out_mutex_);
       out_->recordUpdate(m.frame, st, *estimator_, &summary_);

@@ -1,5 +1,5 @@
 // Back-end benchmark (issue 5, not a test): the estimator on synthetic feature-level data (window 10, 200
-// features, 20 Hz stereo, 200 Hz IMU), wall and CPU time per update, per module. ROS-free.
+// features, 20 Hz stereo, 200 Hz IMU), wall and thread CPU time per update, per module. ROS-free.
 //   vins_backend_bench [--config YAML] [--seconds S] [--features N] [--window N] [--max-solver-time S]
 //                      [--sigma-px PX] [--cam-rate HZ]
 // Also prints the ATE after posyaw alignment, so speed changes can be weighed against accuracy.
@@ -94,9 +94,9 @@ int main(int argc, char** argv) {
   cfg.imu.g_norm = so.g;
   const vins_sim::SimData d = vins_sim::simulate(vins_sim::Trajectory(), so);
   vins_estimator::Estimator est(cfg);
-  std::vector<double> tri, ba, marg, total, cpu, landmarks;
+  std::vector<double> tri, ba, marg, total, cpu, landmarks, tri_cpu, ba_cpu, marg_cpu, iters;
   int64_t prev = std::numeric_limits<int64_t>::min();
-  int tracked = 0;
+  int tracked = 0, capped = 0;
   std::vector<Eigen::Vector3d> est_p, gt_p;
   for (size_t fi = 0; fi < d.frames.size(); ++fi) {
     const auto& f = d.frames[fi];
@@ -118,22 +118,32 @@ int main(int argc, char** argv) {
     marg.push_back(t.marginalization_ms);
     total.push_back(t.total_ms);
     cpu.push_back(c1 - c0);
+    tri_cpu.push_back(t.triangulation_cpu_ms);
+    ba_cpu.push_back(t.local_ba_cpu_ms);
+    marg_cpu.push_back(t.marginalization_cpu_ms);
     landmarks.push_back(t.num_landmarks);
+    iters.push_back(t.ba_iterations);
+    capped += t.ba_time_capped;
   }
   std::printf("backend bench: %.0f s synthetic flight at %.0f Hz, window %d, max %d features, %d updates, %d resets, "
               "keyframes %d\n", seconds, cam_rate, window, features, tracked, est.resetCount(), est.keyframes());
-  std::printf("%-16s %10s %10s %10s\n", "module", "median_ms", "p95_ms", "mean_ms");
+  std::printf("%-20s %10s %10s %10s\n", "module", "median_ms", "p95_ms", "mean_ms");
   auto row = [](const char* name, const std::vector<double>& v) {
     const Stats s = stats(v);
-    std::printf("%-16s %10.2f %10.2f %10.2f\n", name, s.median, s.p95, s.mean);
+    std::printf("%-20s %10.2f %10.2f %10.2f\n", name, s.median, s.p95, s.mean);
   };
   row("triangulation", tri);
   row("local_ba", ba);
   row("marginalization", marg);
   row("total", total);
+  // Thread CPU time of the same updates: what the load of a shared machine inflates least.
+  row("triangulation_cpu", tri_cpu);
+  row("local_ba_cpu", ba_cpu);
+  row("marginalization_cpu", marg_cpu);
   row("total_cpu", cpu);
   const Stats l = stats(landmarks);
   std::printf("landmarks_in_ba median %.0f\n", l.median);
+  std::printf("ba_iterations mean %.2f, capped_by_time %d of %d\n", stats(iters).mean, capped, tracked);
   if (!est_p.empty()) std::printf("ate_posyaw_m %.4f\n", vins_sim::atePosYaw(est_p, gt_p));
   return tracked > 0 ? 0 : 1;
 }

@@ -2,8 +2,9 @@
 
 Runs install/vins_estimator/lib/vins_estimator/vins_backend_bench: the estimator on synthetic feature-level data
 (window 10, 200 features, 0.5 px noise, noisy IMU) and prints median and p95 wall time of triangulation, local BA,
-marginalization and the whole update, plus the thread CPU time per update, against the issue's target (median
-total <= 12 ms on one core). Pinned to one core with `taskset` when it exists. A benchmark: nothing is asserted.
+marginalization and the whole update, and the thread CPU time of each, against the issue's target (median
+total <= 12 ms on one core). On a shared machine the CPU column is the one to compare; the load average is printed.
+Pinned to one core with `taskset` when it exists. A benchmark: nothing is asserted.
 """
 from __future__ import annotations
 
@@ -19,7 +20,8 @@ from ..paths import REPO_ROOT, default_config
 
 BACKEND_BENCH = REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimator" / "vins_backend_bench"
 TARGET_MEDIAN_MS = 12.0
-MODULES = ("triangulation", "local_ba", "marginalization", "total", "total_cpu")
+WALL = ("triangulation", "local_ba", "marginalization", "total")
+MODULES = WALL + tuple(m + "_cpu" for m in WALL)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -60,6 +62,8 @@ def parse_output(text: str) -> dict:
             out["landmarks_in_ba"] = float(f[-1])
         elif f[0] == "ate_posyaw_m":
             out["ate_posyaw_m"] = float(f[1])
+        elif f[0] == "ba_iterations":
+            out["ba_iterations"] = line
     missing = [m for m in MODULES if m not in out["modules"]]
     if missing:
         raise ToolError(f"vins_backend_bench: output lacks rows {missing}:\n{text}")
@@ -81,16 +85,17 @@ def run(args: argparse.Namespace) -> int:
         raise ToolError(f"{binary} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
     res = parse_output(proc.stdout)
     print(res.get("header", "backend bench"))
-    print(f"{'module':<16} {'median_ms':>10} {'p95_ms':>10}")
-    for m in MODULES:
-        r = res["modules"][m]
-        print(f"{m:<16} {r['median_ms']:>10.2f} {r['p95_ms']:>10.2f}")
+    print(f"{'module':<16} {'wall_median':>11} {'wall_p95':>9} {'cpu_median':>11} {'cpu_p95':>9}")
+    for m in WALL:
+        w, c = res["modules"][m], res["modules"][m + "_cpu"]
+        print(f"{m:<16} {w['median_ms']:>11.2f} {w['p95_ms']:>9.2f} {c['median_ms']:>11.2f} {c['p95_ms']:>9.2f}")
     total = res["modules"]["total"]["median_ms"]
     cpu = res["modules"]["total_cpu"]["median_ms"]
     print(f"landmarks in BA (median): {res.get('landmarks_in_ba', float('nan')):.0f}; "
-          f"ATE posyaw {res.get('ate_posyaw_m', float('nan')):.4f} m")
+          f"ATE posyaw {res.get('ate_posyaw_m', float('nan')):.4f} m; {res.get('ba_iterations', '')}")
     print(f"target median <= {TARGET_MEDIAN_MS:.0f} ms: wall {total:.2f} ms ({total / TARGET_MEDIAN_MS:.2f}x), "
-          f"CPU {cpu:.2f} ms ({cpu / TARGET_MEDIAN_MS:.2f}x)")
+          f"CPU {cpu:.2f} ms ({cpu / TARGET_MEDIAN_MS:.2f}x); load average {os.getloadavg()[0]:.2f} on "
+          f"{os.cpu_count()} cores")
     if args.json:
         res["command"] = cmd
         res["target_median_ms"] = TARGET_MEDIAN_MS

@@ -1,0 +1,19 @@
+#include "vins_estimator/solver_options.h"
+
+namespace vins_estimator {
+
+ceres::Solver::Options localBaSolverOptions(const EstimatorConfig& cfg) {
+  ceres::Solver::Options opt;
+  // The window's poses and speed-biases form the small reduced camera system (about 165 columns): dense.
+  opt.linear_solver_type = ceres::DENSE_SCHUR;
+  opt.trust_region_strategy_type =
+      cfg.trust_region == TrustRegion::kDogleg ? ceres::DOGLEG : ceres::LEVENBERG_MARQUARDT;
+  opt.max_num_iterations = cfg.max_num_iterations;
+  opt.max_solver_time_in_seconds = cfg.max_solver_time;
+  opt.num_threads = 1;  // one core (DESIGN.md: one processing thread)
+  opt.minimizer_progress_to_stdout = false;
+  opt.logging_type = ceres::SILENT;
+  return opt;
+}
+
+}  // namespace vins_estimator

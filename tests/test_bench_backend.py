@@ -1,0 +1,47 @@
+"""vins-tools bench backend: the rows of vins_backend_bench are parsed into wall and CPU figures per module, and a
+report missing a module is refused naming the rows. The binary itself runs in the benchmark, not here."""
+from __future__ import annotations
+
+import pytest
+
+from vins_py_tools.bench import backend
+from vins_py_tools.errors import ToolError
+
+OUTPUT = """backend bench: 30 s synthetic flight at 20 Hz, window 10, max 200 features, 590 updates, 0 resets, keyframes 221
+module                median_ms     p95_ms    mean_ms
+triangulation              0.02       0.04       0.02
+local_ba                  21.32      26.22      20.73
+marginalization            0.61       8.42       3.23
+total                     23.60      31.18      24.07
+triangulation_cpu          0.02       0.04       0.02
+local_ba_cpu              18.37      23.29      20.09
+marginalization_cpu        0.60       8.14       3.13
+total_cpu                 22.91      29.26      23.32
+landmarks_in_ba median 226
+ba_iterations mean 3.55, capped_by_time 2 of 590
+ate_posyaw_m 0.0230
+"""
+
+
+def test_parses_wall_and_cpu_rows():
+    res = backend.parse_output(OUTPUT)
+    assert set(res["modules"]) == set(backend.MODULES)
+    assert len(backend.MODULES) == 8
+    assert res["modules"]["total"] == {"median_ms": 23.60, "p95_ms": 31.18, "mean_ms": 24.07}
+    assert res["modules"]["local_ba_cpu"]["median_ms"] == pytest.approx(18.37)
+    assert res["modules"]["marginalization"]["p95_ms"] == pytest.approx(8.42)
+    assert res["landmarks_in_ba"] == 226.0
+    assert res["ate_posyaw_m"] == pytest.approx(0.0230)
+    assert res["ba_iterations"].startswith("ba_iterations mean 3.55")
+    assert res["header"].startswith("backend bench: 30 s")
+
+
+def test_missing_module_rows_are_refused():
+    text = "\n".join(line for line in OUTPUT.splitlines() if not line.startswith(("local_ba_cpu", "total ")))
+    with pytest.raises(ToolError, match=r"lacks rows \['total', 'local_ba_cpu'\]"):
+        backend.parse_output(text)
+
+
+def test_unparsable_number_is_refused():
+    with pytest.raises(ToolError, match="cannot parse row"):
+        backend.parse_output(OUTPUT.replace("18.37", "x18"))
