@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from conftest import require
-from vins_py_tools.bench.frontend import FT_BENCH, ft_env, ground_truth_gyro_bias
+from vins_py_tools.bench.frontend import FT_BENCH, ground_truth_gyro_bias
 from vins_py_tools.paths import default_config
 
 
@@ -36,7 +36,7 @@ def summary(asl: Path, prediction: bool) -> dict:
     bias = ground_truth_gyro_bias(asl)
     if bias:
         cmd += ["--gyro-bias", bias]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=ft_env(str(FT_BENCH)))
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
     line = [ln for ln in res.stdout.splitlines() if ln.startswith("SUMMARY ")][-1]
     return json.loads(line[len("SUMMARY "):])

@@ -49,7 +49,9 @@ feature_tracker:
   flow_back: true              # reverse KLT check of the temporal tracks
   stereo_flow_back: false      # reverse KLT check of the stereo matches (eq. 14 + F-RANSAC filter them; ~1 ms)
   klt_window: 11               # KLT window size [px] (cost ~ window^2)
-  klt_pyramid_levels: 3
+  klt_pyramid_levels: 3        # top pyramid level of the temporal KLT without prediction
+  klt_pyramid_levels_predicted: 2  # the same when eqs. 1-5 gave the guess (only translation is left to find)
+  stereo_pyramid_levels: 3     # stereo KLT top level (3 reaches ~40 px off the eq. 6-7 guess: near objects)
   stereo_sync_tolerance_ms: 3.0
   equalize: false              # CLAHE before tracking
   stereo_gain_compensation: true  # scale the right image to the left's median intensity before stereo KLT

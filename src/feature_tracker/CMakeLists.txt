@@ -25,6 +25,12 @@ add_library(feature_tracker_core ${CORE_SOURCES})
 target_include_directories(feature_tracker_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(feature_tracker_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
 
+# Installed binaries (lib/feature_tracker/*) and the nodelet library (lib/) find libfeature_tracker_core.so in lib/
+# through $ORIGIN, without LD_LIBRARY_PATH; the build-tree RPATH stays CMake's absolute one.
+file(RELATIVE_PATH FT_BIN_TO_LIB /${CATKIN_PACKAGE_BIN_DESTINATION} /${CATKIN_GLOBAL_LIB_DESTINATION})
+set(FT_BIN_RPATH "$ORIGIN/${FT_BIN_TO_LIB}")
+set(FT_LIB_RPATH "$ORIGIN")
+
 # Thin ROS shell: nodelet, plain node, message conversion.
 file(GLOB ROS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/ros/*.cpp)
 list(FILTER ROS_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
@@ -32,6 +38,7 @@ if(ROS_SOURCES)
   add_library(feature_tracker_nodelet ${ROS_SOURCES})
   target_include_directories(feature_tracker_nodelet PUBLIC include ${catkin_INCLUDE_DIRS})
   target_link_libraries(feature_tracker_nodelet feature_tracker_core ${catkin_LIBRARIES})
+  set_target_properties(feature_tracker_nodelet PROPERTIES INSTALL_RPATH "${FT_LIB_RPATH}")
   install(TARGETS feature_tracker_nodelet LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 endif()
 file(GLOB MAIN_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/ros/*_main.cpp)
@@ -40,6 +47,7 @@ foreach(src ${MAIN_SOURCES})
   string(REGEX REPLACE "_main$" "" exe ${exe})
   add_executable(${exe} ${src})
   target_link_libraries(${exe} feature_tracker_nodelet feature_tracker_core ${catkin_LIBRARIES})
+  set_target_properties(${exe} PROPERTIES INSTALL_RPATH "${FT_BIN_RPATH}")
   install(TARGETS ${exe} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 # Offline tools (benchmarks, data checks) that need no ROS.
@@ -48,6 +56,7 @@ foreach(src ${TOOL_SOURCES})
   get_filename_component(exe ${src} NAME_WE)
   add_executable(${exe} ${src})
   target_link_libraries(${exe} feature_tracker_core)
+  set_target_properties(${exe} PROPERTIES INSTALL_RPATH "${FT_BIN_RPATH}")
   install(TARGETS ${exe} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 

@@ -126,3 +126,16 @@ TEST(TrackerConfig, LoadsAndChecksTheSpeedKeys) {
   expectRefusal(mutated("stereo_flow_back: false", "stereo_flow_back: 2"), "feature_tracker.stereo_flow_back");
   expectRefusal(mutated("  stereo_flow_back: false[^\n]*\n", ""), "feature_tracker.stereo_flow_back");
 }
+
+TEST(TrackerConfig, LoadsAndChecksThePyramidLevelKeys) {
+  const TrackerConfig c = TrackerConfig::load(kConfig);
+  EXPECT_EQ(c.klt_pyramid_levels, 3);
+  EXPECT_EQ(c.klt_pyramid_levels_predicted, 2);
+  EXPECT_EQ(c.stereo_pyramid_levels, 3);
+  // Both are served from the left pyramid, so neither may exceed its top level.
+  expectRefusal(mutated("klt_pyramid_levels_predicted: 2", "klt_pyramid_levels_predicted: 4"),
+                "feature_tracker.klt_pyramid_levels_predicted");
+  expectRefusal(mutated("stereo_pyramid_levels: 3", "stereo_pyramid_levels: -1"),
+                "feature_tracker.stereo_pyramid_levels");
+  expectRefusal(mutated("  stereo_pyramid_levels: 3[^\n]*\n", ""), "feature_tracker.stereo_pyramid_levels");
+}

@@ -170,3 +170,32 @@ TEST(TrackerEuroc, LeavesTheCallersImagesUntouched) {
   }
   EXPECT_NE(tracker.lastStats().stereo_gain, 1.0);  // the gain path ran
 }
+
+// The pyramids are rebuilt in place frame after frame and the debug image is a view of the newest ones: it must show
+// the latest pair, not an older buffer. Frame 2 is brightened by 40 grey levels to tell the frames apart.
+TEST(TrackerEuroc, DebugImageShowsTheLatestFrame) {
+  FT_REQUIRE_FILE(microDir() + "/mav0/cam0/data.csv");
+  const TrackerConfig cfg = TrackerConfig::load(kConfig);
+  const AslSequence seq = loadAslSequence(microDir());
+  StereoTracker tracker(cfg);
+  auto medianOf = [](const cv::Mat& gray) {
+    std::vector<double> v;
+    for (int r = 0; r < gray.rows; r += 4)
+      for (int c = 0; c < gray.cols; c += 4) v.push_back(gray.at<uchar>(r, c));
+    return median(v);
+  };
+  cv::Mat last_left;
+  for (int k = 0; k < 4; ++k) {
+    cv::Mat l = loadGray(seq.frames[k].left_path), r = loadGray(seq.frames[k].right_path);
+    if (k == 2) l.convertTo(l, CV_8U, 1.0, 40.0);
+    tracker.track(seq.frames[k].stamp_ns, l, r);
+    cv::Mat dbg_gray;
+    cv::cvtColor(tracker.drawDebug()(cv::Rect(0, 0, l.cols, l.rows)), dbg_gray, cv::COLOR_BGR2GRAY);
+    // Overlays cover some pixels and shift the median by a few levels (4 measured), far less than the 40 added.
+    EXPECT_NEAR(medianOf(dbg_gray), medianOf(l), 8.0) << "frame " << k;
+    if (k == 2) {
+      EXPECT_GT(medianOf(dbg_gray), medianOf(last_left) + 25.0);
+    }
+    last_left = l;
+  }
+}

@@ -25,6 +25,9 @@ using Pyramid = std::vector<cv::Mat>;
 // with_derivatives: also store the Scharr derivatives of every level. Only a pyramid that serves as the source
 // ("a" below) of some KLT call needs them; calcOpticalFlowPyrLK recomputes them per call otherwise.
 Pyramid buildPyramid(const cv::Mat& image, const KltOptions& opt, bool with_derivatives = true);
+// The same into *pyr, reusing its buffers when the sizes match (no per-frame allocation and page faults). The
+// levels of *pyr are overwritten in place: nothing else may still read them.
+void buildPyramid(const cv::Mat& image, const KltOptions& opt, bool with_derivatives, Pyramid* pyr);
 
 enum class KltResult : unsigned char { kOk, kLost, kFlowBack, kOutside };
 

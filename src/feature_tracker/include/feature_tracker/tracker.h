@@ -73,6 +73,7 @@ class StereoTracker {
   const CameraModel& leftCamera() const { return *cam_l_; }
   const CameraModel& rightCamera() const { return *cam_r_; }
   int droppedImuSamples() const { return predictor_.droppedSamples(); }
+  int64_t imuMaxGapNs() const { return predictor_.max_gap_ns; }  // a longer IMU hole voids the prediction
 
   // Checks one image against the configuration; throws ImageError naming `stream` and the reason.
   void checkImage(const cv::Mat& img, const std::string& stream, const CameraCalib& calib) const;
@@ -92,14 +93,18 @@ class StereoTracker {
 
   TrackerConfig cfg_;
   std::shared_ptr<const CameraModel> cam_l_, cam_r_;
-  KltOptions klt_;         // temporal tracking
+  KltOptions klt_;            // temporal tracking; its levels are those of the left pyramid
+  KltOptions klt_predicted_;  // temporal tracking from an eq. 5 guess
   KltOptions stereo_klt_;  // left -> right matching
   RotationPredictor predictor_;
   StereoMatcher stereo_;
   StereoCoverage coverage_;
 
   std::vector<Track> tracks_;  // current frame
-  Pyramid prev_left_pyr_;
+  // Pyramids kept between frames so that their buffers are reused (buildPyramid into): this frame's left one, the
+  // previous left one (swapped at the end of track()), the right one, and the gain-compensated right image.
+  Pyramid left_pyr_, prev_left_pyr_, right_pyr_;
+  cv::Mat right_gain_;
   int64_t prev_stamp_ = -1, last_detection_ns_ = -1;
   int next_id_ = 0;
 

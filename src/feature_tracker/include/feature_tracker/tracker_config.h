@@ -25,7 +25,9 @@ struct TrackerConfig {
   bool flow_back = true;           // reverse KLT check of the temporal tracks
   bool stereo_flow_back = false;   // reverse KLT check of the stereo matches (eq. 14 and F-RANSAC already filter)
   int klt_window = 15;
-  int klt_pyramid_levels = 3;
+  int klt_pyramid_levels = 3;            // top pyramid level of the left images and of the temporal KLT
+  int klt_pyramid_levels_predicted = 3;  // temporal KLT top level when eqs. 1-5 gave the guess (0..klt_pyramid_levels)
+  int stereo_pyramid_levels = 3;         // stereo KLT top level, right pyramid depth (0..klt_pyramid_levels)
   double stereo_sync_tolerance_ms = 3.0;
   bool equalize = false;
   bool stereo_gain_compensation = true;  // scale the right image to the left's median intensity before stereo KLT

@@ -6,8 +6,15 @@ namespace feature_tracker {
 
 Pyramid buildPyramid(const cv::Mat& image, const KltOptions& opt, bool with_derivatives) {
   Pyramid pyr;
-  cv::buildOpticalFlowPyramid(image, pyr, cv::Size(opt.window, opt.window), opt.levels, with_derivatives);
+  buildPyramid(image, opt, with_derivatives, &pyr);
   return pyr;
+}
+
+void buildPyramid(const cv::Mat& image, const KltOptions& opt, bool with_derivatives, Pyramid* pyr) {
+  // A vector whose layout (levels, derivatives) changes is rebuilt from scratch; otherwise OpenCV reuses each Mat.
+  const size_t n = static_cast<size_t>(opt.levels + 1) * (with_derivatives ? 2 : 1);
+  if (pyr->size() != n) pyr->clear();
+  cv::buildOpticalFlowPyramid(image, *pyr, cv::Size(opt.window, opt.window), opt.levels, with_derivatives);
 }
 
 std::vector<KltResult> trackKlt(const Pyramid& a, const Pyramid& b, const std::vector<cv::Point2f>& from,

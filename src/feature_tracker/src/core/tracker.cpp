@@ -67,8 +67,11 @@ StereoTracker::StereoTracker(const TrackerConfig& cfg)
   klt_.window = cfg.klt_window;
   klt_.levels = cfg.klt_pyramid_levels;
   klt_.flow_back = cfg.flow_back;
+  klt_predicted_ = klt_;
+  klt_predicted_.levels = cfg.klt_pyramid_levels_predicted;
   stereo_klt_ = klt_;
   stereo_klt_.flow_back = cfg.stereo_flow_back;
+  stereo_klt_.levels = cfg.stereo_pyramid_levels;
 }
 
 void StereoTracker::addImu(int64_t t_ns, const Eigen::Vector3d& gyro) { predictor_.addGyro(t_ns, gyro); }
@@ -123,7 +126,8 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
     left = left_in;
     right = right_in;
   }
-  Pyramid left_pyr = buildPyramid(left, klt_);  // with derivatives: the source of three KLT calls
+  buildPyramid(left, klt_, true, &left_pyr_);  // with derivatives: the source of three KLT calls
+  const Pyramid& left_pyr = left_pyr_;
   t0.addTo(&timing_.tracking_ms, &timing_.tracking_cpu_ms);
 
   // ---- eqs. 1-5: predict the previous left features in this frame ----
@@ -145,7 +149,9 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
   // ---- temporal KLT with the prediction as initial guess, reverse check ----
   t0.restart();
   std::vector<cv::Point2f> cur_uv;
-  const std::vector<KltResult> st = trackKlt(prev_left_pyr_, left_pyr, prev_uv, guess, &cur_uv, klt_);
+  // A rotation-compensated guess leaves only the translation-induced motion: fewer coarse levels are needed.
+  const std::vector<KltResult> st =
+      trackKlt(prev_left_pyr_, left_pyr, prev_uv, guess, &cur_uv, stats_.prediction_used ? klt_predicted_ : klt_);
   std::vector<Track> next;
   std::vector<Track> prev_of;  // the previous state of each surviving track (for RANSAC and velocity)
   std::vector<double> guess_err;
@@ -256,18 +262,19 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
   // ---- stereo matching, eqs. 6-14 ----
   t0.restart();
   // KLT assumes equal brightness; EuRoC's right camera is ~20 % darker, which breaks matches on weak texture.
-  cv::Mat right_matched;  // a new buffer: `right` may be the caller's image
+  cv::Mat right_matched = right;
   if (cfg_.stereo_gain_compensation) {
     const int ml = medianIntensity(left), mr = medianIntensity(right);
     const double gain = mr > 0 ? static_cast<double>(ml) / mr : 1.0;
     if (gain > 0.5 && gain < 2.0 && std::abs(gain - 1.0) > 0.02) {
-      right.convertTo(right_matched, CV_8U, gain);
+      right.convertTo(right_gain_, CV_8U, gain);  // own buffer: `right` may be the caller's image
+      right_matched = right_gain_;
       stats_.stereo_gain = gain;
     }
   }
-  if (right_matched.empty()) right_matched = right;
   // Derivatives only when the reverse check tracks from the right image back into the left.
-  Pyramid right_pyr = buildPyramid(right_matched, stereo_klt_, stereo_klt_.flow_back);
+  buildPyramid(right_matched, stereo_klt_, stereo_klt_.flow_back, &right_pyr_);
+  const Pyramid& right_pyr = right_pyr_;
   {
     std::vector<cv::Point2f> luv(next.size());
     std::vector<Eigen::Vector3d> lnorm(next.size());
@@ -360,11 +367,12 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
   }
 
   tracks_ = std::move(kept);
-  prev_left_pyr_ = std::move(left_pyr);
+  std::swap(prev_left_pyr_, left_pyr_);  // next frame builds into the older buffers
   prev_stamp_ = stamp_ns;
   predictor_.discardBefore(stamp_ns);
   // For drawDebug(): level 0 of each pyramid is already a copy (buildOpticalFlowPyramid pads it), so the caller may
   // reuse its buffers; copy only if the pyramid adopted the caller's buffer. The right one is gain-compensated.
+  // The views stay valid until the next track() rebuilds these pyramids in place.
   auto own = [](const cv::Mat& level0, const cv::Mat& caller) {
     return level0.datastart == caller.datastart ? level0.clone() : level0;
   };

@@ -8,8 +8,9 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
   const YamlConfig cfg(path);
   cfg.rejectUnknownKeys("", knownTopLevelKeys());
   cfg.rejectUnknownKeys("feature_tracker",
-                        {"max_cnt", "min_dist", "detection_rate", "quality_level", "detection_level", "F_threshold", "epipolar_max_px",
-                         "stereo_offset_gain", "use_imu_prediction", "flow_back", "stereo_flow_back", "klt_window", "klt_pyramid_levels",
+                        {"max_cnt", "min_dist", "detection_rate", "quality_level", "detection_level", "F_threshold",
+                         "epipolar_max_px", "stereo_offset_gain", "use_imu_prediction", "flow_back", "stereo_flow_back",
+                         "klt_window", "klt_pyramid_levels", "klt_pyramid_levels_predicted", "stereo_pyramid_levels",
                          "stereo_sync_tolerance_ms", "equalize", "stereo_gain_compensation",
                          "max_mono_frames", "stereo_aware_detection",
                          "publish_debug_image"});
@@ -39,6 +40,12 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
   if (c.klt_pyramid_levels < 0 || c.klt_pyramid_levels > 6) cfg.fail(s + "klt_pyramid_levels", "must be 0..6");
   if (c.detection_level < 0 || c.detection_level > std::min(2, c.klt_pyramid_levels))
     cfg.fail(s + "detection_level", "must be 0..min(2, klt_pyramid_levels)");
+  c.klt_pyramid_levels_predicted = cfg.getInt(s + "klt_pyramid_levels_predicted");
+  if (c.klt_pyramid_levels_predicted < 0 || c.klt_pyramid_levels_predicted > c.klt_pyramid_levels)
+    cfg.fail(s + "klt_pyramid_levels_predicted", "must be 0..klt_pyramid_levels");
+  c.stereo_pyramid_levels = cfg.getInt(s + "stereo_pyramid_levels");
+  if (c.stereo_pyramid_levels < 0 || c.stereo_pyramid_levels > c.klt_pyramid_levels)
+    cfg.fail(s + "stereo_pyramid_levels", "must be 0..klt_pyramid_levels");
   c.stereo_sync_tolerance_ms = cfg.getPositive(s + "stereo_sync_tolerance_ms");
   c.equalize = cfg.getBool(s + "equalize");
   c.stereo_gain_compensation = cfg.getBool(s + "stereo_gain_compensation");

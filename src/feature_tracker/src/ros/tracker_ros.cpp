@@ -1,6 +1,7 @@
 #include "tracker_ros.h"
 
 #include <cmath>
+#include <vector>
 
 #include <cv_bridge/cv_bridge.h>
 #include <opencv2/imgproc.hpp>
@@ -9,6 +10,7 @@
 #include <std_msgs/Float64MultiArray.h>
 
 #include "feature_tracker/feature_msg.h"
+#include "feature_tracker/memory_policy.h"
 
 namespace feature_tracker {
 
@@ -28,7 +30,11 @@ TrackerRos::TrackerRos(ros::NodeHandle nh, ros::NodeHandle pnh) {
   bool use_pred = cfg_.use_imu_prediction;
   if (pnh.getParam("use_imu_prediction", use_pred)) cfg_.use_imu_prediction = use_pred;  // ROS overrides YAML
   tracker_ = std::make_unique<StereoTracker>(cfg_);
-  tolerance_ns_ = static_cast<int64_t>(std::llround(cfg_.stereo_sync_tolerance_ms * 1e6));
+  // Per-frame OpenCV temporaries recycled, not page-faulted in again (memory_policy.h); the whole process is affected.
+  const bool retained = retainFreedMemory();
+  pairer_ = std::make_unique<StereoPairer<sensor_msgs::ImageConstPtr>>(
+      static_cast<int64_t>(std::llround(cfg_.stereo_sync_tolerance_ms * 1e6)));
+  imu_gate_ = std::make_unique<ImuGate>(tracker_->imuMaxGapNs());
   topics_[0] = cfg_.image0_topic;
   topics_[1] = cfg_.image1_topic;
 
@@ -50,32 +56,54 @@ TrackerRos::TrackerRos(ros::NodeHandle nh, ros::NodeHandle pnh) {
                                                  [this](const sensor_msgs::ImageConstPtr& m) { imageCallback(m, 1); });
   sub_imu_ = nh.subscribe(cfg_.imu_topic, 2000, &TrackerRos::imuCallback, this, ros::TransportHints().tcpNoDelay());
   sub_bias_ = nh.subscribe("/vins_estimator/bias", 10, &TrackerRos::biasCallback, this);
-  ROS_INFO("feature_tracker: config %s, images %s + %s (pairing tolerance %.1f ms), IMU %s, prediction %s",
+  ROS_INFO("feature_tracker: config %s, images %s + %s (pairing tolerance %.1f ms), IMU %s, prediction %s, freed "
+           "memory %s",
            config_file.c_str(), topics_[0].c_str(), topics_[1].c_str(), cfg_.stereo_sync_tolerance_ms,
-           cfg_.imu_topic.c_str(), cfg_.use_imu_prediction ? "on" : "off");
+           cfg_.imu_topic.c_str(), cfg_.use_imu_prediction ? "on" : "off",
+           retained ? "kept in the process" : "returned to the kernel (mallopt unavailable)");
 }
 
-TrackerRos::~TrackerRos() {
-  ROS_INFO("feature_tracker: %lld stereo pairs tracked; skipped %lld unpaired images, %lld bad images, %lld "
-           "out-of-order pairs, %lld IMU samples",
-           static_cast<long long>(counters_.pairs), static_cast<long long>(counters_.unpaired),
-           static_cast<long long>(counters_.bad_images), static_cast<long long>(counters_.out_of_order),
-           static_cast<long long>(counters_.imu_rejected + tracker_->droppedImuSamples()));
+ShellCounters TrackerRos::counters() const {
+  ShellCounters c;
+  c.pairs = pairs_;
+  c.unpaired = pairer_->unpaired();
+  c.out_of_order = pairer_->outOfOrder();
+  c.bad_images = refusals_.count();
+  c.imu_rejected = imu_gate_->nonFinite() + imu_gate_->outOfOrder() + tracker_->droppedImuSamples();
+  c.imu_gaps = imu_gate_->gaps();
+  c.no_prediction = imu_watch_.framesWithoutPrediction();
+  return c;
+}
+
+TrackerRos::~TrackerRos() { logSummary(); }
+
+void TrackerRos::logSummary() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (summary_logged_) return;
+  summary_logged_ = true;
+  const ShellCounters c = counters();
+  ROS_INFO("feature_tracker: %lld stereo pairs tracked (%lld without prediction); skipped %lld unpaired images, "
+           "%lld bad images, %lld out-of-order images, %lld IMU samples; %lld IMU gaps",
+           static_cast<long long>(c.pairs), static_cast<long long>(c.no_prediction),
+           static_cast<long long>(c.unpaired), static_cast<long long>(c.bad_images),
+           static_cast<long long>(c.out_of_order), static_cast<long long>(c.imu_rejected),
+           static_cast<long long>(c.imu_gaps));
 }
 
 void TrackerRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
   std::lock_guard<std::mutex> lock(mutex_);
   const int64_t t = static_cast<int64_t>(msg->header.stamp.toNSec());
   const Eigen::Vector3d w(msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z);
-  if (!w.allFinite() || t <= last_imu_ns_) {
-    ++counters_.imu_rejected;
-    ROS_WARN_THROTTLE(5.0, "feature_tracker: %s: skipped %lld IMU samples (non-finite or not after the previous one)",
-                      cfg_.imu_topic.c_str(), static_cast<long long>(counters_.imu_rejected));
-    return;
+  const ImuGate::Verdict v = imu_gate_->check(t, w);
+  if (v != ImuGate::Verdict::kAccepted) {
+    // The first of each kind in full, then a throttled line: a broken driver must not flood the log.
+    bool& first = v == ImuGate::Verdict::kAcceptedAfterGap ? logged_imu_gap_ : logged_imu_skip_;
+    const std::string line = imu_gate_->describe(v, cfg_.imu_topic);
+    if (!first) ROS_WARN("feature_tracker: %s", line.c_str());
+    else ROS_WARN_THROTTLE(10.0, "feature_tracker: %s", line.c_str());
+    first = true;
   }
-  last_imu_ns_ = t;
-  last_imu_wall_ns_ = static_cast<int64_t>(ros::WallTime::now().toNSec());
-  tracker_->addImu(t, w);
+  if (imu_gate_->accepted(v)) tracker_->addImu(t, w);
 }
 
 void TrackerRos::biasCallback(const sensor_msgs::ImuConstPtr& msg) {
@@ -85,83 +113,49 @@ void TrackerRos::biasCallback(const sensor_msgs::ImuConstPtr& msg) {
 }
 
 void TrackerRos::refuse(int stream, const std::string& reason) {
-  ++counters_.bad_images;
-  // One line per stream and reason, then a throttled count, so a wrong stream does not flood the log.
-  if (logged_.insert(topics_[stream] + reason).second) {
-    ROS_WARN("feature_tracker: %s: frame skipped: %s", topics_[stream].c_str(), reason.c_str());
-  } else {
-    ROS_WARN_THROTTLE(10.0, "feature_tracker: %s: %lld bad frames skipped so far", topics_[stream].c_str(),
-                      static_cast<long long>(counters_.bad_images));
-  }
+  const std::string line = refusals_.refuse(topics_[stream], reason);
+  if (!line.empty())
+    ROS_WARN("feature_tracker: %s", line.c_str());
+  else
+    ROS_WARN_THROTTLE(10.0, "feature_tracker: %s: %lld bad frames skipped so far (all streams: %lld)",
+                      topics_[stream].c_str(), static_cast<long long>(refusals_.count(topics_[stream])),
+                      static_cast<long long>(refusals_.count()));
 }
 
-cv::Mat TrackerRos::toMono(const sensor_msgs::ImageConstPtr& msg, std::string* reason) const {
-  try {
-    const std::string& e = msg->encoding;
-    if (e == enc::MONO8 || e == enc::TYPE_8UC1) return cv_bridge::toCvShare(msg, e)->image;
-    if (e == enc::RGB8 || e == enc::BGR8 || e == enc::RGBA8 || e == enc::BGRA8)
-      return cv_bridge::toCvShare(msg, enc::MONO8)->image;  // cv_bridge converts colour to grey
-    if (e == enc::MONO16 || e == enc::TYPE_16UC1) {
-      cv::Mat out;
-      cv_bridge::toCvShare(msg, e)->image.convertTo(out, CV_8U, 1.0 / 256.0);  // keep the top 8 bits
-      return out;
-    }
-    *reason = "unsupported encoding '" + e + "' (use mono8, mono16, rgb8, bgr8, rgba8 or bgra8)";
-  } catch (const cv_bridge::Exception& ex) {
-    *reason = std::string("cannot convert the image: ") + ex.what();
-  }
-  return cv::Mat();
+namespace {
+RawImage rawOf(const sensor_msgs::Image& m) {
+  RawImage r;
+  r.width = static_cast<int>(m.width);
+  r.height = static_cast<int>(m.height);
+  r.encoding = m.encoding;
+  r.is_bigendian = m.is_bigendian != 0;
+  r.step = m.step;
+  r.data = m.data.data();
+  r.size = m.data.size();
+  return r;
 }
+}  // namespace
 
 void TrackerRos::imageCallback(const sensor_msgs::ImageConstPtr& msg, int stream) {
   std::lock_guard<std::mutex> lock(mutex_);
-  queue_[stream].push_back(msg);
-  pairAndTrack();
-}
-
-void TrackerRos::pairAndTrack() {
-  // Stamps of each stream increase, so a front image older than the other front by more than the tolerance can
-  // never be paired: drop it and count it.
-  while (!queue_[0].empty() && !queue_[1].empty()) {
-    const int64_t tl = static_cast<int64_t>(queue_[0].front()->header.stamp.toNSec());
-    const int64_t tr = static_cast<int64_t>(queue_[1].front()->header.stamp.toNSec());
-    if (std::llabs(tl - tr) <= tolerance_ns_) {
-      auto left = queue_[0].front(), right = queue_[1].front();
-      queue_[0].pop_front();
-      queue_[1].pop_front();
-      processPair(left, right);
-      continue;
-    }
-    const int drop = tl < tr ? 0 : 1;
-    ++counters_.unpaired;
-    ROS_WARN("feature_tracker: %s: image at %.6f s has no partner on %s within %.1f ms; skipped (%lld so far)",
-             topics_[drop].c_str(), queue_[drop].front()->header.stamp.toSec(), topics_[1 - drop].c_str(),
-             cfg_.stereo_sync_tolerance_ms, static_cast<long long>(counters_.unpaired));
-    queue_[drop].pop_front();
+  std::vector<std::string> notes;
+  const auto pairs =
+      pairer_->push(stream, static_cast<int64_t>(msg->header.stamp.toNSec()), msg, topics_, &notes);
+  for (const std::string& n : notes) {
+    if (!logged_unpaired_) ROS_WARN("feature_tracker: %s", n.c_str());
+    else ROS_WARN_THROTTLE(5.0, "feature_tracker: %s", n.c_str());
+    logged_unpaired_ = true;
   }
-  // A stream that stopped must not make the other one grow without bound.
-  for (int s = 0; s < 2; ++s) {
-    while (queue_[s].size() > 30) {
-      ++counters_.unpaired;
-      ROS_WARN_THROTTLE(5.0, "feature_tracker: %s: no images on %s; dropping unpaired frames (%lld so far)",
-                        topics_[s].c_str(), topics_[1 - s].c_str(), static_cast<long long>(counters_.unpaired));
-      queue_[s].pop_front();
-    }
-  }
+  for (const auto& p : pairs) processPair(p.left, p.right);
 }
 
 void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const sensor_msgs::ImageConstPtr& right_msg) {
   const int64_t stamp = static_cast<int64_t>(left_msg->header.stamp.toNSec());
-  if (stamp <= last_pair_ns_) {
-    ++counters_.out_of_order;
-    ROS_WARN("feature_tracker: %s: stereo pair at %.6f s is not after the previous one; skipped",
-             topics_[0].c_str(), left_msg->header.stamp.toSec());
-    return;
-  }
   std::string reason;
-  const cv::Mat left = toMono(left_msg, &reason);
+  // Views of the message buffers for mono8 (the messages outlive the call), converted copies otherwise.
+  const cv::Mat left = toMono8(rawOf(*left_msg), &reason);
   if (left.empty()) return refuse(0, reason);
-  const cv::Mat right = toMono(right_msg, &reason);
+  const cv::Mat right = toMono8(rawOf(*right_msg), &reason);
   if (right.empty()) return refuse(1, reason);
   try {
     tracker_->checkImage(left, topics_[0], cfg_.calib.cam0);
@@ -173,14 +167,6 @@ void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const s
   } catch (const ImageError& e) {
     return refuse(1, e.what());
   }
-  if (cfg_.use_imu_prediction && !warned_no_imu_) {
-    const int64_t wall = static_cast<int64_t>(ros::WallTime::now().toNSec());
-    if (last_imu_wall_ns_ < 0 || wall - last_imu_wall_ns_ > 500'000'000) {
-      warned_no_imu_ = true;  // warned once: the tracker falls back to the previous positions as KLT guess
-      ROS_WARN("feature_tracker: no IMU samples on %s: tracking without the eq. 1-5 prediction",
-               cfg_.imu_topic.c_str());
-    }
-  }
 
   FeatureFrame frame;
   try {
@@ -188,8 +174,13 @@ void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const s
   } catch (const ImageError& e) {
     return refuse(0, e.what());
   }
-  last_pair_ns_ = stamp;
-  ++counters_.pairs;
+  ++pairs_;
+  if (cfg_.use_imu_prediction && tracker_->lastStats().prev_features > 0) {
+    // Without IMU the tracker uses the previous positions as KLT guess; say so once.
+    const std::string w = imu_watch_.onFrame(stamp, tracker_->lastStats().prediction_used, imu_gate_->lastStampNs(),
+                                             cfg_.imu_topic);
+    if (!w.empty()) ROS_WARN("feature_tracker: %s", w.c_str());
+  }
 
   sensor_msgs::PointCloudPtr out = boost::make_shared<sensor_msgs::PointCloud>(encode(frame));
   out->header.stamp = left_msg->header.stamp;

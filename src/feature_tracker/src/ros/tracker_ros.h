@@ -3,18 +3,16 @@
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <fstream>
-#include <map>
 #include <memory>
 #include <mutex>
-#include <set>
 #include <string>
 
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
 
+#include "feature_tracker/input_guard.h"
 #include "feature_tracker/tracker.h"
 
 namespace feature_tracker {
@@ -24,8 +22,10 @@ struct ShellCounters {
   int64_t pairs = 0;             // stereo pairs given to the tracker
   int64_t unpaired = 0;          // images dropped: no partner within the tolerance
   int64_t bad_images = 0;        // encoding or size refused, or the tracker threw ImageError
-  int64_t out_of_order = 0;      // pairs not newer than the last one
+  int64_t out_of_order = 0;      // images not newer than the previous one of their stream
   int64_t imu_rejected = 0;      // non-finite or not time-ordered IMU samples
+  int64_t imu_gaps = 0;          // holes longer than the predictor's max gap
+  int64_t no_prediction = 0;     // pairs tracked without prediction although it is on
 };
 
 class TrackerRos {
@@ -35,16 +35,16 @@ class TrackerRos {
   TrackerRos(ros::NodeHandle nh, ros::NodeHandle pnh);
   ~TrackerRos();
 
-  const ShellCounters& counters() const { return counters_; }
+  ShellCounters counters() const;
+  // Logs the counters (pairs tracked, what was skipped); also done by the destructor, which may run after
+  // ros::shutdown() when rosconsole no longer prints, so the plain node calls it before shutting down.
+  void logSummary();
 
  private:
   void imageCallback(const sensor_msgs::ImageConstPtr& msg, int stream);
   void imuCallback(const sensor_msgs::ImuConstPtr& msg);
   void biasCallback(const sensor_msgs::ImuConstPtr& msg);
-  void pairAndTrack();
   void processPair(const sensor_msgs::ImageConstPtr& left, const sensor_msgs::ImageConstPtr& right);
-  // mono8 view of the message (converted from rgb8/bgr8/rgba8/bgra8/mono16); empty Mat and a reason if refused.
-  cv::Mat toMono(const sensor_msgs::ImageConstPtr& msg, std::string* reason) const;
   void refuse(int stream, const std::string& reason);
   void publishTiming(const ros::Time& stamp, const FrontendTiming& t);
 
@@ -54,13 +54,15 @@ class TrackerRos {
   std::string topics_[2];
   ros::Subscriber sub_img_[2], sub_imu_, sub_bias_;
   ros::Publisher pub_feature_, pub_img_, pub_timing_;
-  std::deque<sensor_msgs::ImageConstPtr> queue_[2];
-  int64_t tolerance_ns_ = 3'000'000;
-  int64_t last_pair_ns_ = -1, last_imu_ns_ = -1, last_imu_wall_ns_ = -1;
-  bool warned_no_imu_ = false;
-  std::set<std::string> logged_;  // (stream + reason) already logged once
+  // The bad-input decisions (input_guard.h); the shell only logs what they report.
+  std::unique_ptr<StereoPairer<sensor_msgs::ImageConstPtr>> pairer_;
+  std::unique_ptr<ImuGate> imu_gate_;
+  ImuWatch imu_watch_;
+  RefusalLog refusals_;
+  bool logged_unpaired_ = false, logged_imu_skip_ = false, logged_imu_gap_ = false;
   std::ofstream timing_csv_;
-  ShellCounters counters_;
+  int64_t pairs_ = 0;
+  bool summary_logged_ = false;
 };
 
 }  // namespace feature_tracker

@@ -2,6 +2,7 @@
 // of every module, optionally writes timing_frontend.csv (docs/architecture.md). A benchmark, not a test.
 //   ft_bench --asl DIR --config CFG [--no-imu-prediction] [--max-cnt N] [--csv FILE] [--threads N] [--quiet]
 //            [--max-frames N]   (the first N pairs only, e.g. under valgrind --tool=callgrind)
+//            [--no-retain-memory] (skip retainFreedMemory(), which the node and nodelet call, for comparison)
 #include <time.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include <opencv2/core.hpp>
 
 #include "feature_tracker/asl_reader.h"
+#include "feature_tracker/memory_policy.h"
 #include "feature_tracker/tracker.h"
 
 using namespace feature_tracker;
@@ -23,7 +25,8 @@ namespace {
 
 void usage() {
   std::cerr << "usage: ft_bench --asl DIR --config CFG [--no-imu-prediction] [--max-cnt N] [--csv FILE]\n"
-               "                [--threads N] [--quiet] [--gyro-bias BX,BY,BZ] [--max-frames N]\n";
+               "                [--threads N] [--quiet] [--gyro-bias BX,BY,BZ] [--max-frames N]\n"
+               "                [--no-retain-memory]\n";
 }
 
 double quantile(std::vector<double> v, double q) {
@@ -39,7 +42,7 @@ double quantile(std::vector<double> v, double q) {
 
 int main(int argc, char** argv) {
   std::string asl, config, csv;
-  bool no_pred = false, quiet = false;
+  bool no_pred = false, quiet = false, retain = true;
   int max_cnt = -1, threads = 1, max_frames = -1;
   Eigen::Vector3d bias = Eigen::Vector3d::Zero();
   for (int i = 1; i < argc; ++i) {
@@ -57,6 +60,7 @@ int main(int argc, char** argv) {
       else if (a == "--csv") csv = next("a file");
       else if (a == "--no-imu-prediction") no_pred = true;
       else if (a == "--quiet") quiet = true;
+      else if (a == "--no-retain-memory") retain = false;
       else if (a == "--max-cnt") max_cnt = std::stoi(next("a number"));
       else if (a == "--threads") threads = std::stoi(next("a number"));
       else if (a == "--max-frames") max_frames = std::stoi(next("a number"));
@@ -82,6 +86,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   cv::setNumThreads(threads);
+  const bool retained = retain && retainFreedMemory();  // as the node and the nodelet do
 
   TrackerConfig cfg;
   AslSequence seq;
@@ -117,12 +122,14 @@ int main(int argc, char** argv) {
 
   std::vector<double> pred, trk, ster, det, ran, tot, cpu, guess_err, epi;
   std::vector<double> pred_c, trk_c, ster_c, det_c, ran_c;  // per-module thread CPU time
-  auto threadCpuMs = [] {
+  // Thread CPU: the calling thread only. Process CPU: every thread, so OpenCV workers (--threads > 1) show up.
+  auto cpuMs = [](clockid_t clock) {
     timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    clock_gettime(clock, &ts);
     return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
   };
-  double cpu_ms = 0;
+  std::vector<double> proc;
+  double cpu_ms = 0, proc_ms = 0;
   long klt_attempted = 0, klt_failed = 0, prev_sum = 0, tracked_sum = 0, feat_sum = 0, stereo_sum = 0;
   int frames = 0, bad_frames = 0, pred_frames = 0;
   size_t imu_i = 0;
@@ -144,9 +151,10 @@ int main(int argc, char** argv) {
     try {
       l = loadGray(fr.left_path);
       r = loadGray(fr.right_path);
-      const double c0 = threadCpuMs();
+      const double c0 = cpuMs(CLOCK_THREAD_CPUTIME_ID), p0 = cpuMs(CLOCK_PROCESS_CPUTIME_ID);
       f = tracker.track(fr.stamp_ns, l, r);
-      cpu_ms = threadCpuMs() - c0;
+      cpu_ms = cpuMs(CLOCK_THREAD_CPUTIME_ID) - c0;
+      proc_ms = cpuMs(CLOCK_PROCESS_CPUTIME_ID) - p0;
     } catch (const std::exception& e) {
       std::cerr << "ft_bench: skipped frame " << fr.stamp_ns << ": " << e.what() << "\n";
       ++bad_frames;
@@ -171,6 +179,7 @@ int main(int argc, char** argv) {
     ran.push_back(t.ransac_ms);
     tot.push_back(t.total_ms);
     cpu.push_back(cpu_ms);
+    proc.push_back(proc_ms);
     pred_c.push_back(t.prediction_cpu_ms);
     trk_c.push_back(t.tracking_cpu_ms);
     ster_c.push_back(t.stereo_cpu_ms);
@@ -194,9 +203,9 @@ int main(int argc, char** argv) {
   }
   const int n = std::max(1, frames - 1);
   std::printf("\nft_bench: %d frames (%d skipped, %d unpaired rows), max_cnt %d, prediction %s (used on %d frames), "
-              "OpenCV threads %d\n",
+              "OpenCV threads %d, freed memory %s\n",
               frames, bad_frames, seq.unpaired_rows, cfg.max_cnt, cfg.use_imu_prediction ? "on" : "off", pred_frames,
-              threads);
+              threads, retained ? "retained" : "returned to the kernel");
   std::printf("%-12s %9s %9s %9s\n", "module", "mean_ms", "median_ms", "p95_ms");
   auto row = [](const char* name, const std::vector<double>& v) {
     double m = 0;
@@ -216,6 +225,7 @@ int main(int argc, char** argv) {
   row("detect_cpu", det_c);
   row("ransac_cpu", ran_c);
   row("total_cpu", cpu);
+  row("process_cpu", proc);
   const double klt_fail_rate = klt_attempted ? static_cast<double>(klt_failed) / klt_attempted : 0.0;
   double ge = 0;
   for (double x : guess_err) ge += x;
@@ -224,23 +234,28 @@ int main(int argc, char** argv) {
               "initial-guess error %.3f px, median epipolar %.3f px\n",
               static_cast<double>(feat_sum) / n, feat_sum ? static_cast<double>(stereo_sum) / feat_sum : 0.0,
               prev_sum ? static_cast<double>(tracked_sum) / prev_sum : 0.0, klt_fail_rate, ge, quantile(epi, 0.5));
+  double mean_total = 0;
+  for (double x : tot) mean_total += x;
+  mean_total /= tot.size();
   // One machine-readable line for vins-tools bench frontend.
   std::printf("SUMMARY {\"frames\": %d, \"skipped\": %d, \"prediction\": %s, \"max_cnt\": %d, "
-              "\"median_total_ms\": %.4f, \"p95_total_ms\": %.4f, \"median_cpu_ms\": %.4f, \"p95_cpu_ms\": %.4f, \"mean_total_ms\": %.4f, "
+              "\"median_total_ms\": %.4f, \"p95_total_ms\": %.4f, \"median_cpu_ms\": %.4f, \"p95_cpu_ms\": %.4f, "
+              "\"median_process_cpu_ms\": %.4f, \"p95_process_cpu_ms\": %.4f, \"mean_total_ms\": %.4f, "
               "\"median_prediction_ms\": %.4f, \"median_tracking_ms\": %.4f, \"median_stereo_ms\": %.4f, "
               "\"median_detection_ms\": %.4f, \"median_ransac_ms\": %.4f, "
               "\"median_prediction_cpu_ms\": %.4f, \"median_tracking_cpu_ms\": %.4f, \"median_stereo_cpu_ms\": %.4f, "
               "\"median_detection_cpu_ms\": %.4f, \"p95_detection_cpu_ms\": %.4f, \"median_ransac_cpu_ms\": %.4f, "
               "\"features_per_frame\": %.2f, "
               "\"stereo_ratio\": %.4f, \"survival\": %.4f, \"klt_failure_rate\": %.5f, \"guess_error_px\": %.4f, "
-              "\"median_epipolar_px\": %.4f, \"prediction_frames\": %d}\n",
+              "\"median_epipolar_px\": %.4f, \"prediction_frames\": %d, \"retain_memory\": %s}\n",
               frames, bad_frames, cfg.use_imu_prediction ? "true" : "false", cfg.max_cnt, quantile(tot, 0.5),
-              quantile(tot, 0.95), quantile(cpu, 0.5), quantile(cpu, 0.95), [&] { double m = 0; for (double x : tot) m += x; return m / tot.size(); }(),
+              quantile(tot, 0.95), quantile(cpu, 0.5), quantile(cpu, 0.95),
+              quantile(proc, 0.5), quantile(proc, 0.95), mean_total,
               quantile(pred, 0.5), quantile(trk, 0.5), quantile(ster, 0.5), quantile(det, 0.5), quantile(ran, 0.5),
               quantile(pred_c, 0.5), quantile(trk_c, 0.5), quantile(ster_c, 0.5), quantile(det_c, 0.5),
               quantile(det_c, 0.95), quantile(ran_c, 0.5),
               static_cast<double>(feat_sum) / n, feat_sum ? static_cast<double>(stereo_sum) / feat_sum : 0.0,
               prev_sum ? static_cast<double>(tracked_sum) / prev_sum : 0.0, klt_fail_rate, ge, quantile(epi, 0.5),
-              pred_frames);
+              pred_frames, retained ? "true" : "false");
   return bad_frames == frames ? 1 : 0;
 }

@@ -3,8 +3,10 @@
 Runs install/feature_tracker/lib/feature_tracker/ft_bench on the real excerpt ($VINS_SHARED_DATA/euroc_micro) and on
 a synthetic sequence (`vins-tools simulate --builtin fast`), each with and without the eq. 1-5 prediction, at
 --max-cnt features (200) with detection at the config's detection_rate, pinned to one core when `taskset` exists,
-one OpenCV thread. Prints median and p95 per-frame time, the KLT failure rate and initial-guess error, and the
-with/without ratios. A benchmark: nothing here is asserted.
+one OpenCV thread. Prints median and p95 per-frame wall and thread-CPU time, their ratio to the --target-ms budget
+(5 ms, issue 4), the per-module CPU medians, the KLT failure rate and initial-guess error, and the with/without
+ratios. On a shared machine the wall time includes waiting for the core; the CPU time is what a frame costs.
+A benchmark: nothing here is asserted.
 """
 from __future__ import annotations
 
@@ -32,15 +34,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-cnt", type=int, default=200, help="features per frame [%(default)s]")
     p.add_argument("--repeat", type=int, default=1, help="runs per case; the one with the lowest median is kept")
     p.add_argument("--no-pin", action="store_true", help="do not pin ft_bench to one core with taskset")
+    p.add_argument("--target-ms", type=float, default=5.0, help="per-frame budget for the ratios [%(default)s]")
     p.add_argument("--json", default=None, help="also write the results to this JSON file")
-
-
-def ft_env(ft_bench: str) -> dict:
-    """Environment for ft_bench: the installed binary has no RPATH to libfeature_tracker_core.so beside it."""
-    env = dict(os.environ)
-    lib = Path(ft_bench).resolve().parents[1]  # install/feature_tracker/lib
-    env["LD_LIBRARY_PATH"] = os.pathsep.join(p for p in (str(lib), env.get("LD_LIBRARY_PATH", "")) if p)
-    return env
 
 
 def ground_truth_gyro_bias(asl: Path) -> str | None:
@@ -81,7 +76,7 @@ def run_case(args, asl: Path, prediction: bool) -> dict:
         cmd = ["taskset", "-c", "0"] + cmd
     best = None
     for _ in range(max(1, args.repeat)):
-        res = subprocess.run(cmd, capture_output=True, text=True, env=ft_env(args.ft_bench))
+        res = subprocess.run(cmd, capture_output=True, text=True)  # ft_bench finds its library via RUNPATH
         if res.returncode != 0:
             raise ToolError(f"ft_bench failed on {asl} (exit {res.returncode}): {res.stderr.strip()[-2000:]}")
         lines = [ln for ln in res.stdout.splitlines() if ln.startswith("SUMMARY ")]
@@ -107,16 +102,31 @@ def run(args) -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"load average {load:.2f} on {os.cpu_count()} cores (wall times grow with it; cpu_ms is the thread's CPU "
           f"time per frame)")
-    header = (f"{'sequence':<12} {'prediction':<10} {'frames':>6} {'median_ms':>9} {'p95_ms':>8} {'cpu_med':>8} "
-              f"{'cpu_p95':>8} {'feat':>6} {'stereo':>6} {'klt_fail':>8} {'guess_px':>8}")
+    header = (f"{'sequence':<12} {'prediction':<10} {'frames':>6} {'wall_med':>8} {'wall_p95':>8} {'cpu_med':>8} "
+              f"{'cpu_p95':>8} {'proc_med':>8} {'cpu/tgt':>7} {'feat':>6} {'stereo':>6} {'klt_fail':>8} "
+              f"{'guess_px':>8}")
     print(header)
     for name, asl in (("euroc_micro", real), ("sim_fast", synth)):
         for pred in (True, False):
             s = run_case(args, asl, pred)
+            s["target_ms"] = args.target_ms
             results[f"{name}/{'on' if pred else 'off'}"] = s
-            print(f"{name:<12} {'on' if pred else 'off':<10} {s['frames']:>6} {s['median_total_ms']:>9.2f} "
-                  f"{s['p95_total_ms']:>8.2f} {s['median_cpu_ms']:>8.2f} {s['p95_cpu_ms']:>8.2f} {s['features_per_frame']:>6.1f} {s['stereo_ratio']:>6.3f} "
-                  f"{s['klt_failure_rate']:>8.4f} {s['guess_error_px']:>8.3f}")
+            print(f"{name:<12} {'on' if pred else 'off':<10} {s['frames']:>6} {s['median_total_ms']:>8.2f} "
+                  f"{s['p95_total_ms']:>8.2f} {s['median_cpu_ms']:>8.2f} {s['p95_cpu_ms']:>8.2f} "
+                  f"{s['median_process_cpu_ms']:>8.2f} {s['median_cpu_ms'] / args.target_ms:>7.3f} "
+                  f"{s['features_per_frame']:>6.1f} {s['stereo_ratio']:>6.3f} {s['klt_failure_rate']:>8.4f} "
+                  f"{s['guess_error_px']:>8.3f}")
+    print(f"\nratio to the {args.target_ms:g} ms target (median; <= 1 meets it):")
+    for k, s in results.items():
+        t = args.target_ms
+        print(f"  {k:<16} wall {s['median_total_ms'] / t:.3f} (p95 {s['p95_total_ms'] / t:.3f}), "
+              f"thread cpu {s['median_cpu_ms'] / t:.3f} (p95 {s['p95_cpu_ms'] / t:.3f})")
+    print("\nper-module thread CPU, median ms (det_p95: p95 over all frames, i.e. what a detection frame costs):")
+    print(f"  {'case':<16} {'predict':>8} {'track':>8} {'stereo':>8} {'detect':>8} {'det_p95':>8} {'ransac':>8}")
+    for k, s in results.items():
+        print(f"  {k:<16} {s['median_prediction_cpu_ms']:>8.3f} {s['median_tracking_cpu_ms']:>8.3f} "
+              f"{s['median_stereo_cpu_ms']:>8.3f} {s['median_detection_cpu_ms']:>8.3f} "
+              f"{s['p95_detection_cpu_ms']:>8.3f} {s['median_ransac_cpu_ms']:>8.3f}")
     print("\nratios (with / without prediction):")
     for name in ("euroc_micro", "sim_fast"):
         on, off = results[f"{name}/on"], results[f"{name}/off"]
