@@ -1,5 +1,6 @@
-"""vins-tools bench backend: the rows of vins_backend_bench are parsed into wall and CPU figures per module, and a
-report missing a module is refused naming the rows. The binary itself runs in the benchmark, not here."""
+"""vins-tools bench backend: the rows of vins_backend_bench are parsed into wall and CPU figures per module (and the
+optional split of the local BA), and a report missing a module is refused naming the rows. The binary itself runs
+in the benchmark, not here."""
 from __future__ import annotations
 
 import pytest
@@ -17,7 +18,16 @@ triangulation_cpu          0.02       0.04       0.02
 local_ba_cpu              18.37      23.29      20.09
 marginalization_cpu        0.60       8.14       3.13
 total_cpu                 22.91      29.26      23.32
+ba_build_cpu               0.41       0.52       0.42
+ba_solve_cpu              12.86      16.54      13.98
+ceres_preprocessor         0.44       0.61       0.47
+ceres_minimizer           12.40      16.23      13.56
+ceres_linear_solver        5.59       7.07       5.99
+ceres_residual_eval        1.29       1.60       1.29
+ceres_jacobian_eval        4.33       6.06       4.67
+ceres_postprocessor        0.02       0.03       0.02
 landmarks_in_ba median 226
+residual_blocks_in_ba median 2203
 ba_iterations mean 3.55, capped_by_time 2 of 590
 ate_posyaw_m 0.0230
 """
@@ -34,6 +44,19 @@ def test_parses_wall_and_cpu_rows():
     assert res["ate_posyaw_m"] == pytest.approx(0.0230)
     assert res["ba_iterations"].startswith("ba_iterations mean 3.55")
     assert res["header"].startswith("backend bench: 30 s")
+    assert set(res["ba_split"]) == set(backend.BA_SPLIT)
+    assert res["ba_split"]["ceres_linear_solver"] == {"median_ms": 5.59, "p95_ms": 7.07, "mean_ms": 5.99}
+    assert res["ba_split"]["ba_build_cpu"]["median_ms"] == pytest.approx(0.41)
+    assert res["residual_blocks_in_ba"] == 2203.0
+
+
+def test_split_rows_are_optional_but_must_parse():
+    text = "\n".join(line for line in OUTPUT.splitlines() if not line.startswith(("ba_", "ceres_")))
+    res = backend.parse_output(text)
+    assert res["ba_split"] == {}
+    assert res["modules"]["total_cpu"]["median_ms"] == pytest.approx(22.91)
+    with pytest.raises(ToolError, match="cannot parse row 'ceres_minimizer"):
+        backend.parse_output(OUTPUT.replace("12.40", "n/a"))
 
 
 def test_missing_module_rows_are_refused():

@@ -78,6 +78,7 @@ TEST(EstimatorConfig, LocalBaSolverOptionsFollowTheConfig) {
   EXPECT_DOUBLE_EQ(o.max_solver_time_in_seconds, c.max_solver_time);
   EXPECT_GT(c.max_solver_time, 0.0);
   EXPECT_EQ(o.num_threads, 1);
+  EXPECT_DOUBLE_EQ(o.function_tolerance, 1e-4);  // early stop of the local BA (docs/benchmarks.md, "Back end")
   std::string why;
   EXPECT_TRUE(o.IsValid(&why)) << why;
   c.trust_region = vins_estimator::TrustRegion::kLevenbergMarquardt;

@@ -1,6 +1,7 @@
 // Analytic Jacobians of every factor against central differences in the tangent space (issue 5: relative
 // error below 1e-6 at random states), ceres::GradientChecker, and the residuals' geometry (eqs. 20, 24-27).
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <random>
 #include <vector>
@@ -8,6 +9,7 @@
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
+#include "vins_estimator/factor_pool.h"
 #include "vins_estimator/factors/imu_factor.h"
 #include "vins_estimator/factors/pose_manifold.h"
 #include "vins_estimator/factors/reprojection_factor.h"
@@ -256,6 +258,86 @@ TEST(ReprojectionFactors, JacobiansMatchCentralDifferences) {
   }
   std::printf("worst relative Jacobian error: mono %.2e, stereo %.2e, same-frame %.2e\n", worst[0], worst[1],
               worst[2]);
+}
+
+// The stacked pair (left_i -> left_j over left_i -> right_j) is the two factors in one block: same residuals,
+// same Jacobian rows (to rounding), zero T_b_c1 rows for the left residual, and central differences to 1e-6.
+TEST(ReprojectionFactors, StereoPairStacksMonoAndStereo) {
+  std::mt19937 rng(14);
+  std::uniform_real_distribution<double> noise(-0.01, 0.01);
+  double worst = 0.0;
+  for (int trial = 0; trial < 10; ++trial) {
+    StereoScene s = randomScene(rng);
+    Block lam = {s.inv_depth * (1.0 + 10 * noise(rng))};
+    const Eigen::Vector3d obs_l(s.obs_j_left.x() + noise(rng), s.obs_j_left.y() + noise(rng), 1.0);
+    const Eigen::Vector3d obs_r(s.obs_j_right.x() + noise(rng), s.obs_j_right.y() + noise(rng), 1.0);
+    StereoPairFactor pair(s.obs_i_left, obs_l, obs_r, kSqrtInfo);
+    MonoReprojectionFactor mono(s.obs_i_left, obs_l, kSqrtInfo);
+    StereoReprojectionFactor stereo(s.obs_i_left, obs_r, kSqrtInfo);
+    worst = std::max(worst, maxRelativeJacobianError(pair, {s.pose_i, s.pose_j, s.ext0, s.ext1, lam}));
+    if (trial < 3) expectGradientCheckerPasses(&pair, {s.pose_i, s.pose_j, s.ext0, s.ext1, lam});
+
+    const double* ps[5] = {s.pose_i.data(), s.pose_j.data(), s.ext0.data(), s.ext1.data(), lam.data()};
+    const double* pm[4] = {s.pose_i.data(), s.pose_j.data(), s.ext0.data(), lam.data()};
+    RowMat Jp[5], Jm[4], Js[5];
+    double* jp[5];
+    double* jm[4];
+    double* js[5];
+    const int sizes[5] = {7, 7, 7, 7, 1};
+    for (int b = 0; b < 5; ++b) {
+      Jp[b] = RowMat::Constant(4, sizes[b], 99.0);  // garbage: every entry must be written
+      Js[b].resize(2, sizes[b]);
+      jp[b] = Jp[b].data();
+      js[b] = Js[b].data();
+    }
+    const int mono_block[4] = {0, 1, 2, 4};
+    for (int b = 0; b < 4; ++b) {
+      Jm[b].resize(2, sizes[mono_block[b]]);
+      jm[b] = Jm[b].data();
+    }
+    double rp[4], rm[2], rs[2];
+    ASSERT_TRUE(pair.Evaluate(ps, rp, jp));
+    ASSERT_TRUE(mono.Evaluate(pm, rm, jm));
+    ASSERT_TRUE(stereo.Evaluate(ps, rs, js));
+    EXPECT_GT(std::abs(rp[0]) + std::abs(rp[2]), 1e-3);  // off the true states
+    // Same values up to rounding (the shared chain is evaluated once, in another order).
+    for (int k = 0; k < 2; ++k) {
+      EXPECT_NEAR(rp[k], rm[k], 1e-12 * (1.0 + std::abs(rm[k])));
+      EXPECT_NEAR(rp[2 + k], rs[k], 1e-12 * (1.0 + std::abs(rs[k])));
+    }
+    for (int b = 0; b < 5; ++b)
+      EXPECT_LT((Jp[b].bottomRows(2) - Js[b]).norm(), 1e-12 * (1.0 + Js[b].norm())) << "stereo rows, block " << b;
+    for (int b = 0; b < 4; ++b)
+      EXPECT_LT((Jp[mono_block[b]].topRows(2) - Jm[b]).norm(), 1e-12 * (1.0 + Jm[b].norm()))
+          << "mono rows, block " << b;
+    EXPECT_EQ(Jp[3].topRows(2).cwiseAbs().maxCoeff(), 0.0);
+  }
+  EXPECT_LT(worst, 1e-6);
+  std::printf("worst relative Jacobian error: stereo pair %.2e\n", worst);
+}
+
+// The local BA's pool hands the same objects out again after restart(), re-set with the new measurement.
+TEST(ReprojectionFactors, PoolReusesAndResetsFactors) {
+  std::mt19937 rng(15);
+  StereoScene s = randomScene(rng);
+  Block lam = {s.inv_depth};
+  FactorPool<StereoPairFactor> pool;
+  const Eigen::Vector3d off = s.obs_j_left + Eigen::Vector3d(1.0 / 458.0, 0.0, 0.0);  // 1 px to the right
+  StereoPairFactor* a = pool.get(s.obs_i_left, off, s.obs_j_right, kSqrtInfo);
+  StereoPairFactor* b = pool.get(s.obs_i_left, s.obs_j_left, s.obs_j_right, kSqrtInfo);
+  EXPECT_NE(a, b);
+  const double* ps[5] = {s.pose_i.data(), s.pose_j.data(), s.ext0.data(), s.ext1.data(), lam.data()};
+  double r[4];
+  ASSERT_TRUE(a->Evaluate(ps, r, nullptr));
+  EXPECT_NEAR(r[0], -1.0 / 1.5, 1e-9);
+  pool.restart();
+  EXPECT_EQ(pool.get(s.obs_i_left, s.obs_j_left, s.obs_j_right, kSqrtInfo), a);  // no allocation
+  EXPECT_EQ(pool.size(), 2u);
+  ASSERT_TRUE(a->Evaluate(ps, r, nullptr));
+  EXPECT_LT(Eigen::Vector4d(r[0], r[1], r[2], r[3]).norm(), 1e-9);  // the new measurement, exact
+  pool.get(s.obs_i_left, s.obs_j_left, s.obs_j_right, kSqrtInfo);
+  pool.get(s.obs_i_left, s.obs_j_left, s.obs_j_right, kSqrtInfo);
+  EXPECT_EQ(pool.size(), 3u);  // grows only past its size
 }
 
 TEST(PoseManifold, MinusJacobianMatchesCentralDifferences) {

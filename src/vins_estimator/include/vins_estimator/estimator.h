@@ -14,6 +14,8 @@
 
 #include "feature_tracker/feature_frame.h"
 #include "vins_estimator/estimator_config.h"
+#include "vins_estimator/factor_pool.h"
+#include "vins_estimator/factors/reprojection_factor.h"
 #include "vins_estimator/feature_manager.h"
 #include "vins_estimator/imu_preintegration.h"
 #include "vins_estimator/init_log.h"
@@ -32,6 +34,12 @@ struct BackendTiming {
   int num_landmarks = 0;  // landmarks in the local BA
   int ba_iterations = 0;  // Ceres iterations (steps tried) of the local BA, <= max_num_iterations
   bool ba_time_capped = false;  // the solve stopped at max_solver_time
+  // Where the local BA's time goes: thread CPU of building the Problem and of ceres::Solve, and Ceres' own
+  // Summary (wall) split of the solve.
+  double ba_build_cpu_ms = 0, ba_solve_cpu_ms = 0;
+  double ceres_preprocessor_ms = 0, ceres_minimizer_ms = 0, ceres_postprocessor_ms = 0;
+  double ceres_linear_solver_ms = 0, ceres_residual_ms = 0, ceres_jacobian_ms = 0;
+  int num_residual_blocks = 0;  // in the local BA
 };
 
 enum class EstimatorStatus { kInitializing, kTracking, kReset };
@@ -98,6 +106,10 @@ class Estimator {
   Initializer initializer_;
   std::unique_ptr<ceres::Manifold> pose_manifold_;
   std::unique_ptr<ceres::LossFunction> cauchy_;
+  // Visual factors of the local BA, reused across solves.
+  FactorPool<MonoReprojectionFactor> mono_pool_;
+  FactorPool<StereoSameFrameFactor> same_pool_;
+  FactorPool<StereoPairFactor> pair_pool_;
 
   // Window of N + 1 frames; vectors are sized once so parameter block addresses stay fixed.
   int n_ = 0;  // frames in the window

@@ -8,6 +8,9 @@
 
 namespace vins_estimator {
 
+// Relative cost decrease below which the local BA stops (see solver_options.cpp).
+constexpr double kLocalBaFunctionTolerance = 1e-4;
+
 ceres::Solver::Options localBaSolverOptions(const EstimatorConfig& cfg);
 
 }  // namespace vins_estimator

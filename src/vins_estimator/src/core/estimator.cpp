@@ -526,9 +526,20 @@ void Estimator::optimize(int idx) {
 }
 
 void Estimator::solveLocalBa(int idx) {
+  const double build_cpu0 = threadCpuMs();
   ceres::Problem::Options popt;
   popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  // The visual factors come from the pools (no new/delete per update); the few others are owned here.
+  popt.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
+  auto own = [&owned](ceres::CostFunction* f) {
+    owned.emplace_back(f);
+    return f;
+  };
+  mono_pool_.restart();
+  same_pool_.restart();
+  pair_pool_.restart();
   popt.disable_all_safety_checks = true;  // blocks and sizes are ours and fixed; the checks cost per residual
   ceres::Problem problem(popt);
   for (int k = 0; k <= idx; ++k) {
@@ -545,14 +556,14 @@ void Estimator::solveLocalBa(int idx) {
   // initialization) there is no such anchor: the oldest pose is held constant instead, at the initializer's
   // gravity-aligned estimate.
   if (prior_ && prior_->valid) {
-    problem.AddResidualBlock(new MarginalizationFactor(prior_), nullptr, prior_blocks_);
+    problem.AddResidualBlock(own(new MarginalizationFactor(prior_)), nullptr, prior_blocks_);
   } else {
     problem.SetParameterBlockConstant(pose_[0].data());
   }
   for (int k = 1; k <= idx; ++k) {
     if (!pre_[k] || pre_[k]->sum_dt > 10.0) continue;  // beyond 10 s the linearized covariance is meaningless
-    problem.AddResidualBlock(new ImuFactor(pre_[k].get(), g_w_), nullptr, pose_[k - 1].data(), sb_[k - 1].data(),
-                             pose_[k].data(), sb_[k].data());
+    problem.AddResidualBlock(own(new ImuFactor(pre_[k].get(), g_w_)), nullptr, pose_[k - 1].data(),
+                             sb_[k - 1].data(), pose_[k].data(), sb_[k].data());
   }
   const double sqrt_info = cfg_.focal() / cfg_.reprojection_sigma_px;
   int used = 0;
@@ -566,16 +577,15 @@ void Estimator::solveLocalBa(int idx) {
     for (size_t o = 0; o < lm.obs.size(); ++o) {
       const int j = i + static_cast<int>(o);
       const FeatureObservation& ob = lm.obs[o];
-      if (o > 0)  // left_i -> left_j
-        problem.AddResidualBlock(new MonoReprojectionFactor(pts_i, ob.left, sqrt_info), cauchy_.get(),
-                                 pose_[i].data(), pose_[j].data(), ext_[0].data(), &lm.inv_depth);
-      if (!ob.has_right) continue;
-      if (j == i)  // left_i -> right_i (eqs. 24-27 with i = j)
-        problem.AddResidualBlock(new StereoSameFrameFactor(pts_i, ob.right, sqrt_info), cauchy_.get(),
-                                 ext_[0].data(), ext_[1].data(), &lm.inv_depth);
-      else  // left_i -> right_j
-        problem.AddResidualBlock(new StereoReprojectionFactor(pts_i, ob.right, sqrt_info), cauchy_.get(),
+      if (o > 0 && ob.has_right)  // left_i -> left_j stacked on left_i -> right_j (eqs. 24-27), one block
+        problem.AddResidualBlock(pair_pool_.get(pts_i, ob.left, ob.right, sqrt_info), cauchy_.get(),
                                  pose_[i].data(), pose_[j].data(), ext_[0].data(), ext_[1].data(), &lm.inv_depth);
+      else if (o > 0)  // left_i -> left_j only (no right observation in frame j)
+        problem.AddResidualBlock(mono_pool_.get(pts_i, ob.left, sqrt_info), cauchy_.get(), pose_[i].data(),
+                                 pose_[j].data(), ext_[0].data(), &lm.inv_depth);
+      else if (ob.has_right)  // left_i -> right_i (eq. 27 with i = j)
+        problem.AddResidualBlock(same_pool_.get(pts_i, ob.right, sqrt_info), cauchy_.get(), ext_[0].data(),
+                                 ext_[1].data(), &lm.inv_depth);
     }
   }
   timing_.num_landmarks = used;
@@ -590,8 +600,18 @@ void Estimator::solveLocalBa(int idx) {
   }
   for (int c = 0; c < 2; ++c) ordering->AddElementToGroup(ext_[c].data(), 1);
   opt.linear_solver_ordering = ordering;
+  timing_.num_residual_blocks = problem.NumResidualBlocks();
+  const double solve_cpu0 = threadCpuMs();
+  timing_.ba_build_cpu_ms = solve_cpu0 - build_cpu0;
   ceres::Solver::Summary summary;
   ceres::Solve(opt, &problem, &summary);
+  timing_.ba_solve_cpu_ms = threadCpuMs() - solve_cpu0;
+  timing_.ceres_preprocessor_ms = 1e3 * summary.preprocessor_time_in_seconds;
+  timing_.ceres_minimizer_ms = 1e3 * summary.minimizer_time_in_seconds;
+  timing_.ceres_postprocessor_ms = 1e3 * summary.postprocessor_time_in_seconds;
+  timing_.ceres_linear_solver_ms = 1e3 * summary.linear_solver_time_in_seconds;
+  timing_.ceres_residual_ms = 1e3 * summary.residual_evaluation_time_in_seconds;
+  timing_.ceres_jacobian_ms = 1e3 * summary.jacobian_evaluation_time_in_seconds;
   // iterations[0] is the evaluation at the start point, not a step.
   timing_.ba_iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
   // Ceres ends a capped solve with NO_CONVERGENCE and "Maximum solver time reached."
@@ -623,19 +643,19 @@ void Estimator::marginalizeOldest(int idx) {
     for (size_t o = 0; o < lm.obs.size() && static_cast<int>(o) <= idx; ++o) {
       const int j = static_cast<int>(o);
       const FeatureObservation& ob = lm.obs[o];
-      if (o > 0)
+      // The same blocks as in the local BA (the pair in one block, one Cauchy loss on it).
+      if (o > 0 && ob.has_right)
+        info->addResidualBlock(
+            ResidualBlockInfo(new StereoPairFactor(pts_i, ob.left, ob.right, sqrt_info), &loss,
+                              {pose_[0].data(), pose_[j].data(), ext_[0].data(), ext_[1].data(), &lm.inv_depth},
+                              {0, 4}));
+      else if (o > 0)
         info->addResidualBlock(ResidualBlockInfo(new MonoReprojectionFactor(pts_i, ob.left, sqrt_info), &loss,
                                                  {pose_[0].data(), pose_[j].data(), ext_[0].data(), &lm.inv_depth},
                                                  {0, 3}));
-      if (!ob.has_right) continue;
-      if (j == 0)
+      else if (ob.has_right)
         info->addResidualBlock(ResidualBlockInfo(new StereoSameFrameFactor(pts_i, ob.right, sqrt_info), &loss,
                                                  {ext_[0].data(), ext_[1].data(), &lm.inv_depth}, {2}));
-      else
-        info->addResidualBlock(
-            ResidualBlockInfo(new StereoReprojectionFactor(pts_i, ob.right, sqrt_info), &loss,
-                              {pose_[0].data(), pose_[j].data(), ext_[0].data(), ext_[1].data(), &lm.inv_depth},
-                              {0, 4}));
     }
   }
   if (!finishMarginalization(info.get())) {

@@ -10,6 +10,11 @@ ceres::Solver::Options localBaSolverOptions(const EstimatorConfig& cfg) {
       cfg.trust_region == TrustRegion::kDogleg ? ceres::DOGLEG : ceres::LEVENBERG_MARQUARDT;
   opt.max_num_iterations = cfg.max_num_iterations;
   opt.max_solver_time_in_seconds = cfg.max_solver_time;
+  // Stop once an iteration lowers the cost by less than 1e-4 of itself (Ceres default 1e-6). The cost is a sum of
+  // ~4000 squared residuals whose own noise is ~sqrt(2 / 4000) = 2 % of it, so the later steps only move within
+  // the noise; the next update restarts from this estimate anyway. Halves the iterations (3.5 -> 1.9 mean in
+  // `vins-tools bench backend`) with the same or lower ATE (docs/benchmarks.md, "Back end").
+  opt.function_tolerance = kLocalBaFunctionTolerance;
   opt.num_threads = 1;  // one core (DESIGN.md: one processing thread)
   opt.minimizer_progress_to_stdout = false;
   opt.logging_type = ceres::SILENT;

@@ -2,7 +2,8 @@
 // features, 20 Hz stereo, 200 Hz IMU), wall and thread CPU time per update, per module. ROS-free.
 //   vins_backend_bench [--config YAML] [--seconds S] [--features N] [--window N] [--max-solver-time S]
 //                      [--sigma-px PX] [--cam-rate HZ]
-// Also prints the ATE after posyaw alignment, so speed changes can be weighed against accuracy.
+// Also prints where the local BA's time goes (Problem build and ceres::Solve in thread CPU, Ceres' Summary split)
+// and the ATE after posyaw alignment, so speed changes can be weighed against accuracy.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -94,7 +95,9 @@ int main(int argc, char** argv) {
   cfg.imu.g_norm = so.g;
   const vins_sim::SimData d = vins_sim::simulate(vins_sim::Trajectory(), so);
   vins_estimator::Estimator est(cfg);
-  std::vector<double> tri, ba, marg, total, cpu, landmarks, tri_cpu, ba_cpu, marg_cpu, iters;
+  std::vector<double> tri, ba, marg, total, cpu, landmarks, tri_cpu, ba_cpu, marg_cpu, iters, blocks;
+  // Split of the local BA: Problem build and ceres::Solve (thread CPU), Ceres' Summary times (wall).
+  std::vector<double> build_cpu, solve_cpu, c_pre, c_min, c_post, c_lin, c_res, c_jac;
   int64_t prev = std::numeric_limits<int64_t>::min();
   int tracked = 0, capped = 0;
   std::vector<Eigen::Vector3d> est_p, gt_p;
@@ -123,6 +126,15 @@ int main(int argc, char** argv) {
     marg_cpu.push_back(t.marginalization_cpu_ms);
     landmarks.push_back(t.num_landmarks);
     iters.push_back(t.ba_iterations);
+    blocks.push_back(t.num_residual_blocks);
+    build_cpu.push_back(t.ba_build_cpu_ms);
+    solve_cpu.push_back(t.ba_solve_cpu_ms);
+    c_pre.push_back(t.ceres_preprocessor_ms);
+    c_min.push_back(t.ceres_minimizer_ms);
+    c_post.push_back(t.ceres_postprocessor_ms);
+    c_lin.push_back(t.ceres_linear_solver_ms);
+    c_res.push_back(t.ceres_residual_ms);
+    c_jac.push_back(t.ceres_jacobian_ms);
     capped += t.ba_time_capped;
   }
   std::printf("backend bench: %.0f s synthetic flight at %.0f Hz, window %d, max %d features, %d updates, %d resets, "
@@ -141,8 +153,17 @@ int main(int argc, char** argv) {
   row("local_ba_cpu", ba_cpu);
   row("marginalization_cpu", marg_cpu);
   row("total_cpu", cpu);
+  row("ba_build_cpu", build_cpu);
+  row("ba_solve_cpu", solve_cpu);
+  row("ceres_preprocessor", c_pre);
+  row("ceres_minimizer", c_min);
+  row("ceres_linear_solver", c_lin);
+  row("ceres_residual_eval", c_res);
+  row("ceres_jacobian_eval", c_jac);
+  row("ceres_postprocessor", c_post);
   const Stats l = stats(landmarks);
   std::printf("landmarks_in_ba median %.0f\n", l.median);
+  std::printf("residual_blocks_in_ba median %.0f\n", stats(blocks).median);
   std::printf("ba_iterations mean %.2f, capped_by_time %d of %d\n", stats(iters).mean, capped, tracked);
   if (!est_p.empty()) std::printf("ate_posyaw_m %.4f\n", vins_sim::atePosYaw(est_p, gt_p));
   return tracked > 0 ? 0 : 1;

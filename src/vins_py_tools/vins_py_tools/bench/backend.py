@@ -3,7 +3,8 @@
 Runs install/vins_estimator/lib/vins_estimator/vins_backend_bench: the estimator on synthetic feature-level data
 (window 10, 200 features, 0.5 px noise, noisy IMU) and prints median and p95 wall time of triangulation, local BA,
 marginalization and the whole update, and the thread CPU time of each, against the issue's target (median
-total <= 12 ms on one core). On a shared machine the CPU column is the one to compare; the load average is printed.
+total <= 12 ms on one core), then where the local BA's time goes (Problem build, ceres::Solve, Ceres' Summary
+split). On a shared machine the CPU column is the one to compare; the load average is printed.
 Pinned to one core with `taskset` when it exists. A benchmark: nothing is asserted.
 """
 from __future__ import annotations
@@ -22,6 +23,9 @@ BACKEND_BENCH = REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimat
 TARGET_MEDIAN_MS = 12.0
 WALL = ("triangulation", "local_ba", "marginalization", "total")
 MODULES = WALL + tuple(m + "_cpu" for m in WALL)
+# Split of the local BA (optional rows): Problem build and ceres::Solve in thread CPU, Ceres' Summary times (wall).
+BA_SPLIT = ("ba_build_cpu", "ba_solve_cpu", "ceres_preprocessor", "ceres_minimizer", "ceres_linear_solver",
+            "ceres_residual_eval", "ceres_jacobian_eval", "ceres_postprocessor")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -46,20 +50,23 @@ def bench_env(binary: str) -> dict:
 
 def parse_output(text: str) -> dict:
     """Module rows `name median p95 mean` plus the header line, the landmark count and the ATE."""
-    out: dict = {"modules": {}}
+    out: dict = {"modules": {}, "ba_split": {}}
     for line in text.splitlines():
         f = line.split()
         if not f:
             continue
-        if f[0] in MODULES and len(f) == 4:
+        if (f[0] in MODULES or f[0] in BA_SPLIT) and len(f) == 4:
             try:
-                out["modules"][f[0]] = {"median_ms": float(f[1]), "p95_ms": float(f[2]), "mean_ms": float(f[3])}
+                row = {"median_ms": float(f[1]), "p95_ms": float(f[2]), "mean_ms": float(f[3])}
             except ValueError as exc:
                 raise ToolError(f"vins_backend_bench: cannot parse row {line!r}") from exc
+            out["modules" if f[0] in MODULES else "ba_split"][f[0]] = row
         elif line.startswith("backend bench:"):
             out["header"] = line
         elif f[0] == "landmarks_in_ba":
             out["landmarks_in_ba"] = float(f[-1])
+        elif f[0] == "residual_blocks_in_ba":
+            out["residual_blocks_in_ba"] = float(f[-1])
         elif f[0] == "ate_posyaw_m":
             out["ate_posyaw_m"] = float(f[1])
         elif f[0] == "ba_iterations":
@@ -89,6 +96,11 @@ def run(args: argparse.Namespace) -> int:
     for m in WALL:
         w, c = res["modules"][m], res["modules"][m + "_cpu"]
         print(f"{m:<16} {w['median_ms']:>11.2f} {w['p95_ms']:>9.2f} {c['median_ms']:>11.2f} {c['p95_ms']:>9.2f}")
+    if res["ba_split"]:
+        print("local BA split (build/solve: thread CPU; ceres_*: Ceres Summary, wall):")
+        for m, v in res["ba_split"].items():
+            print(f"  {m:<22} median {v['median_ms']:>7.2f}  p95 {v['p95_ms']:>7.2f}  mean {v['mean_ms']:>7.2f}")
+        print(f"  residual blocks in BA (median): {res.get('residual_blocks_in_ba', float('nan')):.0f}")
     total = res["modules"]["total"]["median_ms"]
     cpu = res["modules"]["total_cpu"]["median_ms"]
     print(f"landmarks in BA (median): {res.get('landmarks_in_ba', float('nan')):.0f}; "

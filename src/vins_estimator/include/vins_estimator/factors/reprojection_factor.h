@@ -13,6 +13,9 @@ namespace vins_estimator {
 class MonoReprojectionFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
  public:
   MonoReprojectionFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info);
+  void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info) {
+    pts_i_ = pts_i_norm, pts_j_ = pts_j_norm, sqrt_info_ = sqrt_info;
+  }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
@@ -25,6 +28,9 @@ class StereoReprojectionFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 
  public:
   StereoReprojectionFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm,
                            double sqrt_info);
+  void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info) {
+    pts_i_ = pts_i_norm, pts_j_ = pts_j_norm, sqrt_info_ = sqrt_info;
+  }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
@@ -36,10 +42,32 @@ class StereoReprojectionFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 
 class StereoSameFrameFactor : public ceres::SizedCostFunction<2, 7, 7, 1> {
  public:
   StereoSameFrameFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info);
+  void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info) {
+    pts_i_ = pts_i_norm, pts_j_ = pts_j_norm, sqrt_info_ = sqrt_info;
+  }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   Eigen::Vector3d pts_i_, pts_j_;
+  double sqrt_info_;
+};
+
+// Observation j != i of one landmark with both images: left_i -> left_j (rows 0-1) stacked on left_i -> right_j
+// (rows 2-3) in one residual block, so the solver handles half as many blocks and the Cauchy loss (eq. 19) acts on
+// the pair. Residuals and Jacobians are those of the two factors above (factors_test checks it), with their shared
+// chain computed once. Blocks: pose_i, pose_j, ext_cam0, ext_cam1, inv_depth.
+class StereoPairFactor : public ceres::SizedCostFunction<4, 7, 7, 7, 7, 1> {
+ public:
+  StereoPairFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_left_j_norm,
+                   const Eigen::Vector3d& pts_right_j_norm, double sqrt_info);
+  void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_left_j_norm,
+           const Eigen::Vector3d& pts_right_j_norm, double sqrt_info) {
+    pts_i_ = pts_i_norm, pts_l_ = pts_left_j_norm, pts_r_ = pts_right_j_norm, sqrt_info_ = sqrt_info;
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d pts_i_, pts_l_, pts_r_;
   double sqrt_info_;
 };
 

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 
+
 #include "vins_estimator/math_utils.h"
 
 namespace vins_estimator {
@@ -132,6 +133,53 @@ bool StereoSameFrameFactor::Evaluate(double const* const* parameters, double* re
     d_lambda = reduce * Rr_b * Tbl.R * (-pts_i_ / (lambda * lambda));
   }
   return ok;
+}
+
+StereoPairFactor::StereoPairFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_left_j_norm,
+                                   const Eigen::Vector3d& pts_right_j_norm, double sqrt_info)
+    : pts_i_(pts_i_norm), pts_l_(pts_left_j_norm), pts_r_(pts_right_j_norm), sqrt_info_(sqrt_info) {}
+
+bool StereoPairFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const Pose Ti(parameters[0]), Tj(parameters[1]), Tbl(parameters[2]), Tbr(parameters[3]);
+  const double lambda = parameters[4][0];
+  const Eigen::Vector3d& pts_i = pts_i_;
+  // The chain of eqs. 24-27 up to body j is shared; it then ends in the left (mono) and the right (eq. 27) camera.
+  const Eigen::Vector3d pc_i = pts_i / lambda;
+  const Eigen::Vector3d pb_i = Tbl.R * pc_i + Tbl.p;
+  const Eigen::Vector3d pw = Ti.R * pb_i + Ti.p;
+  const Eigen::Vector3d pb_j = Tj.R.transpose() * (pw - Tj.p);
+  const Eigen::Vector3d pl_j = Tbl.R.transpose() * (pb_j - Tbl.p);
+  const Eigen::Vector3d pr_j = Tbr.R.transpose() * (pb_j - Tbr.p);
+  Eigen::Matrix<double, 2, 3> reduce_l, reduce_r;
+  const bool ok_l = project(pl_j, pts_l_, sqrt_info_, residuals, reduce_l);
+  const bool ok_r = project(pr_j, pts_r_, sqrt_info_, residuals + 2, reduce_r);
+  if (!jacobians) return ok_l && ok_r;
+
+  // Rows 0-1: MonoReprojectionFactor's Jacobians; rows 2-3: StereoReprojectionFactor's.
+  Eigen::Matrix<double, 4, 3> d_bj;  // d residual / d point in body j
+  d_bj.topRows<2>() = reduce_l * Tbl.R.transpose();
+  d_bj.bottomRows<2>() = reduce_r * Tbr.R.transpose();
+  const Eigen::Matrix<double, 4, 3> d_w = d_bj * Tj.R.transpose();
+  const Eigen::Matrix<double, 4, 3> d_bi = d_w * Ti.R;
+  if (jacobians[0]) writePoseJacobian<4>(jacobians[0], d_w, d_bi * -skew(pb_i), Ti.q);
+  if (jacobians[1]) writePoseJacobian<4>(jacobians[1], -d_w, d_bj * skew(pb_j), Tj.q);
+  if (jacobians[2]) {  // T_b_c0 anchors both and is the left target
+    Eigen::Matrix<double, 4, 3> d_t = d_bi, d_th = d_bi * Tbl.R * -skew(pc_i);
+    d_t.topRows<2>() -= d_bj.topRows<2>();
+    d_th.topRows<2>() += reduce_l * skew(pl_j);
+    writePoseJacobian<4>(jacobians[2], d_t, d_th, Tbl.q);
+  }
+  if (jacobians[3]) {  // T_b_c1: right target only
+    Eigen::Matrix<double, 4, 3> d_t = Eigen::Matrix<double, 4, 3>::Zero(), d_th = Eigen::Matrix<double, 4, 3>::Zero();
+    d_t.bottomRows<2>() = -d_bj.bottomRows<2>();
+    d_th.bottomRows<2>() = reduce_r * skew(pr_j);
+    writePoseJacobian<4>(jacobians[3], d_t, d_th, Tbr.q);
+  }
+  if (jacobians[4]) {
+    Eigen::Map<Eigen::Vector4d> d_lambda(jacobians[4]);
+    d_lambda = d_bi * Tbl.R * (-pts_i / (lambda * lambda));
+  }
+  return ok_l && ok_r;
 }
 
 }  // namespace vins_estimator
