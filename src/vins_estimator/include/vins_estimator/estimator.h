@@ -110,6 +110,8 @@ class Estimator {
   FactorPool<MonoReprojectionFactor> mono_pool_;
   FactorPool<StereoSameFrameFactor> same_pool_;
   FactorPool<StereoPairFactor> pair_pool_;
+  std::vector<Landmark*> ba_landmarks_;  // the local BA's landmarks, id order
+  std::vector<double> ba_depths_;        // their inverse depths during the solve (contiguous: see solveLocalBa)
 
   // Window of N + 1 frames; vectors are sized once so parameter block addresses stay fixed.
   int n_ = 0;  // frames in the window

@@ -566,34 +566,42 @@ void Estimator::solveLocalBa(int idx) {
                              sb_[k - 1].data(), pose_[k].data(), sb_[k].data());
   }
   const double sqrt_info = cfg_.focal() / cfg_.reprojection_sigma_px;
-  int used = 0;
+  // The depths are solved in one contiguous buffer in landmark-id order: Ceres orders the blocks of an elimination
+  // group by address, so depths scattered over the heap would make the Schur sums (and the trajectory) depend on
+  // where malloc put them, which varies with thread timing. Same input, same trajectory.
+  ba_landmarks_.clear();
   for (auto& kv : fm_.landmarks()) {
-    Landmark& lm = kv.second;
-    if (!lm.triangulated || lm.obs.size() < 2 || lm.start_frame > idx) continue;
-    ++used;
+    const Landmark& lm = kv.second;
+    if (lm.triangulated && lm.obs.size() >= 2 && lm.start_frame <= idx) ba_landmarks_.push_back(&kv.second);
+  }
+  ba_depths_.resize(ba_landmarks_.size());
+  const int used = static_cast<int>(ba_landmarks_.size());
+  for (int u = 0; u < used; ++u) {
+    const Landmark& lm = *ba_landmarks_[u];
+    double* depth = &ba_depths_[u];
+    *depth = lm.inv_depth;
     const int i = lm.start_frame;
     const Eigen::Vector3d& pts_i = lm.obs[0].left;
-    problem.AddParameterBlock(&lm.inv_depth, 1);
+    problem.AddParameterBlock(depth, 1);
     for (size_t o = 0; o < lm.obs.size(); ++o) {
       const int j = i + static_cast<int>(o);
       const FeatureObservation& ob = lm.obs[o];
       if (o > 0 && ob.has_right)  // left_i -> left_j stacked on left_i -> right_j (eqs. 24-27), one block
         problem.AddResidualBlock(pair_pool_.get(pts_i, ob.left, ob.right, sqrt_info), cauchy_.get(),
-                                 pose_[i].data(), pose_[j].data(), ext_[0].data(), ext_[1].data(), &lm.inv_depth);
+                                 pose_[i].data(), pose_[j].data(), ext_[0].data(), ext_[1].data(), depth);
       else if (o > 0)  // left_i -> left_j only (no right observation in frame j)
         problem.AddResidualBlock(mono_pool_.get(pts_i, ob.left, sqrt_info), cauchy_.get(), pose_[i].data(),
-                                 pose_[j].data(), ext_[0].data(), &lm.inv_depth);
+                                 pose_[j].data(), ext_[0].data(), depth);
       else if (ob.has_right)  // left_i -> right_i (eq. 27 with i = j)
         problem.AddResidualBlock(same_pool_.get(pts_i, ob.right, sqrt_info), cauchy_.get(), ext_[0].data(),
-                                 ext_[1].data(), &lm.inv_depth);
+                                 ext_[1].data(), depth);
     }
   }
   timing_.num_landmarks = used;
   // Landmarks (1-dim inverse depths) are eliminated first: the reduced system holds poses and speed-biases.
   ceres::Solver::Options opt = localBaSolverOptions(cfg_);
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (auto& kv : fm_.landmarks())
-    if (problem.HasParameterBlock(&kv.second.inv_depth)) ordering->AddElementToGroup(&kv.second.inv_depth, 0);
+  for (double& d : ba_depths_) ordering->AddElementToGroup(&d, 0);
   for (int k = 0; k <= idx; ++k) {
     ordering->AddElementToGroup(pose_[k].data(), 1);
     ordering->AddElementToGroup(sb_[k].data(), 1);
@@ -617,6 +625,7 @@ void Estimator::solveLocalBa(int idx) {
   // Ceres ends a capped solve with NO_CONVERGENCE and "Maximum solver time reached."
   timing_.ba_time_capped = summary.termination_type == ceres::NO_CONVERGENCE &&
                            summary.message.find("Maximum solver time") != std::string::npos;
+  for (int u = 0; u < used; ++u) ba_landmarks_[u]->inv_depth = ba_depths_[u];
   // Quaternion blocks stay unit (the manifold keeps them so); guard against drift of the sign convention.
   for (int k = 0; k <= idx; ++k) Eigen::Map<Eigen::Quaterniond>(pose_[k].data() + 3).normalize();
 }
