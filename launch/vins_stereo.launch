@@ -8,6 +8,8 @@
   <arg name="standalone" default="false"/>
   <arg name="manager" default="vins_manager"/>
   <arg name="output" default="screen"/>
+  <!-- rviz:=true shows odometry, path and tracked features with config/vins_stereo.rviz (Debian package rviz) -->
+  <arg name="rviz" default="false"/>
 
   <group unless="$(arg standalone)">
     <node pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="$(arg output)"
@@ -36,4 +38,6 @@
       <param name="output_dir" value="$(arg output_dir)"/>
     </node>
   </group>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(dirname)/../config/vins_stereo.rviz"/>
 </launch>

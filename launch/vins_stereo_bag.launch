@@ -2,7 +2,10 @@
      into output_dir/vins_output.bag. The player is required: when the bag ends, roslaunch shuts every node down
      (the estimator first processes what it has buffered and writes summary.json) and exits.
      Note: roslaunch's own exit code is 0 even when a required node died; callers that need to tell "bag ended"
-     from "node died" read the "REQUIRED process [...] has died" line or output_dir/summary.json. -->
+     from "node died" read the "REQUIRED process [...] has died" line or output_dir/summary.json (vins-tools demo
+     does, and exits non-zero naming the node). The bag is not checked here (XML comments cannot hold the
+     double dash of the option): vins-tools demo runs vins_offline's check option on it before roslaunch, which
+     names a missing topic or a wrong image size (README, "Bad input"). -->
 <launch>
   <arg name="bag"/>
   <arg name="rate" default="1.0"/>
@@ -13,12 +16,14 @@
   <!-- seconds between advertising and the first message, so that every subscriber is connected -->
   <arg name="delay" default="3"/>
   <arg name="output" default="screen"/>
+  <arg name="rviz" default="false"/>
 
   <include file="$(dirname)/vins_stereo.launch">
     <arg name="config" value="$(arg config)"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="standalone" value="$(arg standalone)"/>
     <arg name="output" value="$(arg output)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
   </include>
 
   <node pkg="rosbag" type="play" name="player" required="true" output="$(arg output)"

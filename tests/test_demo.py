@@ -213,3 +213,93 @@ def test_roslaunch_log_tells_bag_end_from_node_death(tmp_path):
     assert demo.first_required_death(log)[0] == "player-5"
     log.write_text("nothing\n")
     assert demo.first_required_death(log) is None
+
+
+# --------------------------------------------------------------------------------------------- bad input (issue 6)
+def _demo_on_bag(tmp_path, capsys, bag: Path, config: Path | None = None) -> tuple[int, str]:
+    from vins_py_tools import cli
+
+    args = ["demo", "--bag", str(bag), "--out", str(tmp_path / "out"), "--cache", str(tmp_path / "cache")]
+    if config is not None:
+        args += ["--config", str(config)]
+    code = cli.main(args)
+    return code, capsys.readouterr().err
+
+
+@pytest.fixture()
+def built_pipeline(install_dir):
+    from conftest import require
+    from vins_py_tools import demo
+
+    require(demo.offline_runner().is_file(), f"{demo.offline_runner()} (colcon build of vins_estimator)")
+    require(os.path.isfile("/usr/bin/roslaunch"), "/usr/bin/roslaunch (Debian ROS)")
+    demo.check_ros(Path(demo.REPO_ROOT) / "launch" / "vins_stereo_bag.launch")
+
+
+@pytest.mark.parametrize("case", ["missing /cam1/image_raw", "missing /imu0", "empty", "corrupt", "640x480 config"])
+def test_bad_bag_is_refused_before_ros_starts(tmp_path, capsys, repo_root, built_pipeline, case):
+    """The ROS path refuses a bad bag or a config for another image size before roscore or any node starts, with a
+    message naming what is missing (vins_offline --check)."""
+    from test_offline_runner import small_bag, write_bag
+
+    config = None
+    if case == "missing /cam1/image_raw":
+        bag, needles = small_bag(tmp_path / "no_cam1.bag", cams=("/cam0/image_raw",)), ["/cam1/image_raw"]
+    elif case == "missing /imu0":
+        bag, needles = small_bag(tmp_path / "no_imu.bag", with_imu=False), ["/imu0", "sensor_msgs/Imu"]
+    elif case == "empty":
+        bag = write_bag(tmp_path / "empty.bag", {})
+        needles = ["empty"]
+    elif case == "corrupt":
+        good = small_bag(tmp_path / "good.bag").read_bytes()
+        bag = tmp_path / "truncated.bag"
+        bag.write_bytes(good[: len(good) // 2])
+        needles = ["corrupt"]
+    else:
+        bag = small_bag(tmp_path / "good.bag")
+        config = tmp_path / "other_size.yaml"
+        config.write_text((repo_root / "config" / "euroc" / "euroc_stereo_imu.yaml").read_text()
+                          .replace("image_width: 752", "image_width: 640"))
+        needles = ["752x480", "640x480", str(config), "/cam0/image_raw"]
+    code, err = _demo_on_bag(tmp_path, capsys, bag, config)
+    assert code == 2, err
+    assert "input refused, nothing was started" in err and str(bag) in err, err
+    for n in needles:
+        assert n in err, f"the error does not name {n!r}:\n{err}"
+    assert not (tmp_path / "out" / "run" / "pipeline.log").exists(), "roslaunch was started on a bad input"
+    assert not (tmp_path / "out" / "ros_home").exists()
+    assert not (tmp_path / "out" / "report.md").exists()
+
+
+DYING_LAUNCH = """<launch>
+  <arg name="bag"/> <arg name="rate"/> <arg name="config"/> <arg name="output_dir"/>
+  <node pkg="rostopic" type="rostopic" name="player" required="true" args="pub -r 10 /chatter std_msgs/String hello"/>
+  <node pkg="rostopic" type="rostopic" name="vins_estimator" required="true" args="echo --no-such-option /chatter"/>
+</launch>
+"""
+
+
+def test_node_death_ends_the_launch_with_an_error(tmp_path, repo_root, install_dir):
+    """A required node that dies: roslaunch shuts the rest down (no hang), and run_pipeline turns roslaunch's exit
+    code 0 (roslaunch 1.15 always exits 0 after a required node died) into an error naming the node."""
+    from conftest import require
+    from vins_py_tools import demo
+    from vins_py_tools.errors import ToolError
+
+    require(os.path.isfile("/usr/bin/roslaunch"), "/usr/bin/roslaunch (Debian ROS)")
+    launch = tmp_path / "dying.launch"
+    launch.write_text(DYING_LAUNCH)
+    sup = demo.Supervisor(grace_s=10.0)
+    port = demo.free_port()
+    cmd = demo.ros_command(launch, tmp_path / "x.bag", 1.0, repo_root / "config" / "euroc" / "euroc_stereo_imu.yaml",
+                           tmp_path / "run", port)
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(ToolError) as exc:
+            demo.run_pipeline(sup, cmd, tmp_path / "run", demo.ros_env(tmp_path / "ros_home", port), 60.0, "roslaunch")
+    finally:
+        left = sup.shutdown()
+    assert "node vins_estimator" in str(exc.value) and "died" in str(exc.value), str(exc.value)
+    assert time.monotonic() - t0 < 45.0             # shut down by roslaunch, not by the 60 s timeout
+    assert left == []
+    assert [p for p in sup.monitors[0].seen if alive(p)] == []

@@ -109,3 +109,45 @@ def test_report_warns_when_back_end_fell_behind(tmp_path):
     assert s["warning"] == ("the back end processed only 15.0 s of the 30.0 s of tracked frames: it fell behind "
                             "real time and the input ended first")
     assert "**Warning:**" in (tmp_path / "r2" / "report.md").read_text()
+
+
+def test_static_run_reports_drift_not_rotation_error(tmp_path):
+    """A static run: posyaw's yaw is undefined, so the report gives the drift from the first pose instead, with the
+    numbers put in (2 cm step in x at the end, 0.5 deg yaw, ground truth still within 2 mm)."""
+    from vins_py_tools.report import make_report
+
+    rng = np.random.default_rng(5)
+    t = 500.0 + np.arange(100) * 0.05
+    p_gt = np.array([1.0, 2.0, 0.1]) + rng.normal(0, 0.0005, (100, 3))
+    write_tum(tmp_path / "gt.tum", t, p_gt, np.tile([0, 0, 0, 1.0], (100, 1)))
+    p_est = np.zeros((100, 3))
+    p_est[-1, 0] = 0.02
+    yaw = np.zeros(100)
+    yaw[50:] = 0.5
+    run = tmp_path / "run"
+    run.mkdir()
+    write_tum(run / "trajectory.tum", t, p_est, Rotation.from_euler("z", yaw[:, None], degrees=True).as_quat())
+    s = make_report(run, tmp_path / "gt.tum", tmp_path / "out")
+    assert s["static"] is True
+    assert s["drift_pos_m"] == pytest.approx(0.02, abs=1e-6)
+    assert s["drift_rot_deg"] == pytest.approx(0.5, abs=1e-4)
+    assert s["gt_motion_m"] < 0.004
+    assert "Static run" in (tmp_path / "out" / "report.md").read_text()
+    # a moving run is not static
+    (tmp_path / "moving").mkdir()
+    gt, run2 = make_run(tmp_path / "moving")
+    assert make_report(run2, gt, tmp_path / "out2")["static"] is False
+
+
+def test_cpu_csv_process_relabelled_is_counted_once(tmp_path):
+    """A process whose label changes for one sample (an exiting node's command line read short) keeps one label and
+    its CPU seconds are counted once (they were doubled: 1.39 instead of 0.73 CPU s per s in a demo run)."""
+    rows = [(k * 0.5, 7, "vins_manager", 60.0, 10.0, 0.3 * k) for k in range(10)]
+    rows.append((5.0, 7, "nodelet", 2.0, 10.0, 3.0))
+    rows += [(k * 0.5, 8, "player", 4.0, 10.0, 0.02 * k) for k in range(11)]
+    cpu_monitor.write_csv(tmp_path / "cpu.csv", rows)
+    s = cpu_monitor.read_csv(tmp_path / "cpu.csv")
+    assert set(s.cpu) == {"vins_manager", "player"}
+    assert s.cpu_seconds["vins_manager"] == pytest.approx(3.0)
+    assert sum(s.cpu_seconds.values()) == pytest.approx(3.0 + 0.2)
+    assert len(s.cpu["vins_manager"]) == 11

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import os
+from collections import Counter
 import threading
 import time
 from dataclasses import dataclass, field
@@ -60,6 +61,13 @@ def process_label(proc: psutil.Process) -> str:
         return "?"
 
 
+def has_ros_name(proc: psutil.Process) -> bool:
+    try:
+        return any(a.startswith("__name:=") for a in proc.cmdline())
+    except (psutil.Error, OSError):
+        return False
+
+
 @dataclass
 class Seen:
     pid: int
@@ -67,6 +75,7 @@ class Seen:
     label: str
     program: str = "?"
     cpu_seconds: float = 0.0
+    named: bool = False          # label taken from the node's `__name:=` argument: final
 
     @property
     def infrastructure(self) -> bool:
@@ -117,9 +126,14 @@ class CpuMonitor:
                         times = proc.cpu_times()
                     seen = self.seen[p.pid]
                     seen.cpu_seconds = times.user + times.system
-                    # a ROS node renames itself only through its command line, read once; refresh if it was early
-                    if seen.label in ("?", "bash", "sh"):
-                        seen.label, seen.program = process_label(proc), process_program(proc)
+                    # first sight may fall between fork and exec (the parent's command line): read it again each
+                    # sample, a ROS node is named only by its command line
+                    # sample; once named by `__name:=` keep it (an exiting process's command line can read short)
+                    if not seen.named:
+                        label, program = process_label(proc), process_program(proc)
+                        if label != "?":
+                            seen.label, seen.program = label, program
+                            seen.named = has_ros_name(proc)
                     self.rows.append((round(now, 3), p.pid, seen.label, round(cpu, 1), round(rss, 1),
                                       round(seen.cpu_seconds, 3)))
                 except psutil.Error:
@@ -192,8 +206,7 @@ def read_csv(path: str | Path) -> CpuSeries:
     path = Path(path)
     if not path.is_file():
         raise ToolError(f"{path}: no such file")
-    by_label: dict[str, dict[float, float]] = {}
-    last_secs: dict[tuple[str, int], float] = {}
+    rows: list[tuple[float, int, str, float, float]] = []
     with path.open(newline="") as fh:
         reader = csv.reader(fh)
         header = next(reader, None)
@@ -208,9 +221,18 @@ def read_csv(path: str | Path) -> CpuSeries:
                 t, pid, label, cpu, secs = float(row[0]), int(row[1]), row[2], float(row[3]), float(row[5])
             except ValueError:
                 raise ToolError(f"{path}:{number}: not a number in {row}") from None
-            series = by_label.setdefault(label, {})
-            series[t] = series.get(t, 0.0) + cpu
-            last_secs[(label, pid)] = secs
+            rows.append((t, pid, label, cpu, secs))
+    # one label per process, its most frequent one: a process relabelled mid-run is neither split nor counted twice
+    counts: dict[int, Counter] = {}
+    for _, pid, label, _, _ in rows:
+        counts.setdefault(pid, Counter())[label] += 1
+    label_of = {pid: c.most_common(1)[0][0] for pid, c in counts.items()}
+    by_label: dict[str, dict[float, float]] = {}
+    last_secs: dict[tuple[str, int], float] = {}
+    for t, pid, _, cpu, secs in rows:
+        series = by_label.setdefault(label_of[pid], {})
+        series[t] = series.get(t, 0.0) + cpu
+        last_secs[(label_of[pid], pid)] = secs
     t = {k: sorted(v) for k, v in by_label.items()}
     cpu = {k: [by_label[k][x] for x in t[k]] for k in by_label}
     secs: dict[str, float] = {}

@@ -307,6 +307,22 @@ def offline_command(runner: Path, inputs: Inputs, config: Path, run_dir: Path) -
     return [str(runner), "--config", str(config), *src, "--output", str(run_dir)]
 
 
+def check_input(runner: Path, config: Path, inputs: Inputs, use_bag: bool, timeout_s: float = 300.0) -> str:
+    """`vins_offline --check`: the config and the input (topics, message counts, image size against the config)
+    validated by the same C++ readers the runner uses, before roscore or any node starts."""
+    from .bench.accuracy import runner_env
+
+    if not runner.is_file():
+        raise Missing(f"the offline runner {runner} (it also checks the input) is not built yet")
+    src = ["--bag", str(inputs.bag)] if use_bag else ["--asl", str(inputs.asl)]
+    r = subprocess.run([str(runner), "--config", str(config), *src, "--check"], capture_output=True, text=True,
+                       stdin=subprocess.DEVNULL, env=runner_env(), timeout=timeout_s)
+    if r.returncode != 0:
+        msg = (r.stderr or r.stdout).strip().replace("vins_offline: error: ", "")
+        raise ToolError(f"input refused, nothing was started: {msg or f'vins_offline --check exit {r.returncode}'}")
+    return r.stdout.strip().replace("vins_offline: ", "")
+
+
 def run_pipeline(sup: Supervisor, cmd: list[str], run_dir: Path, env: dict | None, timeout_s: float,
                  what: str) -> float:
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -347,9 +363,13 @@ def _f(x, fmt: str = ".3f", unit: str = "") -> str:
 def summary_text(s: dict, inputs: Inputs, mode: str, report_md: Path) -> str:
     lines = [f"=== VINS-Stereo on {inputs.description} ({mode})"]
     if "ate_posyaw_m" in s:
+        rot = "rot n/a: static" if s.get("static") else f"rot {_f(s['ate_rot_posyaw_deg'], '.2f')} deg"
         lines.append(f"ATE RMSE     posyaw {_f(s['ate_posyaw_m'])} m   se3 {_f(s['ate_se3_m'])} m   "
-                     f"(rot {_f(s['ate_rot_posyaw_deg'], '.2f')} deg; {s['num_matched']} poses, "
-                     f"{s['gt_length_m']:.1f} m path)")
+                     f"({rot}; {s['num_matched']} poses, {s['gt_length_m']:.1f} m path)")
+        if s.get("static"):
+            lines.append(f"Static run   estimate drifts {_f(s['drift_pos_m'] * 1000, '.1f')} mm, "
+                         f"{_f(s['drift_rot_deg'], '.2f')} deg from its first pose (ground truth moves "
+                         f"{_f(s['gt_motion_m'] * 1000, '.1f')} mm)")
         lines.append(f"RPE          {_f(s['rpe_trans_perc_posyaw'], '.2f')} % of distance, "
                      f"{_f(s['rpe_rot_deg_per_m_posyaw'], '.3f')} deg/m")
     init = s.get("init_time_s")
@@ -417,6 +437,8 @@ def _run(args: argparse.Namespace) -> int:
                 f"rendered on the first run (about a minute), reused afterwards")
             inputs = simulate_default(Path(args.sim_cache), args.seed, args.duration, need_bag=not args.offline)
         log(f"input: {inputs.description}; ground truth: {inputs.gt or 'none'}")
+        if not args.offline:  # the offline runner makes the same checks itself before writing anything
+            log(check_input(Path(args.runner), config, inputs, use_bag=True))
         run_dir = out / "run"
         if args.offline:
             from .bench.accuracy import runner_env

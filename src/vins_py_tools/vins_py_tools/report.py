@@ -62,7 +62,7 @@ def plot_errors(evs: dict[str, dict], png: Path) -> None:
     ax_r.set_xlabel("time since first estimate [s]")
     for ax in (ax_t, ax_r):
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper left", fontsize=8)
+        ax.legend(loc="best", fontsize=8, framealpha=0.6)
     ax_t.set_title("absolute error over time")
     fig.tight_layout()
     fig.savefig(png, dpi=90)
@@ -114,6 +114,25 @@ def rpe_means(ev: dict) -> tuple[float, float]:
     return (float(np.mean(tr)) if tr else math.nan, float(np.mean(rot)) if rot else math.nan)
 
 
+STATIC_PATH_M = 0.5  # below this ground-truth path length a run counts as static
+
+
+def drift_since_first(traj: Path, p_gt) -> dict:
+    """Alignment-free figures for a static run (the rostest's criterion): how far the estimate moves from its first
+    pose (max position change, max rotation angle of R_0^T R_k) and how far the ground truth moves."""
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    est = np.loadtxt(traj, ndmin=2)
+    p, q = est[:, 1:4], est[:, 4:8]                       # TUM: x y z qx qy qz qw
+    r = Rotation.from_quat(q)
+    rot = np.degrees((r[0].inv() * r).magnitude())
+    gt_path = float(np.sum(np.linalg.norm(np.diff(p_gt, axis=0), axis=1))) if len(p_gt) > 1 else 0.0
+    return {"drift_pos_m": float(np.max(np.linalg.norm(p - p[0], axis=1))), "drift_rot_deg": float(np.max(rot)),
+            "gt_motion_m": float(np.max(np.linalg.norm(p_gt - p_gt[0], axis=1))),
+            "static": gt_path < STATIC_PATH_M}
+
+
 def make_report(run_dir: str | Path, gt: str | Path, out_dir: str | Path, cpu_csv: str | Path | None = None,
                 title: str = "VINS-Stereo run", context: dict | None = None) -> dict:
     """Write report.md, report.json and plots into out_dir; return the summary dict (also in report.json)."""
@@ -162,6 +181,13 @@ def make_report(run_dir: str | Path, gt: str | Path, out_dir: str | Path, cpu_cs
     md += ["", f"{ev['num_matched']} of {ev['num_est']} estimated poses matched to ground truth; matched path "
            f"length {ev['matched_gt_length_m']:.1f} m.", "",
            f"![trajectory]({PLOT_TRAJECTORY})", "", f"![error]({PLOT_ERROR})", ""]
+    drift = drift_since_first(traj, ev["_arrays"]["p_gt"])
+    summary.update(drift)
+    if drift["static"]:
+        md += [f"Static run (ground truth moves {drift['gt_motion_m'] * 1000:.1f} mm at most): the alignment's yaw is "
+               f"undefined, so the rotation errors above say nothing. Drift of the estimate from its first pose: "
+               f"position {drift['drift_pos_m'] * 1000:.1f} mm, orientation {drift['drift_rot_deg']:.2f} deg "
+               f"(max over the run).", ""]
     md += ["RPE per sub-trajectory length (posyaw):", "", "| length [m] | samples | trans mean [m] | trans [%] | "
            "rot mean [deg] | yaw mean [deg] |", "|---:|---:|---:|---:|---:|---:|"]
     for r in ev.get("rpe", []):

@@ -4,6 +4,8 @@
 // trajectory. Writes the run outputs of docs/architecture.md into --output.
 //
 //   vins_offline --config CFG (--asl DIR | --bag FILE) --output DIR [--no-imu-prediction] [--realtime-solver-cap]
+//   vins_offline --config CFG (--asl DIR | --bag FILE) --check   (validate config and input only; vins-tools demo
+//                                                                 runs it before starting roslaunch)
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -25,16 +27,18 @@ namespace {
 constexpr const char* kUsage =
     "usage: vins_offline --config CFG (--asl DIR | --bag FILE) --output DIR [--no-imu-prediction]\n"
     "                    [--realtime-solver-cap] [--quiet]\n"
+    "       vins_offline --config CFG (--asl DIR | --bag FILE) --check\n"
     "  --config FILE          VINS-Stereo YAML (e.g. config/euroc/euroc_stereo_imu.yaml)\n"
     "  --asl DIR              EuRoC/ASL folder (DIR or DIR/mav0 with cam0, cam1, imu0)\n"
     "  --bag FILE             ROS 1 bag with the configured image0/image1/imu topics\n"
     "  --output DIR           run outputs (trajectory.tum, imu_propagate.tum, timing_*.csv, ...)\n"
     "  --no-imu-prediction    front end without the eq. 1-5 KLT prediction\n"
-    "  --realtime-solver-cap  keep the config's max_solver_time (faster on slow machines, not deterministic)\n";
+    "  --realtime-solver-cap  keep the config's max_solver_time (faster on slow machines, not deterministic)\n"
+    "  --check                check the config and the input (topics, counts, image size), write nothing, exit\n";
 
 struct Args {
   std::string config, asl, bag, output;
-  bool imu_prediction = true, solver_cap = false, quiet = false;
+  bool imu_prediction = true, solver_cap = false, quiet = false, check = false;
 };
 
 bool parseArgs(int argc, char** argv, Args* a, std::string* err) {
@@ -62,6 +66,8 @@ bool parseArgs(int argc, char** argv, Args* a, std::string* err) {
       a->solver_cap = true;
     } else if (k == "--quiet") {
       a->quiet = true;
+    } else if (k == "--check") {
+      a->check = true;
     } else if (k == "-h" || k == "--help") {
       std::cout << kUsage;
       std::exit(0);
@@ -72,7 +78,7 @@ bool parseArgs(int argc, char** argv, Args* a, std::string* err) {
   }
   if (a->config.empty()) *err = "--config is required";
   else if (a->asl.empty() == a->bag.empty()) *err = "give exactly one of --asl DIR or --bag FILE";
-  else if (a->output.empty()) *err = "--output is required";
+  else if (a->output.empty() && !a->check) *err = "--output is required";
   return err->empty();
 }
 
@@ -226,6 +232,10 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "vins_offline: error: " << e.what() << "\n";
     return 3;
+  }
+  if (args.check) {
+    std::cout << "vins_offline: input ok: " << source->describe() << " (config " << args.config << ")\n";
+    return 0;
   }
   if (!args.quiet) std::cerr << "vins_offline: " << source->describe() << " -> " << args.output << "\n";
 

@@ -102,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
     sim = accuracy.ensure_sequence(seq, args.seed, args.duration, Path(args.cache), bag=not args.no_ros)
     asl = accuracy.asl_root(sim)
     results = []
+    ros_failed = False
     if not args.no_offline:
         results.append(bench_offline(args, asl, out))
     if not args.no_ros:
@@ -114,6 +115,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"ROS pipeline not measured: {exc}", file=sys.stderr)
             if not results:
                 raise
+            ros_failed = True  # the offline table is still printed, but the command fails
     for r in results:
         print(f"\n=== {r['pipeline']}, {seq.name} ({r['data_s']:.1f} s of data)")
         print(r["table"])
@@ -130,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
                       r["markdown"], "", cpu_lines(r, markdown=True)]
         accuracy.write_docs_block("timing", "\n".join(parts), Path(args.docs))
         print(f"wrote the tables into {args.docs}")
-    return 0 if all(r["status"] == "ok" for r in results) else 1
+    return 0 if all(r["status"] == "ok" for r in results) and not ros_failed else 1
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
