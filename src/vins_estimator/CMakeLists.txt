@@ -6,6 +6,10 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# Installed programs (lib/vins_estimator/) and the nodelet library (lib/) find libvins_estimator_core.so through
+# $ORIGIN and feature_tracker's library (another colcon prefix) through its link path: no LD_LIBRARY_PATH needed.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/..;$ORIGIN")
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH TRUE)
 
 find_package(catkin REQUIRED COMPONENTS feature_tracker roscpp nodelet pluginlib std_msgs sensor_msgs geometry_msgs
   nav_msgs visualization_msgs tf rosbag cv_bridge)
@@ -20,13 +24,13 @@ catkin_package(
   CATKIN_DEPENDS feature_tracker roscpp)
 
 # ROS-free core. feature_tracker_core provides the FeatureFrame contract, calibration and YAML loading.
-file(GLOB_RECURSE CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
+file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
 add_library(vins_estimator_core ${CORE_SOURCES})
 target_include_directories(vins_estimator_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${catkin_INCLUDE_DIRS})
 target_link_libraries(vins_estimator_core PUBLIC ${catkin_LIBRARIES} Ceres::ceres ${OpenCV_LIBS} yaml-cpp)
 # catkin_LIBRARIES above carries feature_tracker_core (and roscpp, unused by the core's code).
 
-file(GLOB ROS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/ros/*.cpp)
+file(GLOB ROS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/ros/*.cpp)
 list(FILTER ROS_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")
 if(ROS_SOURCES)
   add_library(vins_estimator_nodelet ${ROS_SOURCES})
@@ -34,7 +38,7 @@ if(ROS_SOURCES)
   target_link_libraries(vins_estimator_nodelet vins_estimator_core ${catkin_LIBRARIES})
   install(TARGETS vins_estimator_nodelet LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 endif()
-file(GLOB MAIN_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/ros/*_main.cpp)
+file(GLOB MAIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/ros/*_main.cpp)
 foreach(src ${MAIN_SOURCES})
   get_filename_component(exe ${src} NAME_WE)
   string(REGEX REPLACE "_main$" "" exe ${exe})
@@ -42,7 +46,7 @@ foreach(src ${MAIN_SOURCES})
   target_link_libraries(${exe} vins_estimator_nodelet vins_estimator_core ${catkin_LIBRARIES})
   install(TARGETS ${exe} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
-file(GLOB TOOL_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/tools/*.cpp)
+file(GLOB TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/tools/*.cpp)
 foreach(src ${TOOL_SOURCES})
   get_filename_component(exe ${src} NAME_WE)
   add_executable(${exe} ${src})
@@ -59,7 +63,7 @@ install(PROGRAMS test/check_estimator_outputs.py DESTINATION ${CATKIN_PACKAGE_BI
 
 if(CATKIN_ENABLE_TESTING)
   find_package(GTest REQUIRED)
-  file(GLOB TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test/*_test.cpp)
+  file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/*_test.cpp)
   foreach(src ${TEST_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     set(tgt ${PROJECT_NAME}_${name}_gtest)

@@ -18,6 +18,9 @@ namespace enc = sensor_msgs::image_encodings;
 
 // Field order of the /feature_tracker/timing message; the same names as timing_frontend.csv after stamp_ns.
 // data[0] = stamp seconds, data[1] = stamp nanoseconds (exact stamps in float64), then these fields.
+// Longest hold of a stereo pair waiting for the IMU past its stamp or the previous pair's bias (frame_gate.h).
+static constexpr double kGateMaxWaitS = 0.1;
+
 static const char* kTimingLabel =
     "stamp_sec,stamp_nsec,prediction_ms,tracking_ms,stereo_ms,detection_ms,ransac_ms,total_ms,detected,"
     "num_features,num_stereo";
@@ -35,6 +38,7 @@ TrackerRos::TrackerRos(ros::NodeHandle nh, ros::NodeHandle pnh) {
   pairer_ = std::make_unique<StereoPairer<sensor_msgs::ImageConstPtr>>(
       static_cast<int64_t>(std::llround(cfg_.stereo_sync_tolerance_ms * 1e6)));
   imu_gate_ = std::make_unique<ImuGate>(tracker_->imuMaxGapNs());
+  gate_ = std::make_unique<FrameGate<ImagePair>>(kGateMaxWaitS, cfg_.use_imu_prediction);
   topics_[0] = cfg_.image0_topic;
   topics_[1] = cfg_.image1_topic;
 
@@ -56,6 +60,10 @@ TrackerRos::TrackerRos(ros::NodeHandle nh, ros::NodeHandle pnh) {
                                                  [this](const sensor_msgs::ImageConstPtr& m) { imageCallback(m, 1); });
   sub_imu_ = nh.subscribe(cfg_.imu_topic, 2000, &TrackerRos::imuCallback, this, ros::TransportHints().tcpNoDelay());
   sub_bias_ = nh.subscribe("/vins_estimator/bias", 10, &TrackerRos::biasCallback, this);
+  gate_timer_ = nh.createWallTimer(ros::WallDuration(0.02), [this](const ros::WallTimerEvent&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    drainGate();
+  });
   ROS_INFO("feature_tracker: config %s, images %s + %s (pairing tolerance %.1f ms), IMU %s, prediction %s, freed "
            "memory %s",
            config_file.c_str(), topics_[0].c_str(), topics_[1].c_str(), cfg_.stereo_sync_tolerance_ms,
@@ -72,6 +80,7 @@ ShellCounters TrackerRos::counters() const {
   c.imu_rejected = imu_gate_->nonFinite() + imu_gate_->outOfOrder() + tracker_->droppedImuSamples();
   c.imu_gaps = imu_gate_->gaps();
   c.no_prediction = imu_watch_.framesWithoutPrediction();
+  c.late = gate_->timeouts();
   return c;
 }
 
@@ -83,11 +92,12 @@ void TrackerRos::logSummary() {
   summary_logged_ = true;
   const ShellCounters c = counters();
   ROS_INFO("feature_tracker: %lld stereo pairs tracked (%lld without prediction); skipped %lld unpaired images, "
-           "%lld bad images, %lld out-of-order images, %lld IMU samples; %lld IMU gaps",
+           "%lld bad images, %lld out-of-order images, %lld IMU samples; %lld IMU gaps; %lld pairs tracked late "
+           "(IMU or bias held them %.0f ms)",
            static_cast<long long>(c.pairs), static_cast<long long>(c.no_prediction),
            static_cast<long long>(c.unpaired), static_cast<long long>(c.bad_images),
            static_cast<long long>(c.out_of_order), static_cast<long long>(c.imu_rejected),
-           static_cast<long long>(c.imu_gaps));
+           static_cast<long long>(c.imu_gaps), static_cast<long long>(c.late), 1e3 * kGateMaxWaitS);
 }
 
 void TrackerRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
@@ -103,13 +113,32 @@ void TrackerRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
     else ROS_WARN_THROTTLE(10.0, "feature_tracker: %s", line.c_str());
     first = true;
   }
-  if (imu_gate_->accepted(v)) tracker_->addImu(t, w);
+  if (imu_gate_->accepted(v)) {
+    tracker_->addImu(t, w);
+    gate_->onImu(t);
+    drainGate();
+  }
 }
 
 void TrackerRos::biasCallback(const sensor_msgs::ImuConstPtr& msg) {
   // /vins_estimator/bias: angular_velocity = gyro bias b_g, linear_acceleration = accelerometer bias b_a.
   std::lock_guard<std::mutex> lock(mutex_);
   tracker_->setGyroBias(Eigen::Vector3d(msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z));
+  gate_->onBias(static_cast<int64_t>(msg->header.stamp.toNSec()));
+  drainGate();
+}
+
+void TrackerRos::drainGate() {
+  int64_t stamp;
+  ImagePair pair;
+  bool late;
+  while (gate_->next(ros::WallTime::now().toSec(), &stamp, &pair, &late)) {
+    if (late)
+      ROS_WARN_THROTTLE(5.0, "feature_tracker: stereo pair at %.3f s waited %.0f ms for %s or /vins_estimator/bias; "
+                        "tracked anyway (%lld so far)", 1e-9 * stamp, 1e3 * kGateMaxWaitS, cfg_.imu_topic.c_str(),
+                        static_cast<long long>(gate_->timeouts()));
+    processPair(pair.first, pair.second);
+  }
 }
 
 void TrackerRos::refuse(int stream, const std::string& reason) {
@@ -146,7 +175,8 @@ void TrackerRos::imageCallback(const sensor_msgs::ImageConstPtr& msg, int stream
     else ROS_WARN_THROTTLE(5.0, "feature_tracker: %s", n.c_str());
     logged_unpaired_ = true;
   }
-  for (const auto& p : pairs) processPair(p.left, p.right);
+  for (const auto& p : pairs) gate_->push(p.stamp_ns, ImagePair(p.left, p.right), ros::WallTime::now().toSec());
+  drainGate();
 }
 
 void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const sensor_msgs::ImageConstPtr& right_msg) {
@@ -175,6 +205,7 @@ void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const s
     return refuse(0, e.what());
   }
   ++pairs_;
+  gate_->onTracked(stamp);
   if (cfg_.use_imu_prediction && tracker_->lastStats().prev_features > 0) {
     // Without IMU the tracker uses the previous positions as KLT guess; say so once.
     const std::string w = imu_watch_.onFrame(stamp, tracker_->lastStats().prediction_used, imu_gate_->lastStampNs(),

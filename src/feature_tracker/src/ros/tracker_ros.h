@@ -7,11 +7,13 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
 
+#include "feature_tracker/frame_gate.h"
 #include "feature_tracker/input_guard.h"
 #include "feature_tracker/tracker.h"
 
@@ -26,6 +28,7 @@ struct ShellCounters {
   int64_t imu_rejected = 0;      // non-finite or not time-ordered IMU samples
   int64_t imu_gaps = 0;          // holes longer than the predictor's max gap
   int64_t no_prediction = 0;     // pairs tracked without prediction although it is on
+  int64_t late = 0;              // pairs released by the FrameGate after waiting max_wait for IMU or bias
 };
 
 class TrackerRos {
@@ -45,6 +48,7 @@ class TrackerRos {
   void imuCallback(const sensor_msgs::ImuConstPtr& msg);
   void biasCallback(const sensor_msgs::ImuConstPtr& msg);
   void processPair(const sensor_msgs::ImageConstPtr& left, const sensor_msgs::ImageConstPtr& right);
+  void drainGate();  // tracks the pairs the gate releases (mutex_ held)
   void refuse(int stream, const std::string& reason);
   void publishTiming(const ros::Time& stamp, const FrontendTiming& t);
 
@@ -57,6 +61,9 @@ class TrackerRos {
   // The bad-input decisions (input_guard.h); the shell only logs what they report.
   std::unique_ptr<StereoPairer<sensor_msgs::ImageConstPtr>> pairer_;
   std::unique_ptr<ImuGate> imu_gate_;
+  using ImagePair = std::pair<sensor_msgs::ImageConstPtr, sensor_msgs::ImageConstPtr>;
+  std::unique_ptr<FrameGate<ImagePair>> gate_;
+  ros::WallTimer gate_timer_;  // releases held pairs when IMU or bias stall
   ImuWatch imu_watch_;
   RefusalLog refusals_;
   bool logged_unpaired_ = false, logged_imu_skip_ = false, logged_imu_gap_ = false;

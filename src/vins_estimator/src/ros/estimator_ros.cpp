@@ -225,6 +225,24 @@ void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus
                static_cast<double>(t.num_landmarks)};
     pub_timing_.publish(m);
   }
+  // The bias goes out after every update, also while initializing (then the last tracked value, zero at first):
+  // the tracker holds each pair for the bias of the previous one, as the offline runner feeds it (frame_gate.h).
+  if (st == EstimatorStatus::kTracking) {
+    const NavState s = estimator_->latestState();
+    bias_g_ = s.b_g;
+    bias_a_ = s.b_a;
+  }
+  sensor_msgs::ImuPtr bias = boost::make_shared<sensor_msgs::Imu>();
+  bias->header.stamp = header.stamp;
+  bias->header.frame_id = frame_body_;
+  bias->orientation_covariance[0] = -1;  // no orientation in this message
+  bias->angular_velocity.x = bias_g_.x();
+  bias->angular_velocity.y = bias_g_.y();
+  bias->angular_velocity.z = bias_g_.z();
+  bias->linear_acceleration.x = bias_a_.x();
+  bias->linear_acceleration.y = bias_a_.y();
+  bias->linear_acceleration.z = bias_a_.z();
+  pub_bias_.publish(bias);
   if (st != EstimatorStatus::kTracking) return;
   const NavState s = estimator_->latestState();
   pub_odom_.publish(toOdometry(s, frame_world_, frame_body_));
@@ -265,17 +283,6 @@ void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus
     }
     pub_extrinsic_.publish(ext);
   }
-  sensor_msgs::ImuPtr bias = boost::make_shared<sensor_msgs::Imu>();
-  bias->header.stamp = header.stamp;
-  bias->header.frame_id = frame_body_;
-  bias->orientation_covariance[0] = -1;  // no orientation in this message
-  bias->angular_velocity.x = s.b_g.x();
-  bias->angular_velocity.y = s.b_g.y();
-  bias->angular_velocity.z = s.b_g.z();
-  bias->linear_acceleration.x = s.b_a.x();
-  bias->linear_acceleration.y = s.b_a.y();
-  bias->linear_acceleration.z = s.b_a.z();
-  pub_bias_.publish(bias);
 }
 
 void EstimatorRos::writeSummary() {

@@ -57,6 +57,7 @@ class EstimatorRos {
 
   ros::Subscriber sub_imu_, sub_feature_, sub_fe_timing_;
   ros::Publisher pub_imu_prop_, pub_odom_, pub_path_, pub_cloud_, pub_extrinsic_, pub_bias_, pub_timing_;
+  Eigen::Vector3d bias_g_ = Eigen::Vector3d::Zero(), bias_a_ = Eigen::Vector3d::Zero();  // last tracked biases
   tf::TransformBroadcaster tf_;
   nav_msgs::Path path_;
 

@@ -15,6 +15,7 @@
 #include <memory>
 #include <string>
 
+#include "feature_tracker/feature_msg.h"
 #include "feature_tracker/tracker.h"
 #include "offline_input.h"
 #include "vins_estimator/estimator.h"
@@ -150,7 +151,9 @@ class OfflinePipeline {
       return;
     }
     out_->addFrontendTiming(p.t, tracker_.lastTiming());
-    buffer_.addFrame(frame);
+    // Through the feature message's float32 encoding, as the nodelets exchange it: same input, same numbers, so
+    // the offline trajectory equals the pipeline's instead of drifting apart from rounding at 1e-8.
+    buffer_.addFrame(feature_tracker::decode(feature_tracker::encode(frame)));
   }
 
   void drain() {

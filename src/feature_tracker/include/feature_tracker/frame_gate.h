@@ -1,0 +1,59 @@
+// Holds stereo pairs until the ROS shell can track them the way the offline runner does, so that the nodelet
+// pipeline and vins_offline give the same trajectory (issue 6): a pair is tracked once the IMU has passed its stamp
+// (the eq. 1-3 integration up to the frame is complete) and, once the estimator publishes its bias, once the bias of
+// the previously tracked pair has arrived (the offline runner feeds the bias back after every update). A pair held
+// longer than max_wait_s is released anyway and counted: a stalled IMU or estimator costs latency, never frames.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <utility>
+
+namespace feature_tracker {
+
+template <class T>
+class FrameGate {
+ public:
+  FrameGate(double max_wait_s, bool wait_for_imu) : max_wait_s_(max_wait_s), wait_for_imu_(wait_for_imu) {}
+
+  void push(int64_t stamp_ns, T item, double now_s) { queue_.push_back({stamp_ns, now_s, std::move(item)}); }
+  void onImu(int64_t t_ns) { last_imu_ns_ = t_ns > last_imu_ns_ ? t_ns : last_imu_ns_; }
+  void onBias(int64_t stamp_ns) {
+    bias_seen_ = true;
+    last_bias_ns_ = stamp_ns > last_bias_ns_ ? stamp_ns : last_bias_ns_;
+  }
+  void onTracked(int64_t stamp_ns) { last_tracked_ns_ = stamp_ns; }
+
+  // The oldest pair if it may be tracked now (call onTracked() after tracking it, then next() again).
+  bool next(double now_s, int64_t* stamp_ns, T* item, bool* timed_out) {
+    if (queue_.empty()) return false;
+    Held& h = queue_.front();
+    const bool imu_ok = !wait_for_imu_ || last_imu_ns_ > h.stamp_ns;
+    const bool bias_ok = !bias_seen_ || last_tracked_ns_ < 0 || last_bias_ns_ >= last_tracked_ns_;
+    *timed_out = !(imu_ok && bias_ok);
+    if (*timed_out && now_s - h.since_s < max_wait_s_) return false;
+    if (*timed_out) ++timeouts_;
+    *stamp_ns = h.stamp_ns;
+    *item = std::move(h.item);
+    queue_.pop_front();
+    return true;
+  }
+
+  size_t held() const { return queue_.size(); }
+  int64_t timeouts() const { return timeouts_; }
+
+ private:
+  struct Held {
+    int64_t stamp_ns;
+    double since_s;
+    T item;
+  };
+  double max_wait_s_;
+  bool wait_for_imu_;
+  std::deque<Held> queue_;
+  int64_t last_imu_ns_ = INT64_MIN, last_bias_ns_ = INT64_MIN, last_tracked_ns_ = -1;
+  bool bias_seen_ = false;
+  int64_t timeouts_ = 0;
+};
+
+}  // namespace feature_tracker

@@ -1,0 +1,66 @@
+// FrameGate (frame_gate.h): pairs wait for the IMU past their stamp and for the bias of the previous pair, in order,
+// and a stalled input releases them after max_wait, counted.
+#include <gtest/gtest.h>
+
+#include "feature_tracker/frame_gate.h"
+
+using feature_tracker::FrameGate;
+
+namespace {
+constexpr int64_t kMs = 1000000;
+}
+
+TEST(FrameGate, WaitsForTheImuPastTheStampThenForThePreviousPairsBias) {
+  FrameGate<int> g(0.1, true);
+  int64_t t;
+  int item;
+  bool late;
+  g.push(50 * kMs, 1, 0.0);
+  EXPECT_FALSE(g.next(0.0, &t, &item, &late));  // no IMU yet
+  g.onImu(50 * kMs);
+  EXPECT_FALSE(g.next(0.0, &t, &item, &late));  // IMU at the stamp, not past it
+  g.onImu(55 * kMs);
+  ASSERT_TRUE(g.next(0.0, &t, &item, &late));
+  EXPECT_EQ(t, 50 * kMs);
+  EXPECT_EQ(item, 1);
+  EXPECT_FALSE(late);
+  g.onTracked(t);
+  // Before the estimator publishes any bias there is nothing to wait for.
+  g.push(100 * kMs, 2, 0.01);
+  g.onImu(105 * kMs);
+  ASSERT_TRUE(g.next(0.01, &t, &item, &late));
+  g.onTracked(t);
+  // Once it does, pair 3 waits for the bias of pair 2 (stamp 100 ms); an older bias is not enough.
+  g.onBias(50 * kMs);
+  g.push(150 * kMs, 3, 0.02);
+  g.onImu(155 * kMs);
+  EXPECT_FALSE(g.next(0.03, &t, &item, &late));
+  g.onBias(100 * kMs);
+  ASSERT_TRUE(g.next(0.03, &t, &item, &late));
+  EXPECT_EQ(item, 3);
+  EXPECT_FALSE(late);
+  EXPECT_EQ(g.timeouts(), 0);
+}
+
+TEST(FrameGate, StalledInputsReleaseThePairsInOrderAfterMaxWaitAndCountThem) {
+  FrameGate<int> g(0.1, true);
+  int64_t t;
+  int item;
+  bool late;
+  g.push(50 * kMs, 1, 0.0);
+  g.push(100 * kMs, 2, 0.05);
+  EXPECT_FALSE(g.next(0.09, &t, &item, &late));  // no IMU at all, still within max_wait
+  ASSERT_TRUE(g.next(0.11, &t, &item, &late));
+  EXPECT_TRUE(late);
+  EXPECT_EQ(item, 1);
+  EXPECT_FALSE(g.next(0.12, &t, &item, &late));  // the second waits its own time
+  ASSERT_TRUE(g.next(0.16, &t, &item, &late));
+  EXPECT_EQ(item, 2);
+  EXPECT_EQ(g.timeouts(), 2);
+  EXPECT_EQ(g.held(), 0u);
+  // Prediction off: no wait for the IMU.
+  FrameGate<int> off(0.1, false);
+  off.push(50 * kMs, 7, 0.0);
+  ASSERT_TRUE(off.next(0.0, &t, &item, &late));
+  EXPECT_FALSE(late);
+}
