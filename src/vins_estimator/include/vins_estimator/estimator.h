@@ -7,6 +7,7 @@
 #include <array>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <ceres/loss_function.h>
@@ -89,6 +90,8 @@ class Estimator {
   void solveLocalBa(int idx);  // builds and solves the Ceres problem
   void marginalizeOldest(int idx);
   void marginalizeSecondNewest(int idx);
+  // Schur-complements info (eq. 18) and makes it the prior, its kept blocks moved by shift; drops it if unusable.
+  void adoptPrior(const std::shared_ptr<MarginalizationInfo>& info, std::unordered_map<long, double*>& shift);
   void slideWindow(bool keyframe, bool tracking);
   void clearWindow();
   // imu: the samples of the frame that failed (carry the anchor up to its stamp).

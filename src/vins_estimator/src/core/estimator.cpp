@@ -667,18 +667,18 @@ void Estimator::marginalizeOldest(int idx) {
                                                  {ext_[0].data(), ext_[1].data(), &lm.inv_depth}, {2}));
     }
   }
-  if (!finishMarginalization(info.get())) {
-    prior_.reset();
-    prior_blocks_.clear();
-    return;
-  }
   std::unordered_map<long, double*> shift;
   for (int k = 1; k <= idx; ++k) {
     shift[reinterpret_cast<long>(pose_[k].data())] = pose_[k - 1].data();
     shift[reinterpret_cast<long>(sb_[k].data())] = sb_[k - 1].data();
   }
   for (int c = 0; c < 2; ++c) shift[reinterpret_cast<long>(ext_[c].data())] = ext_[c].data();
-  if (!info->valid) {
+  adoptPrior(info, shift);
+}
+
+void Estimator::adoptPrior(const std::shared_ptr<MarginalizationInfo>& info, std::unordered_map<long, double*>& shift) {
+  // An unusable Schur complement drops the prior rather than keep a wrong one.
+  if (!finishMarginalization(info.get())) {
     prior_.reset();
     prior_blocks_.clear();
     return;
@@ -718,14 +718,7 @@ void Estimator::marginalizeSecondNewest(int idx) {
   }
   auto info = std::make_shared<MarginalizationInfo>();
   info->addResidualBlock(ResidualBlockInfo(new MarginalizationFactor(prior_), nullptr, prior_blocks_, drop));
-  if (!finishMarginalization(info.get()) || !info->valid) {
-    prior_.reset();
-    prior_blocks_.clear();
-    return;
-  }
-  prior_blocks_ = info->getParameterBlocks(shift);
-  prior_ = info;
-  prior_->factors.clear();  // only marginalize() reads them; keeps old priors from chaining in memory
+  adoptPrior(info, shift);
 }
 
 void Estimator::slideWindow(bool keyframe, bool tracking) {

@@ -1,5 +1,7 @@
 #include "vins_estimator/init_log.h"
 
+#include "vins_estimator/json_number.h"
+
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -32,13 +34,7 @@ std::string escape(const std::string& s) {
   }
   return out;
 }
-// JSON has no NaN/Inf: write null.
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.6g", v);
-  return buf;
-}
+std::string num(double v) { return jsonNumber(v, "%.6g"); }
 }  // namespace
 
 std::string toJson(const InitAttempt& a) {

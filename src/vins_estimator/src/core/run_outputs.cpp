@@ -1,5 +1,7 @@
 #include "vins_estimator/run_outputs.h"
 
+#include "vins_estimator/json_number.h"
+
 #include <sys/resource.h>
 
 #include <cmath>
@@ -44,20 +46,8 @@ std::string jsonEscape(const std::string& s) {
 }
 
 namespace {
-// JSON has no NaN/inf: write null so that every line stays parseable.
-std::string jsonNumber(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.9g", v);
-  return buf;
-}
 // Stamps in seconds keep nanosecond digits.
-std::string jsonFixed(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[48];
-  std::snprintf(buf, sizeof(buf), "%.9f", v);
-  return buf;
-}
+std::string jsonFixed(double v) { return jsonNumber(v, "%.9f"); }
 }  // namespace
 
 struct RunOutputs::File {
