@@ -31,10 +31,8 @@ def vins_offline() -> Path:
 
 
 def run(exe: Path, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:
-    env = dict(os.environ)
-    # What `source install/setup.bash` would add: the packages' shared libraries (catkin sets no RPATH).
-    libs = [str(REPO_ROOT / "install" / p / "lib") for p in ("vins_estimator", "feature_tracker")]
-    env["LD_LIBRARY_PATH"] = os.pathsep.join(libs + [env.get("LD_LIBRARY_PATH", "")])
+    # The installed binary finds its libraries by RPATH: no install/setup.bash needed.
+    env = {k: v for k, v in os.environ.items() if k != "LD_LIBRARY_PATH"}
     return subprocess.run([str(exe), "--config", str(CONFIG), *args], capture_output=True, text=True,
                           timeout=timeout, env=env)
 

@@ -310,13 +310,11 @@ def offline_command(runner: Path, inputs: Inputs, config: Path, run_dir: Path) -
 def check_input(runner: Path, config: Path, inputs: Inputs, use_bag: bool, timeout_s: float = 300.0) -> str:
     """`vins_offline --check`: the config and the input (topics, message counts, image size against the config)
     validated by the same C++ readers the runner uses, before roscore or any node starts."""
-    from .bench.accuracy import runner_env
-
     if not runner.is_file():
         raise Missing(f"the offline runner {runner} (it also checks the input) is not built yet")
     src = ["--bag", str(inputs.bag)] if use_bag else ["--asl", str(inputs.asl)]
     r = subprocess.run([str(runner), "--config", str(config), *src, "--check"], capture_output=True, text=True,
-                       stdin=subprocess.DEVNULL, env=runner_env(), timeout=timeout_s)
+                       stdin=subprocess.DEVNULL, timeout=timeout_s)
     if r.returncode != 0:
         msg = (r.stderr or r.stdout).strip().replace("vins_offline: error: ", "")
         raise ToolError(f"input refused, nothing was started: {msg or f'vins_offline --check exit {r.returncode}'}")
@@ -441,8 +439,7 @@ def _run(args: argparse.Namespace) -> int:
             log(check_input(Path(args.runner), config, inputs, use_bag=True))
         run_dir = out / "run"
         if args.offline:
-            from .bench.accuracy import runner_env
-            run_pipeline(sup, offline_command(Path(args.runner), inputs, config, run_dir), run_dir, runner_env(),
+            run_pipeline(sup, offline_command(Path(args.runner), inputs, config, run_dir), run_dir, dict(os.environ),
                          args.timeout, "offline runner")
         else:
             port = free_port()

@@ -35,9 +35,6 @@ struct RunSummary {
 // Process CPU time (user + system) [s], for summary.json and the real-time factor.
 double processCpuSeconds();
 
-// Escapes a string for a JSON string literal (quotes, backslashes, control characters).
-std::string jsonEscape(const std::string& s);
-
 // Opens every file of a run in `dir` (created with its parents). Throws std::runtime_error naming the path when a
 // file cannot be written. Lines are flushed as they are written so that an interrupted run leaves valid files.
 class RunOutputs {

@@ -1,6 +1,6 @@
 #include "vins_estimator/init_log.h"
 
-#include "vins_estimator/json_number.h"
+#include "vins_estimator/json_format.h"
 
 #include <cmath>
 #include <cstdio>
@@ -18,29 +18,13 @@ std::string toString(InitResult r) {
 }
 
 namespace {
-std::string escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
 std::string num(double v) { return jsonNumber(v, "%.6g"); }
 }  // namespace
 
 std::string toJson(const InitAttempt& a) {
   std::ostringstream o;
   o << "{\"stamp_ns\": " << a.stamp_ns << ", \"t_since_first_s\": " << num(a.t_since_first_s)
-    << ", \"result\": \"" << toString(a.result) << "\", \"reason\": \"" << escape(a.reason)
+    << ", \"result\": \"" << toString(a.result) << "\", \"reason\": \"" << jsonEscape(a.reason)
     << "\", \"num_features\": " << a.num_features << ", \"parallax_px\": " << num(a.parallax_px)
     << ", \"pnp_inliers\": " << a.pnp_inliers << ", \"gravity_error\": " << num(a.gravity_error)
     << ", \"residual\": " << num(a.residual) << "}";

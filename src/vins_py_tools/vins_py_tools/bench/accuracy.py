@@ -157,15 +157,6 @@ def offline_runner() -> Path:
     return REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimator" / "vins_offline"
 
 
-def runner_env() -> dict:
-    """Environment for installed executables: install/<pkg>/lib on LD_LIBRARY_PATH, as install/setup.bash sets it
-    (catkin installs them without an rpath to the workspace libraries)."""
-    env = dict(os.environ)
-    libs = [str(p) for p in sorted((REPO_ROOT / "install").glob("*/lib")) if p.is_dir()]
-    env["LD_LIBRARY_PATH"] = ":".join(libs + ([env["LD_LIBRARY_PATH"]] if env.get("LD_LIBRARY_PATH") else []))
-    return env
-
-
 @dataclass
 class RunResult:
     exit_code: int
@@ -186,7 +177,7 @@ def run_offline(runner: Path, config: Path, asl: Path, run_dir: Path, extra: lis
     log = run_dir / "runner.log"
     t0 = time.monotonic()
     with open(log, "wb") as fh:
-        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=runner_env())
+        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
         try:
             _, status, rusage = os.wait4(proc.pid, 0)
         except BaseException:

@@ -39,15 +39,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", default=None, help="also write the results to this JSON file")
 
 
-def bench_env(binary: str) -> dict:
-    """The installed binary finds libvins_estimator_core / libfeature_tracker_core through LD_LIBRARY_PATH."""
-    env = dict(os.environ)
-    install = Path(binary).resolve().parents[2]  # install/vins_estimator
-    libs = [str(install / "lib"), str(install.parent / "feature_tracker" / "lib")]
-    env["LD_LIBRARY_PATH"] = os.pathsep.join(x for x in libs + [env.get("LD_LIBRARY_PATH", "")] if x)
-    return env
-
-
 def parse_output(text: str) -> dict:
     """Module rows `name median p95 mean` plus the header line, the landmark count and the ATE."""
     out: dict = {"modules": {}, "ba_split": {}}
@@ -87,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
            str(args.features), "--window", str(args.window), "--cam-rate", str(args.cam_rate)]
     if not args.no_pin and shutil.which("taskset"):
         cmd = ["taskset", "-c", "0"] + cmd
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=bench_env(str(binary)))
+    proc = subprocess.run(cmd, capture_output=True, text=True)  # the binary finds its libraries by RPATH
     if proc.returncode != 0:
         raise ToolError(f"{binary} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
     res = parse_output(proc.stdout)
