@@ -25,12 +25,17 @@ ROS_INFRASTRUCTURE = {"roslaunch", "rosmaster", "rosout", "rosbag", "play", "rec
                       "rosparam"}
 
 
-def process_program(proc: psutil.Process) -> str:
-    """Program name: the script for python programs (rosmaster, rosbag, ...), else the executable."""
+def cmdline(proc: psutil.Process) -> list[str]:
+    """The command line, empty when unreadable (a zombie or an exiting process reads empty too)."""
     try:
-        cmd = proc.cmdline()
+        return proc.cmdline()
     except (psutil.Error, OSError):
-        return "?"
+        return []
+
+
+def process_program(proc: psutil.Process, cmd: list[str] | None = None) -> str:
+    """Program name: the script for python programs (rosmaster, rosbag, ...), else the executable."""
+    cmd = cmdline(proc) if cmd is None else cmd
     if not cmd:
         return "?"
     prog = os.path.basename(cmd[0])
@@ -39,19 +44,14 @@ def process_program(proc: psutil.Process) -> str:
     return prog
 
 
-def process_label(proc: psutil.Process) -> str:
+def process_label(proc: psutil.Process, cmd: list[str] | None = None) -> str:
     """A readable name: the ROS node name (`__name:=x`), else the program name."""
-    try:
-        cmd = proc.cmdline()
-    except (psutil.Error, OSError):
-        cmd = []
+    cmd = cmdline(proc) if cmd is None else cmd
     for a in cmd:
         if a.startswith("__name:="):
             return a.split(":=", 1)[1]
     if cmd:
-        prog = os.path.basename(cmd[0])
-        if prog.startswith("python") and len(cmd) > 1:  # rosmaster, roslaunch, rosout are python scripts
-            prog = os.path.basename(cmd[1])
+        prog = process_program(proc, cmd)  # rosmaster, roslaunch, rosout are python scripts
         if prog == "nodelet" and len(cmd) > 1 and cmd[1] == "manager":
             return "nodelet_manager"
         return prog
@@ -61,11 +61,8 @@ def process_label(proc: psutil.Process) -> str:
         return "?"
 
 
-def has_ros_name(proc: psutil.Process) -> bool:
-    try:
-        return any(a.startswith("__name:=") for a in proc.cmdline())
-    except (psutil.Error, OSError):
-        return False
+def has_ros_name(cmd: list[str]) -> bool:
+    return any(a.startswith("__name:=") for a in cmd)
 
 
 @dataclass
@@ -117,7 +114,8 @@ class CpuMonitor:
                     if p.pid not in self._procs or self._procs[p.pid].create_time() != p.create_time():
                         self._procs[p.pid] = p
                         p.cpu_percent(None)
-                        self.seen[p.pid] = Seen(p.pid, p.create_time(), process_label(p), process_program(p))
+                        cmd = cmdline(p)
+                        self.seen[p.pid] = Seen(p.pid, p.create_time(), process_label(p, cmd), process_program(p, cmd))
                         continue
                     proc = self._procs[p.pid]
                     with proc.oneshot():
@@ -126,14 +124,13 @@ class CpuMonitor:
                         times = proc.cpu_times()
                     seen = self.seen[p.pid]
                     seen.cpu_seconds = times.user + times.system
-                    # first sight may fall between fork and exec (the parent's command line): read it again each
-                    # sample, a ROS node is named only by its command line
-                    # sample; once named by `__name:=` keep it (an exiting process's command line can read short)
+                    # First sight may fall between fork and exec (the parent's command line): read it again each
+                    # sample until named by `__name:=`; an empty read (exiting process) keeps what was seen.
                     if not seen.named:
-                        label, program = process_label(proc), process_program(proc)
-                        if label != "?":
-                            seen.label, seen.program = label, program
-                            seen.named = has_ros_name(proc)
+                        cmd = cmdline(proc)
+                        if cmd:
+                            seen.label, seen.program = process_label(proc, cmd), process_program(proc, cmd)
+                            seen.named = has_ros_name(cmd)
                     self.rows.append((round(now, 3), p.pid, seen.label, round(cpu, 1), round(rss, 1),
                                       round(seen.cpu_seconds, 3)))
                 except psutil.Error:
