@@ -71,7 +71,8 @@ TEST(EstimatorConfig, RefusesUnknownKeyAndStrategy) {
 // Paper 3.1 solver settings as the local BA receives them: Dogleg, at most 5 iterations, the time cap, a Schur solver.
 TEST(EstimatorConfig, LocalBaSolverOptionsFollowTheConfig) {
   EstimatorConfig c = EstimatorConfig::load(kConfig);
-  ceres::Solver::Options o = vins_estimator::localBaSolverOptions(c);
+  vins_estimator::SmallGainStop stop(c.ba_small_gain);
+  ceres::Solver::Options o = vins_estimator::localBaSolverOptions(c, &stop);
   EXPECT_EQ(o.trust_region_strategy_type, ceres::DOGLEG);
   EXPECT_EQ(o.linear_solver_type, ceres::DENSE_SCHUR);
   EXPECT_EQ(o.max_num_iterations, 5);
@@ -79,13 +80,37 @@ TEST(EstimatorConfig, LocalBaSolverOptionsFollowTheConfig) {
   EXPECT_GT(c.max_solver_time, 0.0);
   EXPECT_EQ(o.num_threads, 1);
   EXPECT_DOUBLE_EQ(o.function_tolerance, 1e-4);  // early stop of the local BA (docs/benchmarks.md, "Back end")
+  ASSERT_EQ(o.callbacks.size(), 1u);
+  EXPECT_EQ(o.callbacks[0], &stop);
   std::string why;
   EXPECT_TRUE(o.IsValid(&why)) << why;
   c.trust_region = vins_estimator::TrustRegion::kLevenbergMarquardt;
   c.max_num_iterations = 3;
   c.max_solver_time = 0.01;
-  o = vins_estimator::localBaSolverOptions(c);
+  c.ba_small_gain = 0.0;  // off
+  o = vins_estimator::localBaSolverOptions(c, &stop);
+  EXPECT_TRUE(o.callbacks.empty());
   EXPECT_EQ(o.trust_region_strategy_type, ceres::LEVENBERG_MARQUARDT);
   EXPECT_EQ(o.max_num_iterations, 3);
   EXPECT_DOUBLE_EQ(o.max_solver_time_in_seconds, 0.01);
+}
+
+// SmallGainStop ends the solve after an accepted step that gained less than its threshold of the cost before it,
+// never at the start point or after a rejected step.
+TEST(SmallGainStop, StopsOnlyAfterASuccessfulSmallStep) {
+  vins_estimator::SmallGainStop stop(3e-3);
+  ceres::IterationSummary s;
+  s.iteration = 0;
+  s.cost = 100.0;
+  s.cost_change = 0.0;
+  s.step_is_successful = false;
+  EXPECT_EQ(stop(s), ceres::SOLVER_CONTINUE);
+  s.iteration = 1;
+  s.step_is_successful = true;
+  s.cost_change = 1.0;  // 1.0 / 101 = 1 % gained
+  EXPECT_EQ(stop(s), ceres::SOLVER_CONTINUE);
+  s.cost_change = 0.2;  // 0.2 / 100.2 = 0.2 %
+  EXPECT_EQ(stop(s), ceres::SOLVER_TERMINATE_SUCCESSFULLY);
+  s.step_is_successful = false;  // a rejected step leaves the cost where it was: go on with a smaller region
+  EXPECT_EQ(stop(s), ceres::SOLVER_CONTINUE);
 }

@@ -438,6 +438,68 @@ TEST(Marginalization, PriorMatchesEliminatedCostToSecondOrder) {
   }
 }
 
+// A block the solver holds constant (a fixed extrinsic) stays out of the prior, and the prior still reproduces
+// the full solution of the problem with that block held at its value.
+TEST(Marginalization, ConstantBlockStaysOutOfThePriorAndKeepsTheSolution) {
+  const LinearProblem lp(11);  // a(3), b(2), c(3), d(1); drop a, hold c constant
+  const std::vector<double> c_value = {-0.2, 0.7, 1.1};
+  std::vector<std::vector<double>> full = {{0, 0, 0}, {0, 0}, c_value, {0}};
+  {
+    ceres::Problem problem;
+    for (size_t f = 0; f < lp.touches.size(); ++f) {
+      std::vector<double*> blocks;
+      for (int b : lp.touches[f]) blocks.push_back(full[b].data());
+      problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
+    }
+    problem.SetParameterBlockConstant(full[2].data());
+    solve(problem);
+  }
+  std::vector<std::vector<double>> x = {{0.3, -1.0, 2.0}, {0.5, 0.1}, c_value, {0.9}};
+  auto info = std::make_shared<MarginalizationInfo>();
+  info->setConstantBlock(x[2].data());
+  std::vector<size_t> rest;
+  for (size_t f = 0; f < lp.touches.size(); ++f) {
+    const auto& t = lp.touches[f];
+    if (std::find(t.begin(), t.end(), 0) == t.end()) {
+      rest.push_back(f);
+      continue;
+    }
+    std::vector<double*> blocks;
+    std::vector<int> drop;
+    for (size_t k = 0; k < t.size(); ++k) {
+      blocks.push_back(x[t[k]].data());
+      if (t[k] == 0) drop.push_back(static_cast<int>(k));
+    }
+    info->addResidualBlock(ResidualBlockInfo(lp.cost(f), nullptr, blocks, drop));
+  }
+  info->preMarginalize();
+  info->marginalize();
+  ASSERT_TRUE(info->valid);
+  EXPECT_EQ(info->m, 3);
+  EXPECT_EQ(info->n, 2);  // only b: c is constant
+  std::unordered_map<long, double*> shift;
+  for (auto& b : x) shift[reinterpret_cast<long>(b.data())] = b.data();
+  const std::vector<double*> kept = info->getParameterBlocks(shift);
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_EQ(kept[0], x[1].data());
+  ceres::Problem problem;
+  problem.AddResidualBlock(new MarginalizationFactor(info), nullptr, kept);
+  for (size_t f : rest) {
+    std::vector<double*> blocks;
+    for (int b : lp.touches[f]) blocks.push_back(x[b].data());
+    problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
+  }
+  problem.SetParameterBlockConstant(x[2].data());
+  solve(problem);
+  for (int b : {1, 3})
+    for (size_t i = 0; i < x[b].size(); ++i) EXPECT_NEAR(x[b][i], full[b][i], 1e-6) << "block " << b;
+  // A constant block cannot be dropped.
+  MarginalizationInfo bad;
+  bad.setConstantBlock(x[0].data());
+  bad.addResidualBlock(ResidualBlockInfo(lp.cost(0), nullptr, {x[0].data()}, {0}));
+  EXPECT_THROW(bad.preMarginalize(), std::invalid_argument);
+}
+
 TEST(Marginalization, BadUseIsRefusedWithAMessage) {
   std::vector<double> a = {1.0, 2.0};
   Eigen::MatrixXd A = Eigen::MatrixXd::Identity(2, 2);

@@ -25,6 +25,7 @@
 #include "vins_estimator/measurement_buffer.h"  // ImuSample
 #include "vins_estimator/nav_state.h"
 #include "vins_estimator/propagator.h"
+#include "vins_estimator/solver_options.h"
 
 namespace vins_estimator {
 
@@ -34,6 +35,7 @@ struct BackendTiming {
   bool keyframe = false;
   int num_landmarks = 0;  // landmarks in the local BA
   int ba_iterations = 0;  // Ceres iterations (steps tried) of the local BA, <= max_num_iterations
+  int ba_jacobian_evals = 0;  // Jacobian evaluations of the local BA (the start point and each accepted step)
   bool ba_time_capped = false;  // the solve stopped at max_solver_time
   // Where the local BA's time goes: thread CPU of building the Problem and of ceres::Solve, and Ceres' own
   // Summary (wall) split of the solve.
@@ -109,6 +111,7 @@ class Estimator {
   Initializer initializer_;
   std::unique_ptr<ceres::Manifold> pose_manifold_;
   std::unique_ptr<ceres::LossFunction> cauchy_;
+  SmallGainStop small_gain_stop_;  // callback of the local BA (solver_options.h)
   // Visual factors of the local BA, reused across solves.
   FactorPool<MonoReprojectionFactor> mono_pool_;
   FactorPool<StereoSameFrameFactor> same_pool_;

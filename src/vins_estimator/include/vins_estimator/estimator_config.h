@@ -22,6 +22,9 @@ struct EstimatorConfig {
   int min_tracked_for_keyframe = 20;
   int max_num_iterations = 5;         // paper 3.1
   double max_solver_time = 0.04;      // [s]
+  // SmallGainStop threshold of the local BA (solver_options.h), 0 = off. A solver constant, not a YAML key:
+  // `vins_backend_bench --small-gain` varies it to weigh speed against accuracy (docs/benchmarks.md).
+  double ba_small_gain = 3e-3;
   TrustRegion trust_region = TrustRegion::kDogleg;
   double cauchy_scale = 1.0;          // eq. 19
   double reprojection_sigma_px = 1.5;

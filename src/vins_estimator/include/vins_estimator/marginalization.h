@@ -7,7 +7,8 @@
 //   info->addResidualBlock(ResidualBlockInfo(new ImuFactor(...), nullptr, {pose0, sb0, pose1, sb1}, {0, 1}));
 //   ...                                   // every residual block that touches a dropped block
 //   info->preMarginalize();               // evaluate residuals and Jacobians, copy the kept blocks' values
-//   info->marginalize();                  // Schur complement + eigen decomposition (Eigen's SelfAdjointEigenSolver)
+//   info->setConstantBlock(ext);          // optional: a block the local BA holds constant (fixed extrinsics)
+//   info->marginalize();                  // Schur complement, then the prior factored by LDLT
 //   std::vector<double*> blocks = info->getParameterBlocks(addr_shift);  // kept blocks at their new addresses
 //   problem.AddResidualBlock(new MarginalizationFactor(info), nullptr, blocks);
 //
@@ -17,6 +18,7 @@
 
 #include <memory>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include <Eigen/Core>
@@ -32,8 +34,9 @@ struct ResidualBlockInfo {
   ResidualBlockInfo(ceres::CostFunction* cost_function, ceres::LossFunction* loss_function,
                     std::vector<double*> parameter_blocks, std::vector<int> drop_set);
 
-  // Evaluate residuals and ambient Jacobians, then apply the loss the way Ceres does (robust rescaling).
-  void evaluate();
+  // Evaluate residuals and ambient Jacobians (none for the blocks in `constant`), then apply the loss the way
+  // Ceres does (robust rescaling).
+  void evaluate(const std::unordered_set<double*>& constant = {});
 
   std::shared_ptr<ceres::CostFunction> cost_function;
   ceres::LossFunction* loss_function;
@@ -47,6 +50,9 @@ struct ResidualBlockInfo {
 class MarginalizationInfo {
  public:
   void addResidualBlock(ResidualBlockInfo info);
+  // A block the solver never moves (a fixed extrinsic): it gets no column in H and is not part of the prior.
+  // Must not be in any drop_set. Call before preMarginalize().
+  void setConstantBlock(double* addr) { constant_.insert(addr); }
   void preMarginalize();
   // Throws std::runtime_error if nothing is to be dropped or preMarginalize() was not called.
   void marginalize();
@@ -74,6 +80,7 @@ class MarginalizationInfo {
   std::unordered_map<double*, int> block_index_;  // tangent offset, dropped blocks first
   std::unordered_map<double*, Eigen::VectorXd> block_data_;
   std::vector<double*> block_order_;              // first appearance, for a deterministic layout
+  std::unordered_set<double*> constant_;          // setConstantBlock()
   bool pre_marginalized_ = false;
   int num_points_ = 0;  // dropped 1-dim blocks eliminated first (diagonal part of H_mm)
 };

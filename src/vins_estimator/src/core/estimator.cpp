@@ -98,6 +98,7 @@ Estimator::Estimator(const EstimatorConfig& cfg)
       initializer_(initOptions(cfg)),
       pose_manifold_(makePoseManifold()),
       cauchy_(new ceres::CauchyLoss(cfg.cauchy_scale)),
+      small_gain_stop_(cfg.ba_small_gain),
       dead_reckon_(Eigen::Vector3d(0.0, 0.0, cfg.imu.g_norm)) {
   const int frames = cfg_.window_size + 1;
   pose_.resize(frames);
@@ -599,7 +600,10 @@ void Estimator::solveLocalBa(int idx) {
   }
   timing_.num_landmarks = used;
   // Landmarks (1-dim inverse depths) are eliminated first: the reduced system holds poses and speed-biases.
-  ceres::Solver::Options opt = localBaSolverOptions(cfg_);
+  // The small-gain stop only on a non-keyframe update: its frame's observations are dropped after the solve and
+  // nothing is linearized at this estimate (the prior is only re-marginalized), so the next update finishes the
+  // convergence; a keyframe update fixes its estimate in the prior of the oldest frame and runs to convergence.
+  ceres::Solver::Options opt = localBaSolverOptions(cfg_, newest_keyframe_ ? nullptr : &small_gain_stop_);
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (double& d : ba_depths_) ordering->AddElementToGroup(&d, 0);
   for (int k = 0; k <= idx; ++k) {
@@ -622,6 +626,7 @@ void Estimator::solveLocalBa(int idx) {
   timing_.ceres_jacobian_ms = 1e3 * summary.jacobian_evaluation_time_in_seconds;
   // iterations[0] is the evaluation at the start point, not a step.
   timing_.ba_iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
+  timing_.ba_jacobian_evals = summary.num_jacobian_evaluations;
   // Ceres ends a capped solve with NO_CONVERGENCE and "Maximum solver time reached."
   timing_.ba_time_capped = summary.termination_type == ceres::NO_CONVERGENCE &&
                            summary.message.find("Maximum solver time") != std::string::npos;
@@ -633,6 +638,9 @@ void Estimator::solveLocalBa(int idx) {
 // Marginalize the oldest frame (pose, speed-bias and the depths anchored in it) into the prior of eq. 18.
 void Estimator::marginalizeOldest(int idx) {
   auto info = std::make_shared<MarginalizationInfo>();
+  // Fixed extrinsics stay out of the prior: the local BA never moves them, so their columns would only cost.
+  if (!cfg_.estimate_extrinsic)
+    for (auto& e : ext_) info->setConstantBlock(e.data());
   ceres::CauchyLoss loss(cfg_.cauchy_scale);
   if (prior_ && prior_->valid) {
     std::vector<int> drop;

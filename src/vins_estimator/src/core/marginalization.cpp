@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "vins_estimator/factors/pose_manifold.h"
@@ -50,14 +51,15 @@ ResidualBlockInfo::ResidualBlockInfo(ceres::CostFunction* cost, ceres::LossFunct
   }
 }
 
-void ResidualBlockInfo::evaluate() {
+void ResidualBlockInfo::evaluate(const std::unordered_set<double*>& constant) {
   const std::vector<int32_t>& sizes = cost_function->parameter_block_sizes();
   residuals.resize(cost_function->num_residuals());
   jacobians.resize(sizes.size());
   std::vector<double*> jac_ptrs(sizes.size());
   for (size_t i = 0; i < sizes.size(); ++i) {
-    jacobians[i].resize(cost_function->num_residuals(), sizes[i]);
-    jac_ptrs[i] = jacobians[i].data();
+    const bool fixed = constant.count(parameter_blocks[i]) > 0;
+    jacobians[i].resize(cost_function->num_residuals(), fixed ? 0 : sizes[i]);
+    jac_ptrs[i] = fixed ? nullptr : jacobians[i].data();
   }
   if (!cost_function->Evaluate(parameter_blocks.data(), residuals.data(), jac_ptrs.data())) {
     residuals.setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -102,7 +104,10 @@ void MarginalizationInfo::addResidualBlock(ResidualBlockInfo info) {
 }
 
 void MarginalizationInfo::preMarginalize() {
-  for (auto& f : factors) f.evaluate();
+  for (double* addr : constant_) {
+    if (block_index_.count(addr)) throw std::invalid_argument("MarginalizationInfo: a constant block is in a drop_set");
+  }
+  for (auto& f : factors) f.evaluate(constant_);
   for (double* addr : block_order_) {
     block_data_[addr] = Eigen::Map<const Eigen::VectorXd>(addr, block_size_[addr]);
   }
@@ -140,7 +145,7 @@ void MarginalizationInfo::marginalize() {
   keep_block_data.clear();
   keep_block_addr.clear();
   for (double* addr : block_order_) {
-    if (block_index_.count(addr)) continue;
+    if (block_index_.count(addr) || constant_.count(addr)) continue;
     keep_block_size.push_back(block_size_[addr]);
     keep_block_idx.push_back(pos);
     keep_block_data.push_back(block_data_[addr]);
@@ -152,42 +157,57 @@ void MarginalizationInfo::marginalize() {
   // Gauss-Newton system of all collected blocks at the linearization point: H = J^T J, g = J^T r.
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(pos, pos);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(pos);
-  std::unordered_map<double*, int> kept_index;
-  for (size_t k = 0; k < keep_block_addr.size(); ++k) kept_index[keep_block_addr[k]] = keep_block_idx[k];
-  auto index_of = [&](double* addr) {
-    auto it = block_index_.find(addr);
-    return it != block_index_.end() ? it->second : kept_index.at(addr);
+  // Per block with columns in H (constant blocks have none), once: tangent offset and size, PlusJacobian.
+  struct Column {
+    int index = -1, size = 0;
+    bool pose = false;
+    Eigen::Matrix<double, 7, 6, Eigen::RowMajor> plus_jac;
   };
-  // PlusJacobian of each pose-like block, once.
-  std::unordered_map<double*, Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> plus_jac;
+  std::unordered_map<double*, Column> column;
+  for (size_t k = 0; k < keep_block_addr.size(); ++k) column[keep_block_addr[k]].index = keep_block_idx[k];
+  for (const auto& [addr, index] : block_index_) column[addr].index = index;
   static const PoseManifold manifold;
-  for (double* addr : block_order_) {
-    if (block_size_[addr] != 7) continue;
-    manifold.PlusJacobian(block_data_[addr].data(), plus_jac[addr].data());
+  for (auto& [addr, c] : column) {
+    c.size = localSize(block_size_[addr]);
+    c.pose = block_size_[addr] == 7;
+    if (c.pose) manifold.PlusJacobian(block_data_[addr].data(), c.plus_jac.data());
   }
-  std::vector<Eigen::MatrixXd> J;
-  std::vector<int> idx;
+  // Each factor's tangent Jacobian stacked by columns, one J^T J and J^T r, scattered into H and g by block
+  // (upper blocks by offset; mirrored below).
+  Eigen::MatrixXd Jf, JtJ;
+  Eigen::VectorXd Jtr;
+  std::vector<const Column*> cols;
+  std::vector<int> off;
   for (const auto& f : factors) {
-    const size_t nb = f.parameter_blocks.size();
-    J.resize(nb);
-    idx.resize(nb);
-    for (size_t i = 0; i < nb; ++i) {
-      double* addr = f.parameter_blocks[i];
-      if (block_size_[addr] == 7) {
-        J[i].noalias() = f.jacobians[i] * plus_jac[addr];
-      } else {
-        J[i] = f.jacobians[i];
-      }
-      idx[i] = index_of(addr);
+    cols.clear();
+    off.clear();
+    int width = 0;
+    for (double* addr : f.parameter_blocks) {
+      auto it = column.find(addr);
+      const Column* c = it == column.end() ? nullptr : &it->second;  // absent: constant
+      cols.push_back(c);
+      off.push_back(width);
+      if (c) width += c->size;
     }
-    // Upper blocks only (by tangent offset); mirrored below.
-    for (size_t i = 0; i < nb; ++i) {
-      const int si = J[i].cols();
-      for (size_t j = 0; j < nb; ++j) {
-        if (idx[j] < idx[i]) continue;
-        H.block(idx[i], idx[j], si, J[j].cols()).noalias() += J[i].transpose() * J[j];
+    Jf.resize(f.residuals.size(), width);
+    for (size_t b = 0; b < cols.size(); ++b) {
+      if (!cols[b]) continue;
+      if (cols[b]->pose) {
+        Jf.middleCols(off[b], 6).noalias() = f.jacobians[b] * cols[b]->plus_jac;
+      } else {
+        Jf.middleCols(off[b], cols[b]->size) = f.jacobians[b];
       }
-      g.segment(idx[i], si).noalias() += J[i].transpose() * f.residuals;
+    }
+    JtJ.noalias() = Jf.transpose() * Jf;
+    Jtr.noalias() = Jf.transpose() * f.residuals;
+    for (size_t i = 0; i < cols.size(); ++i) {
+      if (!cols[i]) continue;
+      const int ii = cols[i]->index, si = cols[i]->size;
+      for (size_t j = 0; j < cols.size(); ++j) {
+        if (!cols[j] || cols[j]->index < ii) continue;
+        H.block(ii, cols[j]->index, si, cols[j]->size) += JtJ.block(off[i], off[j], si, cols[j]->size);
+      }
+      g.segment(ii, si) += Jtr.segment(off[i], si);
     }
   }
   H.triangularView<Eigen::StrictlyLower>() = H.transpose();
@@ -200,9 +220,11 @@ void MarginalizationInfo::marginalize() {
     const Eigen::ArrayXd d = H.diagonal().head(L).array();
     const Eigen::VectorXd d_inv = (d > kEigenEps).select(d.inverse(), 0.0).matrix();
     const Eigen::MatrixXd Hap = H.block(L, 0, rest, L);
-    const Eigen::MatrixXd Hap_Dinv = Hap * d_inv.asDiagonal();
-    Hs.noalias() -= Hap_Dinv * Hap.transpose();
-    gs.noalias() -= Hap_Dinv * g.head(L);
+    gs.noalias() -= Hap * d_inv.asDiagonal() * g.head(L);
+    // Hs -= Hap D^-1 Hap^T as a symmetric rank-L update (half the products), mirrored after.
+    const Eigen::MatrixXd Hap_s = Hap * d_inv.cwiseSqrt().asDiagonal();
+    Hs.selfadjointView<Eigen::Lower>().rankUpdate(Hap_s, -1.0);
+    Hs.triangularView<Eigen::StrictlyUpper>() = Hs.transpose();
   }
 
   // Stage 2: the other dropped blocks; their H_mm inverted through its eigen decomposition (pseudo-inverse).
@@ -224,13 +246,22 @@ void MarginalizationInfo::marginalize() {
     gr = gs;
   }
 
-  // Prior as a least-squares term: J^T J = Hrr, J^T r = gr.
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Hrr + Hrr.transpose()));
-  const Eigen::VectorXd ev = es.eigenvalues();
-  const Eigen::VectorXd s = (ev.array() > kEigenEps).select(ev.array(), 0.0).matrix();
-  const Eigen::VectorXd s_inv = (ev.array() > kEigenEps).select(ev.array().inverse(), 0.0).matrix();
-  linearized_jacobians = s.cwiseSqrt().asDiagonal() * es.eigenvectors().transpose();
-  linearized_residuals = s_inv.cwiseSqrt().asDiagonal() * es.eigenvectors().transpose() * gr;
+  // Prior as a least-squares term: J^T J = Hrr, J^T r = gr. Hrr is positive semi-definite (its gauge directions
+  // may be unconstrained), so it is factored by Cholesky with symmetric pivoting, P Hrr P^T = L D L^T:
+  // J = sqrt(D) L^T P and r = sqrt(D)^-1 L^-1 P gr, with the rows of pivots at or below kEigenEps left at zero
+  // (the directions Hrr does not constrain). Pivoting puts those pivots last, so they cannot spoil the others.
+  // Same prior as an eigen decomposition (marginalization_test), at a fraction of its cost for n ~ 160.
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(0.5 * (Hrr + Hrr.transpose()));
+  const Eigen::VectorXd D = ldlt.vectorD();
+  const Eigen::ArrayXd keep = (D.array() > kEigenEps).cast<double>();
+  const Eigen::VectorXd sqrt_d = (keep * D.array().max(0.0).sqrt()).matrix();
+  const Eigen::VectorXd inv_sqrt_d = (keep / D.array().max(kEigenEps).sqrt()).matrix();
+  const Eigen::PermutationMatrix<Eigen::Dynamic> P(ldlt.transpositionsP());
+  const Eigen::MatrixXd U = ldlt.matrixU();  // L^T
+  linearized_jacobians = sqrt_d.asDiagonal() * U * P;
+  Eigen::VectorXd y = P * gr;
+  ldlt.matrixL().solveInPlace(y);
+  linearized_residuals = inv_sqrt_d.asDiagonal() * y;
   valid = linearized_jacobians.allFinite() && linearized_residuals.allFinite();
 }
 

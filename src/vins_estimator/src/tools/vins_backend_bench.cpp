@@ -1,7 +1,7 @@
 // Back-end benchmark (issue 5, not a test): the estimator on synthetic feature-level data (window 10, 200
 // features, 20 Hz stereo, 200 Hz IMU), wall and thread CPU time per update, per module. ROS-free.
 //   vins_backend_bench [--config YAML] [--seconds S] [--features N] [--window N] [--max-solver-time S]
-//                      [--sigma-px PX] [--cam-rate HZ]
+//                      [--sigma-px PX] [--cam-rate HZ] [--seed N] [--small-gain G]
 // Also prints where the local BA's time goes (Problem build and ceres::Solve in thread CPU, Ceres' Summary split)
 // and the ATE after posyaw alignment, so speed changes can be weighed against accuracy.
 #include <sys/resource.h>
@@ -42,7 +42,7 @@ Stats stats(std::vector<double> v) {
 
 int usage(const char* why) {
   std::fprintf(stderr, "vins_backend_bench: %s\nusage: vins_backend_bench [--config YAML] [--seconds S] "
-                       "[--features N] [--window N] [--max-solver-time S] [--sigma-px PX] [--cam-rate HZ]\n", why);
+                       "[--features N] [--window N] [--max-solver-time S] [--sigma-px PX] [--cam-rate HZ] [--seed N] [--small-gain G]\n", why);
   return 2;
 }
 
@@ -55,6 +55,8 @@ int main(int argc, char** argv) {
   double seconds = 30.0;
   int features = 200, window = 10;
   double solver_time = -1, sigma = -1, cam_rate = 20.0;
+  unsigned seed = 7;  // of the synthetic noise and landmarks
+  double small_gain = -1;  // SmallGainStop threshold (0 = off); default: the config's
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (i + 1 >= argc) return usage(("missing value after " + a).c_str());
@@ -67,6 +69,8 @@ int main(int argc, char** argv) {
       else if (a == "--max-solver-time") solver_time = std::stod(v);
       else if (a == "--sigma-px") sigma = std::stod(v);
       else if (a == "--cam-rate") cam_rate = std::stod(v);
+      else if (a == "--seed") seed = std::stoul(v);
+      else if (a == "--small-gain") small_gain = std::stod(v);
       else return usage(("unknown option " + a).c_str());
     } catch (const std::exception&) {
       return usage(("bad value for " + a + ": " + v).c_str());
@@ -84,9 +88,11 @@ int main(int argc, char** argv) {
   so.duration_s = seconds;
   so.max_features = features;
   so.cam_rate_hz = cam_rate;
+  so.seed = seed;
   cfg.window_size = window;
   if (solver_time > 0) cfg.max_solver_time = solver_time;
   if (sigma > 0) cfg.reprojection_sigma_px = sigma;
+  if (small_gain >= 0) cfg.ba_small_gain = small_gain;
   cfg.calib = vins_sim::simCalib();
   cfg.imu.acc_n = so.acc_n;
   cfg.imu.gyr_n = so.gyr_n;
@@ -98,6 +104,7 @@ int main(int argc, char** argv) {
   std::vector<double> tri, ba, marg, total, cpu, landmarks, tri_cpu, ba_cpu, marg_cpu, iters, blocks;
   // Split of the local BA: Problem build and ceres::Solve (thread CPU), Ceres' Summary times (wall).
   std::vector<double> build_cpu, solve_cpu, c_pre, c_min, c_post, c_lin, c_res, c_jac;
+  std::vector<double> jac_evals, total_kf, total_nonkf;
   int64_t prev = std::numeric_limits<int64_t>::min();
   int tracked = 0, capped = 0;
   std::vector<Eigen::Vector3d> est_p, gt_p;
@@ -126,6 +133,8 @@ int main(int argc, char** argv) {
     marg_cpu.push_back(t.marginalization_cpu_ms);
     landmarks.push_back(t.num_landmarks);
     iters.push_back(t.ba_iterations);
+    jac_evals.push_back(t.ba_jacobian_evals);
+    (t.keyframe ? total_kf : total_nonkf).push_back(c1 - c0);
     blocks.push_back(t.num_residual_blocks);
     build_cpu.push_back(t.ba_build_cpu_ms);
     solve_cpu.push_back(t.ba_solve_cpu_ms);
@@ -164,7 +173,10 @@ int main(int argc, char** argv) {
   const Stats l = stats(landmarks);
   std::printf("landmarks_in_ba median %.0f\n", l.median);
   std::printf("residual_blocks_in_ba median %.0f\n", stats(blocks).median);
-  std::printf("ba_iterations mean %.2f, capped_by_time %d of %d\n", stats(iters).mean, capped, tracked);
+  std::printf("ba_iterations mean %.2f, jacobian evaluations mean %.2f, capped_by_time %d of %d\n",
+              stats(iters).mean, stats(jac_evals).mean, capped, tracked);
+  std::printf("update_split total_cpu median: keyframe updates %.2f ms (%zu), other updates %.2f ms (%zu)\n",
+              stats(total_kf).median, total_kf.size(), stats(total_nonkf).median, total_nonkf.size());
   if (!est_p.empty()) std::printf("ate_posyaw_m %.4f\n", vins_sim::atePosYaw(est_p, gt_p));
   return tracked > 0 ? 0 : 1;
 }

@@ -13,6 +13,7 @@ import argparse
 import json
 import os
 import shutil
+import statistics
 import subprocess
 from pathlib import Path
 
@@ -35,6 +36,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--features", type=int, default=200, help="features per frame [%(default)s]")
     p.add_argument("--window", type=int, default=10, help="window size N [%(default)s]")
     p.add_argument("--cam-rate", type=float, default=20.0, help="frame rate [Hz] [%(default)s]")
+    p.add_argument("--seed", type=int, default=7, help="noise and landmark seed of the synthetic data [%(default)s]")
+    p.add_argument("--repeat", type=int, default=1,
+                   help="run the benchmark this many times and also report the median over the runs' medians "
+                        "(this VM's speed drifts by up to 1.5x between minutes) [%(default)s]")
     p.add_argument("--no-pin", action="store_true", help="do not pin the benchmark to one core with taskset")
     p.add_argument("--json", default=None, help="also write the results to this JSON file")
 
@@ -62,6 +67,8 @@ def parse_output(text: str) -> dict:
             out["ate_posyaw_m"] = float(f[1])
         elif f[0] == "ba_iterations":
             out["ba_iterations"] = line
+        elif f[0] == "update_split":
+            out["update_split"] = line
     missing = [m for m in MODULES if m not in out["modules"]]
     if missing:
         raise ToolError(f"vins_backend_bench: output lacks rows {missing}:\n{text}")
@@ -75,13 +82,19 @@ def run(args: argparse.Namespace) -> int:
     if not Path(args.config).is_file():
         raise ToolError(f"{args.config}: config file not found")
     cmd = [str(binary), "--config", str(args.config), "--seconds", str(args.seconds), "--features",
-           str(args.features), "--window", str(args.window), "--cam-rate", str(args.cam_rate)]
+           str(args.features), "--window", str(args.window), "--cam-rate", str(args.cam_rate), "--seed",
+           str(args.seed)]
     if not args.no_pin and shutil.which("taskset"):
         cmd = ["taskset", "-c", "0"] + cmd
-    proc = subprocess.run(cmd, capture_output=True, text=True)  # the binary finds its libraries by RPATH
-    if proc.returncode != 0:
-        raise ToolError(f"{binary} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
-    res = parse_output(proc.stdout)
+    if args.repeat < 1:
+        raise ToolError(f"--repeat must be at least 1, got {args.repeat}")
+    runs = []
+    for _ in range(args.repeat):
+        proc = subprocess.run(cmd, capture_output=True, text=True)  # the binary finds its libraries by RPATH
+        if proc.returncode != 0:
+            raise ToolError(f"{binary} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+        runs.append(parse_output(proc.stdout))
+    res = runs[-1]
     print(res.get("header", "backend bench"))
     print(f"{'module':<16} {'wall_median':>11} {'wall_p95':>9} {'cpu_median':>11} {'cpu_p95':>9}")
     for m in WALL:
@@ -99,6 +112,17 @@ def run(args: argparse.Namespace) -> int:
     print(f"target median <= {TARGET_MEDIAN_MS:.0f} ms: wall {total:.2f} ms ({total / TARGET_MEDIAN_MS:.2f}x), "
           f"CPU {cpu:.2f} ms ({cpu / TARGET_MEDIAN_MS:.2f}x); load average {os.getloadavg()[0]:.2f} on "
           f"{os.cpu_count()} cores")
+    if res.get("update_split"):
+        print(res["update_split"])
+    if args.repeat > 1:
+        cpus = [r["modules"]["total_cpu"]["median_ms"] for r in runs]
+        walls = [r["modules"]["total"]["median_ms"] for r in runs]
+        med = statistics.median(cpus)
+        print(f"{args.repeat} runs (table above: the last): total CPU medians "
+              f"{', '.join(f'{c:.2f}' for c in cpus)} ms; median over runs CPU {med:.2f} ms "
+              f"({med / TARGET_MEDIAN_MS:.2f}x the target), wall {statistics.median(walls):.2f} ms")
+        res["runs_total_cpu_median_ms"] = cpus
+        res["runs_total_wall_median_ms"] = walls
     if args.json:
         res["command"] = cmd
         res["target_median_ms"] = TARGET_MEDIAN_MS

@@ -11,8 +11,9 @@ namespace vins_estimator {
 
 class ImuFactor : public ceres::SizedCostFunction<15, 7, 9, 7, 9> {
  public:
-  // Does not own `pre`; it must outlive the factor (the estimator keeps one per window frame, and may
-  // repropagate it between solves: the factor reads it at every evaluation).
+  // Does not own `pre`; it must outlive the factor. The weight (sqrt information) is taken from `pre` here, once:
+  // build a new factor after `pre` changes (the estimator builds its factors for every solve, after any
+  // repropagation, and may repropagate between solves).
   ImuFactor(const ImuPreintegration* pre, const Eigen::Vector3d& g_w);
   static ceres::CostFunction* Create(const ImuPreintegration* pre, const Eigen::Vector3d& g_w) {
     return new ImuFactor(pre, g_w);
@@ -23,6 +24,7 @@ class ImuFactor : public ceres::SizedCostFunction<15, 7, 9, 7, 9> {
  private:
   const ImuPreintegration* pre_;
   Eigen::Vector3d g_w_;
+  Eigen::Matrix<double, 15, 15> sqrt_info_;  // of pre_'s covariance at construction
 };
 
 }  // namespace vins_estimator

@@ -5,7 +5,8 @@
 
 namespace vins_estimator {
 
-ImuFactor::ImuFactor(const ImuPreintegration* pre, const Eigen::Vector3d& g_w) : pre_(pre), g_w_(g_w) {}
+ImuFactor::ImuFactor(const ImuPreintegration* pre, const Eigen::Vector3d& g_w)
+    : pre_(pre), g_w_(g_w), sqrt_info_(pre->sqrtInformation()) {}
 
 namespace {
 // d vec(conj(f(phi))) / d phi for f(phi) = normalize([1, phi / 2]) (math_utils deltaQ), in (w, x, y, z).
@@ -31,7 +32,7 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
 
   Eigen::Map<Eigen::Matrix<double, 15, 1>> r(residuals);
   r = pre_->evaluate(Pi, Qi, Vi, Bai, Bgi, Pj, Qj, Vj, Baj, Bgj, g_w_);
-  const Eigen::Matrix<double, 15, 15> sqrt_info = pre_->sqrtInformation();
+  const Eigen::Matrix<double, 15, 15>& sqrt_info = sqrt_info_;
   r = sqrt_info * r;
   if (!jacobians) return r.allFinite();
 
