@@ -80,6 +80,7 @@ TEST(EstimatorConfig, LocalBaSolverOptionsFollowTheConfig) {
   EXPECT_GT(c.max_solver_time, 0.0);
   EXPECT_EQ(o.num_threads, 1);
   EXPECT_DOUBLE_EQ(o.function_tolerance, 1e-4);  // early stop of the local BA (docs/benchmarks.md, "Back end")
+  EXPECT_FALSE(o.jacobi_scaling);
   ASSERT_EQ(o.callbacks.size(), 1u);
   EXPECT_EQ(o.callbacks[0], &stop);
   std::string why;

@@ -317,6 +317,65 @@ TEST(ReprojectionFactors, StereoPairStacksMonoAndStereo) {
 }
 
 // The local BA's pool hands the same objects out again after restart(), re-set with the new measurement.
+// The fixed-extrinsic factors (estimate_extrinsic: false) give the residuals and the pose / depth Jacobians of
+// the full factors, and their own Jacobians match central differences.
+TEST(ReprojectionFactors, FixedExtrinsicFactorsEqualTheFullOnes) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> noise(-0.01, 0.01);
+  double worst = 0.0;
+  for (int trial = 0; trial < 10; ++trial) {
+    StereoScene s = randomScene(rng);
+    Block lam = {s.inv_depth * (1.0 + 10 * noise(rng))};
+    const Eigen::Vector3d obs_l(s.obs_j_left.x() + noise(rng), s.obs_j_left.y() + noise(rng), 1.0);
+    const Eigen::Vector3d obs_r(s.obs_j_right.x() + noise(rng), s.obs_j_right.y() + noise(rng), 1.0);
+    FixedExtrinsics ext;
+    ext.set(0, s.ext0.data());
+    ext.set(1, s.ext1.data());
+    StereoPairFactor pair(s.obs_i_left, obs_l, obs_r, kSqrtInfo);
+    StereoPairFixedExtFactor pair_f(s.obs_i_left, obs_l, obs_r, kSqrtInfo, &ext);
+    MonoReprojectionFactor mono(s.obs_i_left, obs_l, kSqrtInfo);
+    MonoFixedExtFactor mono_f(s.obs_i_left, obs_l, kSqrtInfo, &ext);
+    StereoSameFrameFactor same(s.obs_i_left, obs_r, kSqrtInfo);
+    StereoSameFrameFixedExtFactor same_f(s.obs_i_left, obs_r, kSqrtInfo, &ext);
+    worst = std::max(worst, maxRelativeJacobianError(pair_f, {s.pose_i, s.pose_j, lam}));
+    worst = std::max(worst, maxRelativeJacobianError(mono_f, {s.pose_i, s.pose_j, lam}));
+    worst = std::max(worst, maxRelativeJacobianError(same_f, {lam}));
+    // Full factor (blocks full_idx) against fixed factor (its blocks in order): residual and Jacobians.
+    auto compare = [&](const ceres::CostFunction& full, const std::vector<Block>& full_blocks,
+                       const ceres::CostFunction& fixed, const std::vector<int>& full_idx, const char* name) {
+      const int nr = full.num_residuals();
+      ASSERT_EQ(fixed.num_residuals(), nr);
+      std::vector<const double*> pf, px;
+      std::vector<RowMat> Jf, Jx;
+      std::vector<double*> jf, jx;
+      for (const Block& b : full_blocks) {
+        pf.push_back(b.data());
+        Jf.emplace_back(nr, static_cast<int>(b.size()));
+      }
+      for (int k : full_idx) {
+        px.push_back(full_blocks[k].data());
+        Jx.emplace_back(RowMat::Constant(nr, static_cast<int>(full_blocks[k].size()), 99.0));
+      }
+      for (auto& m : Jf) jf.push_back(m.data());
+      for (auto& m : Jx) jx.push_back(m.data());
+      std::vector<double> rf(nr), rx(nr);
+      ASSERT_TRUE(full.Evaluate(pf.data(), rf.data(), jf.data()));
+      ASSERT_TRUE(fixed.Evaluate(px.data(), rx.data(), jx.data()));
+      for (int k = 0; k < nr; ++k) EXPECT_NEAR(rx[k], rf[k], 1e-12 * (1.0 + std::abs(rf[k]))) << name;
+      for (size_t b = 0; b < full_idx.size(); ++b)
+        EXPECT_LT((Jx[b] - Jf[full_idx[b]]).norm(), 1e-12 * (1.0 + Jf[full_idx[b]].norm())) << name << " block " << b;
+      std::vector<double> r_only(nr);
+      ASSERT_TRUE(fixed.Evaluate(px.data(), r_only.data(), nullptr));  // residuals alone
+      for (int k = 0; k < nr; ++k) EXPECT_EQ(r_only[k], rx[k]) << name;
+    };
+    compare(pair, {s.pose_i, s.pose_j, s.ext0, s.ext1, lam}, pair_f, {0, 1, 4}, "pair");
+    compare(mono, {s.pose_i, s.pose_j, s.ext0, lam}, mono_f, {0, 1, 3}, "mono");
+    compare(same, {s.ext0, s.ext1, lam}, same_f, {2}, "same frame");
+  }
+  std::printf("worst relative Jacobian error, fixed-extrinsic factors: %.2e\n", worst);
+  EXPECT_LT(worst, 1e-6);
+}
+
 TEST(ReprojectionFactors, PoolReusesAndResetsFactors) {
   std::mt19937 rng(15);
   StereoScene s = randomScene(rng);

@@ -116,6 +116,11 @@ class Estimator {
   FactorPool<MonoReprojectionFactor> mono_pool_;
   FactorPool<StereoSameFrameFactor> same_pool_;
   FactorPool<StereoPairFactor> pair_pool_;
+  // estimate_extrinsic: false: the extrinsics are constants of the visual factors, not parameter blocks.
+  FixedExtrinsics fixed_ext_;
+  FactorPool<MonoFixedExtFactor> mono_fixed_pool_;
+  FactorPool<StereoSameFrameFixedExtFactor> same_fixed_pool_;
+  FactorPool<StereoPairFixedExtFactor> pair_fixed_pool_;
   std::vector<Landmark*> ba_landmarks_;  // the local BA's landmarks, id order
   std::vector<double> ba_depths_;        // their inverse depths during the solve (contiguous: see solveLocalBa)
 

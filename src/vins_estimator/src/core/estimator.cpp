@@ -541,16 +541,18 @@ void Estimator::solveLocalBa(int idx) {
   mono_pool_.restart();
   same_pool_.restart();
   pair_pool_.restart();
+  mono_fixed_pool_.restart();
+  same_fixed_pool_.restart();
+  pair_fixed_pool_.restart();
+  const bool fixed_ext = !cfg_.estimate_extrinsic;
+  for (int c = 0; c < 2; ++c) fixed_ext_.set(c, ext_[c].data());
   popt.disable_all_safety_checks = true;  // blocks and sizes are ours and fixed; the checks cost per residual
   ceres::Problem problem(popt);
   for (int k = 0; k <= idx; ++k) {
     problem.AddParameterBlock(pose_[k].data(), 7, pose_manifold_.get());
     problem.AddParameterBlock(sb_[k].data(), 9);
   }
-  for (int c = 0; c < 2; ++c) {
-    problem.AddParameterBlock(ext_[c].data(), 7, pose_manifold_.get());
-    if (!cfg_.estimate_extrinsic) problem.SetParameterBlockConstant(ext_[c].data());
-  }
+  for (int c = 0; c < 2 && !fixed_ext; ++c) problem.AddParameterBlock(ext_[c].data(), 7, pose_manifold_.get());
   // Gauge: with gravity, roll and pitch are observable; position and yaw (4 DOF) are not. Once a prior exists
   // it carries the earlier estimate of the whole window (as in VINS) and the trust region keeps the solution
   // from wandering along the null space, so nothing is fixed. Before the first marginalization (right after
@@ -587,15 +589,28 @@ void Estimator::solveLocalBa(int idx) {
     for (size_t o = 0; o < lm.obs.size(); ++o) {
       const int j = i + static_cast<int>(o);
       const FeatureObservation& ob = lm.obs[o];
-      if (o > 0 && ob.has_right)  // left_i -> left_j stacked on left_i -> right_j (eqs. 24-27), one block
-        problem.AddResidualBlock(pair_pool_.get(pts_i, ob.left, ob.right, sqrt_info), cauchy_.get(),
-                                 pose_[i].data(), pose_[j].data(), ext_[0].data(), ext_[1].data(), depth);
-      else if (o > 0)  // left_i -> left_j only (no right observation in frame j)
-        problem.AddResidualBlock(mono_pool_.get(pts_i, ob.left, sqrt_info), cauchy_.get(), pose_[i].data(),
-                                 pose_[j].data(), ext_[0].data(), depth);
-      else if (ob.has_right)  // left_i -> right_i (eq. 27 with i = j)
-        problem.AddResidualBlock(same_pool_.get(pts_i, ob.right, sqrt_info), cauchy_.get(), ext_[0].data(),
-                                 ext_[1].data(), depth);
+      if (o > 0 && ob.has_right) {  // left_i -> left_j stacked on left_i -> right_j (eqs. 24-27), one block
+        if (fixed_ext)
+          problem.AddResidualBlock(pair_fixed_pool_.get(pts_i, ob.left, ob.right, sqrt_info, &fixed_ext_),
+                                   cauchy_.get(), pose_[i].data(), pose_[j].data(), depth);
+        else
+          problem.AddResidualBlock(pair_pool_.get(pts_i, ob.left, ob.right, sqrt_info), cauchy_.get(),
+                                   pose_[i].data(), pose_[j].data(), ext_[0].data(), ext_[1].data(), depth);
+      } else if (o > 0) {  // left_i -> left_j only (no right observation in frame j)
+        if (fixed_ext)
+          problem.AddResidualBlock(mono_fixed_pool_.get(pts_i, ob.left, sqrt_info, &fixed_ext_), cauchy_.get(),
+                                   pose_[i].data(), pose_[j].data(), depth);
+        else
+          problem.AddResidualBlock(mono_pool_.get(pts_i, ob.left, sqrt_info), cauchy_.get(), pose_[i].data(),
+                                   pose_[j].data(), ext_[0].data(), depth);
+      } else if (ob.has_right) {  // left_i -> right_i (eq. 27 with i = j)
+        if (fixed_ext)
+          problem.AddResidualBlock(same_fixed_pool_.get(pts_i, ob.right, sqrt_info, &fixed_ext_), cauchy_.get(),
+                                   depth);
+        else
+          problem.AddResidualBlock(same_pool_.get(pts_i, ob.right, sqrt_info), cauchy_.get(), ext_[0].data(),
+                                   ext_[1].data(), depth);
+      }
     }
   }
   timing_.num_landmarks = used;
@@ -610,7 +625,7 @@ void Estimator::solveLocalBa(int idx) {
     ordering->AddElementToGroup(pose_[k].data(), 1);
     ordering->AddElementToGroup(sb_[k].data(), 1);
   }
-  for (int c = 0; c < 2; ++c) ordering->AddElementToGroup(ext_[c].data(), 1);
+  for (int c = 0; c < 2 && !fixed_ext; ++c) ordering->AddElementToGroup(ext_[c].data(), 1);
   opt.linear_solver_ordering = ordering;
   timing_.num_residual_blocks = problem.NumResidualBlocks();
   const double solve_cpu0 = threadCpuMs();

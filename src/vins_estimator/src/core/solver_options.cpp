@@ -26,6 +26,10 @@ ceres::Solver::Options localBaSolverOptions(const EstimatorConfig& cfg, SmallGai
   // step function_tolerance would throw away. Same accuracy over six noise seeds of the benchmark, 2 ms less
   // per update (docs/benchmarks.md, "Back end").
   if (stop && cfg.ba_small_gain > 0) opt.callbacks.push_back(stop);
+  // No column scaling of the Jacobian (Ceres computes and applies it at every evaluation): the Gauss-Newton step
+  // lies inside Dogleg's trust region here, where scaling does not change it. Same estimate to the 0.1 mm over
+  // six benchmark seeds, ~4 % less time (docs/benchmarks.md, "Back end").
+  opt.jacobi_scaling = false;
   opt.num_threads = 1;  // one core (DESIGN.md: one processing thread)
   opt.minimizer_progress_to_stdout = false;
   opt.logging_type = ceres::SILENT;

@@ -5,9 +5,26 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <ceres/sized_cost_function.h>
 
 namespace vins_estimator {
+
+// T_b_c0 and T_b_c1 held fixed (estimate_extrinsic: false), for the *FixedExtFactor classes below.
+struct FixedExtrinsics {
+  struct Camera {
+    Eigen::Vector3d p;
+    Eigen::Quaterniond q;
+    Eigen::Matrix3d R;
+  };
+  Camera cam[2];
+  // From the stored blocks p (3) + q (x, y, z, w).
+  void set(int c, const double* x) {
+    cam[c].p = Eigen::Vector3d(x[0], x[1], x[2]);
+    cam[c].q = Eigen::Quaterniond(x[6], x[3], x[4], x[5]);
+    cam[c].R = cam[c].q.toRotationMatrix();
+  }
+};
 
 // left_i -> left_j. Blocks: pose_i (T_w_bi), pose_j (T_w_bj), ext_cam0 (T_b_c0), inv_depth.
 class MonoReprojectionFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
@@ -69,6 +86,64 @@ class StereoPairFactor : public ceres::SizedCostFunction<4, 7, 7, 7, 7, 1> {
  private:
   Eigen::Vector3d pts_i_, pts_l_, pts_r_;
   double sqrt_info_;
+};
+
+// The factors above with the extrinsics held fixed: T_b_c0 and T_b_c1 are constants of the factor (read from a
+// FixedExtrinsics that must outlive it) instead of parameter blocks, so the solver handles 3, 3 and 1 blocks per
+// residual instead of 5, 4 and 3, and the extrinsic rotations are not rebuilt at every evaluation. Residuals and
+// Jacobians are those of the factors above (factors_test).
+class StereoPairFixedExtFactor : public ceres::SizedCostFunction<4, 7, 7, 1> {  // pose_i, pose_j, inv_depth
+ public:
+  StereoPairFixedExtFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_left_j_norm,
+                           const Eigen::Vector3d& pts_right_j_norm, double sqrt_info, const FixedExtrinsics* ext) {
+    set(pts_i_norm, pts_left_j_norm, pts_right_j_norm, sqrt_info, ext);
+  }
+  void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_left_j_norm,
+           const Eigen::Vector3d& pts_right_j_norm, double sqrt_info, const FixedExtrinsics* ext) {
+    pts_i_ = pts_i_norm, pts_l_ = pts_left_j_norm, pts_r_ = pts_right_j_norm, sqrt_info_ = sqrt_info, ext_ = ext;
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d pts_i_, pts_l_, pts_r_;
+  double sqrt_info_;
+  const FixedExtrinsics* ext_;
+};
+
+class MonoFixedExtFactor : public ceres::SizedCostFunction<2, 7, 7, 1> {  // pose_i, pose_j, inv_depth
+ public:
+  MonoFixedExtFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info,
+                     const FixedExtrinsics* ext) {
+    set(pts_i_norm, pts_j_norm, sqrt_info, ext);
+  }
+  void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info,
+           const FixedExtrinsics* ext) {
+    pts_i_ = pts_i_norm, pts_j_ = pts_j_norm, sqrt_info_ = sqrt_info, ext_ = ext;
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d pts_i_, pts_j_;
+  double sqrt_info_;
+  const FixedExtrinsics* ext_;
+};
+
+class StereoSameFrameFixedExtFactor : public ceres::SizedCostFunction<2, 1> {  // inv_depth
+ public:
+  StereoSameFrameFixedExtFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm,
+                                double sqrt_info, const FixedExtrinsics* ext) {
+    set(pts_i_norm, pts_j_norm, sqrt_info, ext);
+  }
+  void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info,
+           const FixedExtrinsics* ext) {
+    pts_i_ = pts_i_norm, pts_j_ = pts_j_norm, sqrt_info_ = sqrt_info, ext_ = ext;
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d pts_i_, pts_j_;
+  double sqrt_info_;
+  const FixedExtrinsics* ext_;
 };
 
 }  // namespace vins_estimator

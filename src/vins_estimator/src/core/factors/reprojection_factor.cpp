@@ -15,6 +15,7 @@ struct Pose {
   Eigen::Quaterniond q;
   Eigen::Matrix3d R;
   explicit Pose(const double* x) : p(x[0], x[1], x[2]), q(x[6], x[3], x[4], x[5]), R(q.toRotationMatrix()) {}
+  explicit Pose(const FixedExtrinsics::Camera& c) : p(c.p), q(c.q), R(c.R) {}
 };
 
 // Eq. 24: residual on the normalized plane and d residual / d point in the target camera.
@@ -33,10 +34,10 @@ MonoReprojectionFactor::MonoReprojectionFactor(const Eigen::Vector3d& pts_i_norm
                                                double sqrt_info)
     : pts_i_(pts_i_norm), pts_j_(pts_j_norm), sqrt_info_(sqrt_info) {}
 
-bool MonoReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
-                                      double** jacobians) const {
-  const Pose Ti(parameters[0]), Tj(parameters[1]), Tbc(parameters[2]);
-  const double lambda = parameters[3][0];
+namespace {
+// J: pose_i, pose_j, ext_cam0, inv_depth (each may be null).
+bool monoCore(const Pose& Ti, const Pose& Tj, const Pose& Tbc, double lambda, const Eigen::Vector3d& pts_i_,
+              const Eigen::Vector3d& pts_j_, double sqrt_info_, double* residuals, double* const* jacobians) {
   const Eigen::Vector3d pc_i = pts_i_ / lambda;
   const Eigen::Vector3d pb_i = Tbc.R * pc_i + Tbc.p;
   const Eigen::Vector3d pw = Ti.R * pb_i + Ti.p;
@@ -64,6 +65,20 @@ bool MonoReprojectionFactor::Evaluate(double const* const* parameters, double* r
     d_lambda = reduce * Rcj_bi * Tbc.R * (-pts_i_ / (lambda * lambda));
   }
   return ok;
+}
+}  // namespace
+
+bool MonoReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
+                                      double** jacobians) const {
+  return monoCore(Pose(parameters[0]), Pose(parameters[1]), Pose(parameters[2]), parameters[3][0], pts_i_, pts_j_,
+                  sqrt_info_, residuals, jacobians);
+}
+
+bool MonoFixedExtFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  double* J[4] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr,
+                  jacobians ? jacobians[2] : nullptr};
+  return monoCore(Pose(parameters[0]), Pose(parameters[1]), Pose(ext_->cam[0]), parameters[2][0], pts_i_, pts_j_,
+                  sqrt_info_, residuals, jacobians ? J : nullptr);
 }
 
 StereoReprojectionFactor::StereoReprojectionFactor(const Eigen::Vector3d& pts_i_norm,
@@ -109,10 +124,10 @@ StereoSameFrameFactor::StereoSameFrameFactor(const Eigen::Vector3d& pts_i_norm, 
                                              double sqrt_info)
     : pts_i_(pts_i_norm), pts_j_(pts_j_norm), sqrt_info_(sqrt_info) {}
 
-bool StereoSameFrameFactor::Evaluate(double const* const* parameters, double* residuals,
-                                     double** jacobians) const {
-  const Pose Tbl(parameters[0]), Tbr(parameters[1]);
-  const double lambda = parameters[2][0];
+namespace {
+// J: ext_cam0, ext_cam1, inv_depth (each may be null).
+bool sameFrameCore(const Pose& Tbl, const Pose& Tbr, double lambda, const Eigen::Vector3d& pts_i_,
+                   const Eigen::Vector3d& pts_j_, double sqrt_info_, double* residuals, double* const* jacobians) {
   // Eq. 27 with B_i == B_j: the body pose cancels.
   const Eigen::Vector3d pc_i = pts_i_ / lambda;
   const Eigen::Vector3d pb = Tbl.R * pc_i + Tbl.p;
@@ -134,15 +149,30 @@ bool StereoSameFrameFactor::Evaluate(double const* const* parameters, double* re
   }
   return ok;
 }
+}  // namespace
+
+bool StereoSameFrameFactor::Evaluate(double const* const* parameters, double* residuals,
+                                     double** jacobians) const {
+  return sameFrameCore(Pose(parameters[0]), Pose(parameters[1]), parameters[2][0], pts_i_, pts_j_, sqrt_info_,
+                       residuals, jacobians);
+}
+
+bool StereoSameFrameFixedExtFactor::Evaluate(double const* const* parameters, double* residuals,
+                                             double** jacobians) const {
+  double* J[3] = {nullptr, nullptr, jacobians ? jacobians[0] : nullptr};
+  return sameFrameCore(Pose(ext_->cam[0]), Pose(ext_->cam[1]), parameters[0][0], pts_i_, pts_j_, sqrt_info_,
+                       residuals, jacobians ? J : nullptr);
+}
 
 StereoPairFactor::StereoPairFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_left_j_norm,
                                    const Eigen::Vector3d& pts_right_j_norm, double sqrt_info)
     : pts_i_(pts_i_norm), pts_l_(pts_left_j_norm), pts_r_(pts_right_j_norm), sqrt_info_(sqrt_info) {}
 
-bool StereoPairFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  const Pose Ti(parameters[0]), Tj(parameters[1]), Tbl(parameters[2]), Tbr(parameters[3]);
-  const double lambda = parameters[4][0];
-  const Eigen::Vector3d& pts_i = pts_i_;
+namespace {
+// J: pose_i, pose_j, ext_cam0, ext_cam1, inv_depth (each may be null).
+bool pairCore(const Pose& Ti, const Pose& Tj, const Pose& Tbl, const Pose& Tbr, double lambda,
+              const Eigen::Vector3d& pts_i, const Eigen::Vector3d& pts_l_, const Eigen::Vector3d& pts_r_,
+              double sqrt_info_, double* residuals, double* const* jacobians) {
   // The chain of eqs. 24-27 up to body j is shared; it then ends in the left (mono) and the right (eq. 27) camera.
   const Eigen::Vector3d pc_i = pts_i / lambda;
   const Eigen::Vector3d pb_i = Tbl.R * pc_i + Tbl.p;
@@ -180,6 +210,20 @@ bool StereoPairFactor::Evaluate(double const* const* parameters, double* residua
     d_lambda = d_bi * Tbl.R * (-pts_i / (lambda * lambda));
   }
   return ok_l && ok_r;
+}
+}  // namespace
+
+bool StereoPairFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  return pairCore(Pose(parameters[0]), Pose(parameters[1]), Pose(parameters[2]), Pose(parameters[3]),
+                  parameters[4][0], pts_i_, pts_l_, pts_r_, sqrt_info_, residuals, jacobians);
+}
+
+bool StereoPairFixedExtFactor::Evaluate(double const* const* parameters, double* residuals,
+                                        double** jacobians) const {
+  double* J[5] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr, nullptr,
+                  jacobians ? jacobians[2] : nullptr};
+  return pairCore(Pose(parameters[0]), Pose(parameters[1]), Pose(ext_->cam[0]), Pose(ext_->cam[1]),
+                  parameters[2][0], pts_i_, pts_l_, pts_r_, sqrt_info_, residuals, jacobians ? J : nullptr);
 }
 
 }  // namespace vins_estimator
