@@ -73,6 +73,27 @@ struct LinearProblem {
   ceres::CostFunction* cost(size_t f) const { return new LinearCost(A[f], z[f]); }
 };
 
+// Adds the factors of lp that touch block a (index 0) to info, with a in their drop set; returns the others.
+std::vector<size_t> addFactorsDroppingBlockA(const LinearProblem& lp, std::vector<std::vector<double>>& x,
+                                             MarginalizationInfo* info) {
+  std::vector<size_t> rest;
+  for (size_t f = 0; f < lp.touches.size(); ++f) {
+    const auto& t = lp.touches[f];
+    if (std::find(t.begin(), t.end(), 0) == t.end()) {
+      rest.push_back(f);
+      continue;
+    }
+    std::vector<double*> blocks;
+    std::vector<int> drop;
+    for (size_t k = 0; k < t.size(); ++k) {
+      blocks.push_back(x[t[k]].data());
+      if (t[k] == 0) drop.push_back(static_cast<int>(k));
+    }
+    info->addResidualBlock(ResidualBlockInfo(lp.cost(f), nullptr, blocks, drop));
+  }
+  return rest;
+}
+
 void solve(ceres::Problem& problem) {
   ceres::Solver::Options opts;
   opts.linear_solver_type = ceres::DENSE_QR;
@@ -99,21 +120,7 @@ TEST(Marginalization, LinearGaussianPriorReproducesTheFullSolution) {
   // Linearize at an arbitrary point (the prior is exact for a linear problem), drop block a.
   std::vector<std::vector<double>> x = {{0.3, -1.0, 2.0}, {0.5, 0.1}, {-0.2, 0.7, 1.1}, {0.9}};
   auto info = std::make_shared<MarginalizationInfo>();
-  std::vector<size_t> rest;
-  for (size_t f = 0; f < lp.touches.size(); ++f) {
-    const auto& t = lp.touches[f];
-    if (std::find(t.begin(), t.end(), 0) == t.end()) {
-      rest.push_back(f);
-      continue;
-    }
-    std::vector<double*> blocks;
-    std::vector<int> drop;
-    for (size_t k = 0; k < t.size(); ++k) {
-      blocks.push_back(x[t[k]].data());
-      if (t[k] == 0) drop.push_back(static_cast<int>(k));
-    }
-    info->addResidualBlock(ResidualBlockInfo(lp.cost(f), nullptr, blocks, drop));
-  }
+  const std::vector<size_t> rest = addFactorsDroppingBlockA(lp, x, info.get());
   info->preMarginalize();
   info->marginalize();
   ASSERT_TRUE(info->valid);
@@ -457,21 +464,7 @@ TEST(Marginalization, ConstantBlockStaysOutOfThePriorAndKeepsTheSolution) {
   std::vector<std::vector<double>> x = {{0.3, -1.0, 2.0}, {0.5, 0.1}, c_value, {0.9}};
   auto info = std::make_shared<MarginalizationInfo>();
   info->setConstantBlock(x[2].data());
-  std::vector<size_t> rest;
-  for (size_t f = 0; f < lp.touches.size(); ++f) {
-    const auto& t = lp.touches[f];
-    if (std::find(t.begin(), t.end(), 0) == t.end()) {
-      rest.push_back(f);
-      continue;
-    }
-    std::vector<double*> blocks;
-    std::vector<int> drop;
-    for (size_t k = 0; k < t.size(); ++k) {
-      blocks.push_back(x[t[k]].data());
-      if (t[k] == 0) drop.push_back(static_cast<int>(k));
-    }
-    info->addResidualBlock(ResidualBlockInfo(lp.cost(f), nullptr, blocks, drop));
-  }
+  const std::vector<size_t> rest = addFactorsDroppingBlockA(lp, x, info.get());
   info->preMarginalize();
   info->marginalize();
   ASSERT_TRUE(info->valid);

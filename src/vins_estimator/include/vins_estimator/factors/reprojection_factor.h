@@ -110,40 +110,35 @@ class StereoPairFixedExtFactor : public ceres::SizedCostFunction<4, 7, 7, 1> {  
   const FixedExtrinsics* ext_;
 };
 
-class MonoFixedExtFactor : public ceres::SizedCostFunction<2, 7, 7, 1> {  // pose_i, pose_j, inv_depth
+// Members shared by the fixed-extrinsic factors with one target observation.
+template <int kResiduals, int... kBlocks>
+class OneTargetFixedExtFactor : public ceres::SizedCostFunction<kResiduals, kBlocks...> {
  public:
-  MonoFixedExtFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info,
-                     const FixedExtrinsics* ext) {
+  OneTargetFixedExtFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info,
+                          const FixedExtrinsics* ext) {
     set(pts_i_norm, pts_j_norm, sqrt_info, ext);
   }
   void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info,
            const FixedExtrinsics* ext) {
     pts_i_ = pts_i_norm, pts_j_ = pts_j_norm, sqrt_info_ = sqrt_info, ext_ = ext;
   }
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
- private:
+ protected:
   Eigen::Vector3d pts_i_, pts_j_;
   double sqrt_info_;
   const FixedExtrinsics* ext_;
 };
 
-class StereoSameFrameFixedExtFactor : public ceres::SizedCostFunction<2, 1> {  // inv_depth
+class MonoFixedExtFactor : public OneTargetFixedExtFactor<2, 7, 7, 1> {  // pose_i, pose_j, inv_depth
  public:
-  StereoSameFrameFixedExtFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm,
-                                double sqrt_info, const FixedExtrinsics* ext) {
-    set(pts_i_norm, pts_j_norm, sqrt_info, ext);
-  }
-  void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info,
-           const FixedExtrinsics* ext) {
-    pts_i_ = pts_i_norm, pts_j_ = pts_j_norm, sqrt_info_ = sqrt_info, ext_ = ext;
-  }
+  using OneTargetFixedExtFactor::OneTargetFixedExtFactor;
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+};
 
- private:
-  Eigen::Vector3d pts_i_, pts_j_;
-  double sqrt_info_;
-  const FixedExtrinsics* ext_;
+class StereoSameFrameFixedExtFactor : public OneTargetFixedExtFactor<2, 1> {  // inv_depth
+ public:
+  using OneTargetFixedExtFactor::OneTargetFixedExtFactor;
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 };
 
 }  // namespace vins_estimator
