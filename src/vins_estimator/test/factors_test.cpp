@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <tuple>
 #include <vector>
 
 #include <ceres/gradient_checker.h>
@@ -260,17 +261,23 @@ TEST(ReprojectionFactors, JacobiansMatchCentralDifferences) {
               worst[2]);
 }
 
+// An inverse depth and observations in frame j a little off the scene's truth, so that residuals are not zero.
+std::tuple<Block, Eigen::Vector3d, Eigen::Vector3d> offTruth(const StereoScene& s, std::mt19937& rng) {
+  std::uniform_real_distribution<double> noise(-0.01, 0.01);
+  Block lam = {s.inv_depth * (1.0 + 10 * noise(rng))};
+  const Eigen::Vector3d obs_l(s.obs_j_left.x() + noise(rng), s.obs_j_left.y() + noise(rng), 1.0);
+  const Eigen::Vector3d obs_r(s.obs_j_right.x() + noise(rng), s.obs_j_right.y() + noise(rng), 1.0);
+  return {lam, obs_l, obs_r};
+}
+
 // The stacked pair (left_i -> left_j over left_i -> right_j) is the two factors in one block: same residuals,
 // same Jacobian rows (to rounding), zero T_b_c1 rows for the left residual, and central differences to 1e-6.
 TEST(ReprojectionFactors, StereoPairStacksMonoAndStereo) {
   std::mt19937 rng(14);
-  std::uniform_real_distribution<double> noise(-0.01, 0.01);
   double worst = 0.0;
   for (int trial = 0; trial < 10; ++trial) {
     StereoScene s = randomScene(rng);
-    Block lam = {s.inv_depth * (1.0 + 10 * noise(rng))};
-    const Eigen::Vector3d obs_l(s.obs_j_left.x() + noise(rng), s.obs_j_left.y() + noise(rng), 1.0);
-    const Eigen::Vector3d obs_r(s.obs_j_right.x() + noise(rng), s.obs_j_right.y() + noise(rng), 1.0);
+    const auto [lam, obs_l, obs_r] = offTruth(s, rng);
     StereoPairFactor pair(s.obs_i_left, obs_l, obs_r, kSqrtInfo);
     MonoReprojectionFactor mono(s.obs_i_left, obs_l, kSqrtInfo);
     StereoReprojectionFactor stereo(s.obs_i_left, obs_r, kSqrtInfo);
@@ -316,18 +323,14 @@ TEST(ReprojectionFactors, StereoPairStacksMonoAndStereo) {
   std::printf("worst relative Jacobian error: stereo pair %.2e\n", worst);
 }
 
-// The local BA's pool hands the same objects out again after restart(), re-set with the new measurement.
 // The fixed-extrinsic factors (estimate_extrinsic: false) give the residuals and the pose / depth Jacobians of
 // the full factors, and their own Jacobians match central differences.
 TEST(ReprojectionFactors, FixedExtrinsicFactorsEqualTheFullOnes) {
   std::mt19937 rng(21);
-  std::uniform_real_distribution<double> noise(-0.01, 0.01);
   double worst = 0.0;
   for (int trial = 0; trial < 10; ++trial) {
     StereoScene s = randomScene(rng);
-    Block lam = {s.inv_depth * (1.0 + 10 * noise(rng))};
-    const Eigen::Vector3d obs_l(s.obs_j_left.x() + noise(rng), s.obs_j_left.y() + noise(rng), 1.0);
-    const Eigen::Vector3d obs_r(s.obs_j_right.x() + noise(rng), s.obs_j_right.y() + noise(rng), 1.0);
+    const auto [lam, obs_l, obs_r] = offTruth(s, rng);
     FixedExtrinsics ext;
     ext.set(0, s.ext0.data());
     ext.set(1, s.ext1.data());
@@ -376,6 +379,7 @@ TEST(ReprojectionFactors, FixedExtrinsicFactorsEqualTheFullOnes) {
   EXPECT_LT(worst, 1e-6);
 }
 
+// The local BA's pool hands the same objects out again after restart(), re-set with the new measurement.
 TEST(ReprojectionFactors, PoolReusesAndResetsFactors) {
   std::mt19937 rng(15);
   StereoScene s = randomScene(rng);
