@@ -10,20 +10,19 @@
 
 namespace vins_estimator {
 
+// A stored pose or extrinsic block p (3) + q (x, y, z, w) with its rotation matrix, as the factors use it.
+struct RigidPose {
+  Eigen::Vector3d p;
+  Eigen::Quaterniond q;
+  Eigen::Matrix3d R;
+  RigidPose() = default;
+  explicit RigidPose(const double* x) : p(x[0], x[1], x[2]), q(x[6], x[3], x[4], x[5]), R(q.toRotationMatrix()) {}
+};
+
 // T_b_c0 and T_b_c1 held fixed (estimate_extrinsic: false), for the *FixedExtFactor classes below.
 struct FixedExtrinsics {
-  struct Camera {
-    Eigen::Vector3d p;
-    Eigen::Quaterniond q;
-    Eigen::Matrix3d R;
-  };
-  Camera cam[2];
-  // From the stored blocks p (3) + q (x, y, z, w).
-  void set(int c, const double* x) {
-    cam[c].p = Eigen::Vector3d(x[0], x[1], x[2]);
-    cam[c].q = Eigen::Quaterniond(x[6], x[3], x[4], x[5]);
-    cam[c].R = cam[c].q.toRotationMatrix();
-  }
+  RigidPose cam[2];
+  void set(int c, const double* x) { cam[c] = RigidPose(x); }  // from the stored block
 };
 
 // left_i -> left_j. Blocks: pose_i (T_w_bi), pose_j (T_w_bj), ext_cam0 (T_b_c0), inv_depth.

@@ -10,13 +10,7 @@
 namespace vins_estimator {
 
 namespace {
-struct Pose {
-  Eigen::Vector3d p;
-  Eigen::Quaterniond q;
-  Eigen::Matrix3d R;
-  explicit Pose(const double* x) : p(x[0], x[1], x[2]), q(x[6], x[3], x[4], x[5]), R(q.toRotationMatrix()) {}
-  explicit Pose(const FixedExtrinsics::Camera& c) : p(c.p), q(c.q), R(c.R) {}
-};
+using Pose = RigidPose;
 
 // Eq. 24: residual on the normalized plane and d residual / d point in the target camera.
 bool project(const Eigen::Vector3d& pc, const Eigen::Vector3d& obs, double sqrt_info, double* residuals,
@@ -36,15 +30,15 @@ MonoReprojectionFactor::MonoReprojectionFactor(const Eigen::Vector3d& pts_i_norm
 
 namespace {
 // J: pose_i, pose_j, ext_cam0, inv_depth (each may be null).
-bool monoCore(const Pose& Ti, const Pose& Tj, const Pose& Tbc, double lambda, const Eigen::Vector3d& pts_i_,
-              const Eigen::Vector3d& pts_j_, double sqrt_info_, double* residuals, double* const* jacobians) {
-  const Eigen::Vector3d pc_i = pts_i_ / lambda;
+bool monoCore(const Pose& Ti, const Pose& Tj, const Pose& Tbc, double lambda, const Eigen::Vector3d& pts_i,
+              const Eigen::Vector3d& pts_j, double sqrt_info, double* residuals, double* const* jacobians) {
+  const Eigen::Vector3d pc_i = pts_i / lambda;
   const Eigen::Vector3d pb_i = Tbc.R * pc_i + Tbc.p;
   const Eigen::Vector3d pw = Ti.R * pb_i + Ti.p;
   const Eigen::Vector3d pb_j = Tj.R.transpose() * (pw - Tj.p);
   const Eigen::Vector3d pc_j = Tbc.R.transpose() * (pb_j - Tbc.p);
   Eigen::Matrix<double, 2, 3> reduce;
-  const bool ok = project(pc_j, pts_j_, sqrt_info_, residuals, reduce);
+  const bool ok = project(pc_j, pts_j, sqrt_info, residuals, reduce);
   if (!jacobians) return ok;
 
   const Eigen::Matrix3d Rcj_w = Tbc.R.transpose() * Tj.R.transpose();  // world -> camera j
@@ -62,7 +56,7 @@ bool monoCore(const Pose& Ti, const Pose& Tj, const Pose& Tbc, double lambda, co
   }
   if (jacobians[3]) {
     Eigen::Map<Eigen::Vector2d> d_lambda(jacobians[3]);
-    d_lambda = reduce * Rcj_bi * Tbc.R * (-pts_i_ / (lambda * lambda));
+    d_lambda = reduce * Rcj_bi * Tbc.R * (-pts_i / (lambda * lambda));
   }
   return ok;
 }
@@ -77,7 +71,7 @@ bool MonoReprojectionFactor::Evaluate(double const* const* parameters, double* r
 bool MonoFixedExtFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   double* J[4] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr,
                   jacobians ? jacobians[2] : nullptr};
-  return monoCore(Pose(parameters[0]), Pose(parameters[1]), Pose(ext_->cam[0]), parameters[2][0], pts_i_, pts_j_,
+  return monoCore(Pose(parameters[0]), Pose(parameters[1]), ext_->cam[0], parameters[2][0], pts_i_, pts_j_,
                   sqrt_info_, residuals, jacobians ? J : nullptr);
 }
 
@@ -126,14 +120,14 @@ StereoSameFrameFactor::StereoSameFrameFactor(const Eigen::Vector3d& pts_i_norm, 
 
 namespace {
 // J: ext_cam0, ext_cam1, inv_depth (each may be null).
-bool sameFrameCore(const Pose& Tbl, const Pose& Tbr, double lambda, const Eigen::Vector3d& pts_i_,
-                   const Eigen::Vector3d& pts_j_, double sqrt_info_, double* residuals, double* const* jacobians) {
+bool sameFrameCore(const Pose& Tbl, const Pose& Tbr, double lambda, const Eigen::Vector3d& pts_i,
+                   const Eigen::Vector3d& pts_j, double sqrt_info, double* residuals, double* const* jacobians) {
   // Eq. 27 with B_i == B_j: the body pose cancels.
-  const Eigen::Vector3d pc_i = pts_i_ / lambda;
+  const Eigen::Vector3d pc_i = pts_i / lambda;
   const Eigen::Vector3d pb = Tbl.R * pc_i + Tbl.p;
   const Eigen::Vector3d pc_j = Tbr.R.transpose() * (pb - Tbr.p);
   Eigen::Matrix<double, 2, 3> reduce;
-  const bool ok = project(pc_j, pts_j_, sqrt_info_, residuals, reduce);
+  const bool ok = project(pc_j, pts_j, sqrt_info, residuals, reduce);
   if (!jacobians) return ok;
 
   const Eigen::Matrix3d Rr_b = Tbr.R.transpose();
@@ -145,7 +139,7 @@ bool sameFrameCore(const Pose& Tbl, const Pose& Tbr, double lambda, const Eigen:
   }
   if (jacobians[2]) {
     Eigen::Map<Eigen::Vector2d> d_lambda(jacobians[2]);
-    d_lambda = reduce * Rr_b * Tbl.R * (-pts_i_ / (lambda * lambda));
+    d_lambda = reduce * Rr_b * Tbl.R * (-pts_i / (lambda * lambda));
   }
   return ok;
 }
@@ -160,7 +154,7 @@ bool StereoSameFrameFactor::Evaluate(double const* const* parameters, double* re
 bool StereoSameFrameFixedExtFactor::Evaluate(double const* const* parameters, double* residuals,
                                              double** jacobians) const {
   double* J[3] = {nullptr, nullptr, jacobians ? jacobians[0] : nullptr};
-  return sameFrameCore(Pose(ext_->cam[0]), Pose(ext_->cam[1]), parameters[0][0], pts_i_, pts_j_, sqrt_info_,
+  return sameFrameCore(ext_->cam[0], ext_->cam[1], parameters[0][0], pts_i_, pts_j_, sqrt_info_,
                        residuals, jacobians ? J : nullptr);
 }
 
@@ -171,8 +165,8 @@ StereoPairFactor::StereoPairFactor(const Eigen::Vector3d& pts_i_norm, const Eige
 namespace {
 // J: pose_i, pose_j, ext_cam0, ext_cam1, inv_depth (each may be null).
 bool pairCore(const Pose& Ti, const Pose& Tj, const Pose& Tbl, const Pose& Tbr, double lambda,
-              const Eigen::Vector3d& pts_i, const Eigen::Vector3d& pts_l_, const Eigen::Vector3d& pts_r_,
-              double sqrt_info_, double* residuals, double* const* jacobians) {
+              const Eigen::Vector3d& pts_i, const Eigen::Vector3d& pts_l, const Eigen::Vector3d& pts_r,
+              double sqrt_info, double* residuals, double* const* jacobians) {
   // The chain of eqs. 24-27 up to body j is shared; it then ends in the left (mono) and the right (eq. 27) camera.
   const Eigen::Vector3d pc_i = pts_i / lambda;
   const Eigen::Vector3d pb_i = Tbl.R * pc_i + Tbl.p;
@@ -181,8 +175,8 @@ bool pairCore(const Pose& Ti, const Pose& Tj, const Pose& Tbl, const Pose& Tbr, 
   const Eigen::Vector3d pl_j = Tbl.R.transpose() * (pb_j - Tbl.p);
   const Eigen::Vector3d pr_j = Tbr.R.transpose() * (pb_j - Tbr.p);
   Eigen::Matrix<double, 2, 3> reduce_l, reduce_r;
-  const bool ok_l = project(pl_j, pts_l_, sqrt_info_, residuals, reduce_l);
-  const bool ok_r = project(pr_j, pts_r_, sqrt_info_, residuals + 2, reduce_r);
+  const bool ok_l = project(pl_j, pts_l, sqrt_info, residuals, reduce_l);
+  const bool ok_r = project(pr_j, pts_r, sqrt_info, residuals + 2, reduce_r);
   if (!jacobians) return ok_l && ok_r;
 
   // Rows 0-1: MonoReprojectionFactor's Jacobians; rows 2-3: StereoReprojectionFactor's.
@@ -222,7 +216,7 @@ bool StereoPairFixedExtFactor::Evaluate(double const* const* parameters, double*
                                         double** jacobians) const {
   double* J[5] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr, nullptr,
                   jacobians ? jacobians[2] : nullptr};
-  return pairCore(Pose(parameters[0]), Pose(parameters[1]), Pose(ext_->cam[0]), Pose(ext_->cam[1]),
+  return pairCore(Pose(parameters[0]), Pose(parameters[1]), ext_->cam[0], ext_->cam[1],
                   parameters[2][0], pts_i_, pts_l_, pts_r_, sqrt_info_, residuals, jacobians ? J : nullptr);
 }
 
