@@ -68,3 +68,46 @@ def test_missing_module_rows_are_refused():
 def test_unparsable_number_is_refused():
     with pytest.raises(ToolError, match="cannot parse row"):
         backend.parse_output(OUTPUT.replace("18.37", "x18"))
+
+
+def _args(tmp_path, binary, *extra):
+    import argparse
+    p = argparse.ArgumentParser()
+    backend.add_arguments(p)
+    cfg = tmp_path / "cfg.yaml"
+    cfg.write_text("# stand-in: the fake binary ignores it\n")
+    return p.parse_args(["--binary", str(binary), "--config", str(cfg), "--no-pin", *extra])
+
+
+def _fake_binary(tmp_path, total_cpu_medians):
+    """A stand-in for vins_backend_bench printing OUTPUT with the given total_cpu median, one per call."""
+    script = tmp_path / "fake_bench.sh"
+    counter = tmp_path / "calls"
+    counter.write_text("0")
+    cases = "\n".join(f"  {i}) t={t} ;;" for i, t in enumerate(total_cpu_medians))
+    body = OUTPUT.replace("total_cpu                 22.91", "total_cpu                 $t")
+    script.write_text(f"""#!/bin/sh
+n=$(cat {counter}); echo $((n + 1)) > {counter}
+case $n in
+{cases}
+esac
+cat <<END
+{body}update_split total_cpu median: keyframe updates 30.00 ms (219), other updates 20.00 ms (371)
+END
+""")
+    script.chmod(0o755)
+    return script
+
+
+def test_repeat_reports_the_median_over_the_runs(tmp_path, capsys):
+    binary = _fake_binary(tmp_path, ["10.00", "14.00", "12.00"])
+    assert backend.run(_args(tmp_path, binary, "--repeat", "3")) == 0
+    out = capsys.readouterr().out
+    assert "total CPU medians 10.00, 14.00, 12.00 ms; median over runs CPU 12.00 ms (1.00x the target)" in out
+    assert "update_split total_cpu median: keyframe updates 30.00 ms" in out
+
+
+def test_repeat_below_one_is_refused(tmp_path):
+    binary = _fake_binary(tmp_path, ["10.00"])
+    with pytest.raises(ToolError, match="--repeat must be at least 1, got 0"):
+        backend.run(_args(tmp_path, binary, "--repeat", "0"))
