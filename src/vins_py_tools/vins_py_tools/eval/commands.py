@@ -1,4 +1,9 @@
-"""`vins-tools eval GT EST`: ATE and RPE of an estimate against ground truth, JSON + table + plots."""
+"""`vins-tools eval GT EST`: ATE and RPE of an estimate against ground truth, JSON + table + plots.
+
+The ATE rotation row is the attitude error after the alignment (angle of R_gt^T R_est_aligned); with --out its
+series over time goes to attitude_error.csv. For a target-frame ground truth (not gravity-aligned, e.g. the
+AprilGrid poses of `april2features`) use --align se3.
+"""
 from __future__ import annotations
 
 import argparse
@@ -6,7 +11,7 @@ import json
 from pathlib import Path
 
 from .align import Alignment
-from .metrics import DEFAULT_MAX_DIFF_S, DEFAULT_RPE_FRACTIONS, evaluate
+from .metrics import DEFAULT_MAX_DIFF_S, DEFAULT_RPE_FRACTIONS, evaluate, write_attitude_series
 
 
 def register(sub) -> None:
@@ -21,7 +26,8 @@ def register(sub) -> None:
     p.add_argument("--rpe-fractions", type=float, nargs="*", default=list(DEFAULT_RPE_FRACTIONS),
                    help="RPE sub-trajectory lengths as fractions of the ground-truth length")
     p.add_argument("--rpe-lengths", type=float, nargs="*", default=[], help="extra RPE lengths in metres")
-    p.add_argument("--out", type=Path, default=None, help="folder for eval.json and the PNG plots")
+    p.add_argument("--out", type=Path, default=None,
+                   help="folder for eval.json, attitude_error.csv (error over time) and the PNG plots")
     p.set_defaults(func=run)
 
 
@@ -35,9 +41,12 @@ def run(args: argparse.Namespace) -> int:
 
         args.out.mkdir(parents=True, exist_ok=True)
         pngs = write_plots(result, args.out)
-        result.pop("_arrays")
+        arrays = result.pop("_arrays")
+        series = write_attitude_series(args.out / "attitude_error.csv", arrays["t"], arrays["rot_err"],
+                                       arrays["trans_err"])
+        result["attitude_error_csv"] = series.name
         (args.out / "eval.json").write_text(json.dumps(result, indent=2))
-        print(f"wrote {args.out / 'eval.json'} and {', '.join(p.name for p in pngs)}")
+        print(f"wrote {args.out / 'eval.json'}, {series.name} and {', '.join(p.name for p in pngs)}")
     return 0
 
 
@@ -48,8 +57,9 @@ def format_table(r: dict) -> str:
              "ATE        rmse       mean     median        max",
              f"trans [m] {r['ate_trans_rmse_m']:8.4f} {r['ate_trans_mean_m']:10.4f} "
              f"{r['ate_trans_median_m']:10.4f} {r['ate_trans_max_m']:10.4f}",
-             f"rot [deg] {r['ate_rot_rmse_deg']:8.4f} {r['ate_rot_mean_deg']:10.4f} {'':>10} "
-             f"{r['ate_rot_max_deg']:10.4f}",
+             f"rot [deg] {r['ate_rot_rmse_deg']:8.4f} {r['ate_rot_mean_deg']:10.4f} "
+             f"{r['ate_rot_median_deg']:10.4f} {r['ate_rot_max_deg']:10.4f}   "
+             f"(attitude error after alignment; final pose {r['ate_rot_final_deg']:.4f} deg)",
              "RPE  length [m]  samples  trans mean [m]  trans [%]  rot mean [deg]  yaw mean [deg]"]
     for e in r["rpe"]:
         if e["num_samples"] == 0:

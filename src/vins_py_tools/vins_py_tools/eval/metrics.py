@@ -67,11 +67,8 @@ def evaluate(gt_path: str | Path, est_path: str | Path, align: str = "posyaw",
     traj_aligned = PoseTrajectory3D(positions_xyz=p_al, timestamps=traj_est.timestamps,
                                     orientations_quat_wxyz=Rotation.from_matrix(R_al).as_quat()[:, [3, 0, 1, 2]])
     trans, trans_err = _ape_stats(traj_gt, traj_aligned, evo_metrics.PoseRelation.translation_part)
-    # rotation error angle of R_gt^T R_est_aligned (same angle as rpg's R_est R_gt^T)
-    cos = (np.einsum("nji,nji->n", R_gt, R_al) - 1.0) / 2.0
-    rot_err = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
-    rot = {"rmse": float(np.sqrt(np.mean(rot_err ** 2))), "mean": float(np.mean(rot_err)),
-           "max": float(np.max(rot_err))}
+    rot_err = attitude_errors_deg(R_gt, R_al)
+    rot = rotation_error_stats(rot_err)
 
     # rpg takes the sub-trajectory lengths from the whole ground-truth file, truncated to cm
     gt_length = float(distances_along(gt[1])[-1])
@@ -92,7 +89,8 @@ def evaluate(gt_path: str | Path, est_path: str | Path, align: str = "posyaw",
         "ate_trans_median_m": float(trans["median"]), "ate_trans_max_m": float(trans["max"]),
         "ate_trans_std_m": float(trans["std"]),
         "ate_rot_rmse_deg": float(rot["rmse"]), "ate_rot_mean_deg": float(rot["mean"]),
-        "ate_rot_max_deg": float(rot["max"]),
+        "ate_rot_max_deg": float(rot["max"]), "ate_rot_median_deg": rot["median"],
+        "ate_rot_final_deg": rot["final"],
         "rpe": [{k: v for k, v in r.items() if not k.startswith("_")} for r in rpe],
     }
     if keep_arrays:
@@ -100,6 +98,69 @@ def evaluate(gt_path: str | Path, est_path: str | Path, align: str = "posyaw",
                              "trans_err": trans_err, "rot_err": rot_err,
                              "rpe_trans": [(r["length_m"], r.get("_trans_values", np.empty(0))) for r in rpe]}
     return result
+
+
+def attitude_errors_deg(R_gt: np.ndarray, R_est_aligned: np.ndarray) -> np.ndarray:
+    """Per-pose attitude error [deg]: the angle of R_gt^T * R_est_aligned (same angle as rpg's R_est R_gt^T).
+
+    Both (N, 3, 3). atan2 of the skew part over the trace part, so that small angles keep their precision
+    (arccos of the trace alone flattens below ~1e-6 deg).
+    """
+    R_gt, R_est_aligned = np.asarray(R_gt, float), np.asarray(R_est_aligned, float)
+    if R_gt.ndim != 3 or R_gt.shape[1:] != (3, 3) or R_gt.shape != R_est_aligned.shape:
+        raise ToolError(f"attitude error needs two (N, 3, 3) rotation stacks of one length, got "
+                        f"{R_gt.shape} and {R_est_aligned.shape}")
+    if not (np.isfinite(R_gt).all() and np.isfinite(R_est_aligned).all()):
+        raise ToolError("attitude error: NaN or infinite value in a rotation matrix")
+    E = np.einsum("nji,njk->nik", R_gt, R_est_aligned)
+    sin = 0.5 * np.linalg.norm(np.stack([E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0],
+                                         E[:, 1, 0] - E[:, 0, 1]], axis=1), axis=1)
+    cos = 0.5 * (np.trace(E, axis1=1, axis2=2) - 1.0)
+    return np.degrees(np.arctan2(sin, cos))
+
+
+def rotation_error_stats(err_deg: np.ndarray) -> dict:
+    """rmse, mean, median, max and final (last pose) of per-pose attitude errors [deg]."""
+    err_deg = np.asarray(err_deg, float)
+    if err_deg.ndim != 1 or err_deg.size == 0:
+        raise ToolError(f"rotation error statistics need a non-empty 1-D series, got shape {err_deg.shape}")
+    return {"rmse": float(np.sqrt(np.mean(err_deg ** 2))), "mean": float(np.mean(err_deg)),
+            "median": float(np.median(err_deg)), "max": float(np.max(err_deg)), "final": float(err_deg[-1])}
+
+
+def aligned_attitude_errors(p_gt: np.ndarray, R_gt: np.ndarray, p_est: np.ndarray, R_est: np.ndarray,
+                            align: Alignment | str = Alignment.SE3) -> tuple[AlignResult, np.ndarray]:
+    """Align associated poses (positions (N,3), rotations (N,3,3)) and return the per-pose attitude error [deg].
+
+    The alignment is eval.align's (position-only Umeyama for se3/sim3); the rotation of the alignment is applied
+    to the estimate's attitudes before comparing them with the ground truth's.
+    """
+    p_gt, p_est = np.asarray(p_gt, float), np.asarray(p_est, float)
+    if p_gt.shape != p_est.shape or p_gt.ndim != 2 or p_gt.shape[1:] != (3,):
+        raise ToolError(f"positions must be two (N, 3) arrays of one length, got {p_gt.shape} and {p_est.shape}")
+    if len(R_gt) != len(p_gt) or len(R_est) != len(p_est):
+        raise ToolError(f"{len(p_gt)} positions but {len(R_gt)} / {len(R_est)} rotations")
+    if not (np.isfinite(p_gt).all() and np.isfinite(p_est).all()):
+        raise ToolError("aligned attitude errors: NaN or infinite position")
+    al = align_trajectory(align, p_est, p_gt)
+    _, R_al = al.apply(p_est, np.asarray(R_est, float))
+    return al, attitude_errors_deg(R_gt, R_al)
+
+
+def write_attitude_series(path: str | Path, stamps_s: np.ndarray, err_deg: np.ndarray,
+                          trans_err_m: np.ndarray | None = None) -> Path:
+    """CSV of the error over time: `t_s,t_rel_s,attitude_error_deg[,position_error_m]`, one row per pose."""
+    path = Path(path)
+    stamps_s, err_deg = np.asarray(stamps_s, float), np.asarray(err_deg, float)
+    if stamps_s.shape != err_deg.shape or (trans_err_m is not None and np.shape(trans_err_m) != err_deg.shape):
+        raise ToolError(f"{path}: series of different lengths ({stamps_s.shape}, {err_deg.shape})")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w") as out:
+        out.write("t_s,t_rel_s,attitude_error_deg" + (",position_error_m" if trans_err_m is not None else "") + "\n")
+        for k, (t, e) in enumerate(zip(stamps_s, err_deg)):
+            extra = f",{trans_err_m[k]:.9f}" if trans_err_m is not None else ""
+            out.write(f"{t:.6f},{t - stamps_s[0]:.6f},{e:.9f}{extra}\n")  # float seconds: us
+    return path
 
 
 def _align_checked(kind: Alignment, p_est: np.ndarray, p_gt: np.ndarray, est_path: Path) -> AlignResult:
