@@ -13,7 +13,7 @@ from .errors import ToolError
 
 # module path -> (command names it registers); keep in sync with each module's register().
 COMMAND_MODULES = [
-    "vins_py_tools.dataset.commands",   # euroc2bag, bag2tum
+    "vins_py_tools.dataset.commands",   # euroc2bag, bag2tum, april2features
     "vins_py_tools.eval.commands",      # eval
     "vins_py_tools.sim.commands",       # simulate
     "vins_py_tools.timing",             # timing

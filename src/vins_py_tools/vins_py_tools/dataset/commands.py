@@ -1,4 +1,4 @@
-"""`vins-tools euroc2bag` and `vins-tools bag2tum`."""
+"""`vins-tools euroc2bag`, `vins-tools bag2tum` and `vins-tools april2features`."""
 from __future__ import annotations
 
 import argparse
@@ -21,6 +21,16 @@ def register(sub) -> None:
     p.add_argument("topic")
     p.add_argument("out", type=Path, help="output TUM text 't tx ty tz qx qy qz qw'")
     p.set_defaults(func=run_bag2tum)
+
+    p = sub.add_parser("april2features",
+                       help="AprilGrid detections (EuRoC imu_april) to vins_offline --features input + PnP ground truth")
+    p.add_argument("april", type=Path, help="folder with cam0/<stamp_ns>.csv, cam1/<stamp_ns>.csv and imu0.csv")
+    p.add_argument("out", type=Path, help="output folder (features.csv, imu0/data.csv, groundtruth.tum, ...)")
+    p.add_argument("--config", type=Path, default=None,
+                   help="calibration: cam0/cam1 intrinsics and body_T_cam [config/euroc/euroc_stereo_imu.yaml]")
+    p.add_argument("--max-reproj-px", type=float, default=1.0,
+                   help="refuse a frame's PnP pose when its median reprojection error exceeds this [px] (default 1)")
+    p.set_defaults(func=run_april2features)
 
 
 def run_euroc2bag(args: argparse.Namespace) -> int:
@@ -49,4 +59,25 @@ def run_bag2tum(args: argparse.Namespace) -> int:
 
     n = bag_to_tum(args.bag, args.topic, args.out)
     print(f"wrote {args.out}: {n} poses from {args.bag} {args.topic}")
+    return 0
+
+
+def run_april2features(args: argparse.Namespace) -> int:
+    from ..paths import default_config
+    from .april import april_to_features
+
+    r = april_to_features(args.april, args.out, args.config or default_config(), args.max_reproj_px)
+    print(f"wrote {args.out}: {r['feature_rows']} feature rows from {r['frames_total']} frames "
+          f"(cam0/cam1 stamps {'identical' if r['cam0_cam1_stamps_identical'] else 'differ'}), "
+          f"{r['imu_rows']} IMU rows, {r['stereo_matches']} stereo matches")
+    for cam in ("cam0", "cam1"):
+        c = r[cam]
+        refused = ", ".join(f"{k} {v}" for k, v in c["refused"].items() if v) or "none"
+        median = c["median_reprojection_px_gt_frames"]
+        print(f"  {cam}: {c['frames_with_gt']} of {c['frames']} frames with a PnP pose "
+              f"(median reprojection {median if median is None else round(median, 3)} px); refused: {refused}")
+    a = r["cam0_cam1_body_agreement"]
+    if a["frames"]:
+        print(f"  cam0 vs cam1 body pose over {a['frames']} frames: median {a['median_mm']:.2f} mm, "
+              f"{a['median_deg']:.3f} deg")
     return 0
