@@ -192,6 +192,8 @@ def test_frames_with_few_corners_or_large_reprojection_get_no_pose(april_dir, tm
     first = sorted((src / "cam0").glob("*.csv"))[0]
     lines = first.read_text().splitlines()
     first.write_text("\n".join(lines[:8]) + "\n")            # 7 corners
+    empty = sorted((src / "cam1").glob("*.csv"))[2]
+    empty.write_text(DET_HEADER + "\n")                       # a frame where cam1 saw no tag
     out = tmp_path / "out"
     assert main(["april2features", str(src), str(out), "--max-reproj-px", "0.3"]) == 0
     s = json.loads((out / "april2features.json").read_text())
@@ -199,7 +201,11 @@ def test_frames_with_few_corners_or_large_reprojection_get_no_pose(april_dir, tm
     gt_rows = [r for r in (out / "groundtruth.tum").read_text().splitlines() if not r.startswith("#")]
     assert len(gt_rows) == s["cam0"]["frames_with_gt"] == 4 - sum(s["cam0"]["refused"].values())
     assert s["frames"][0]["cam0_refused"] == REFUSE_FEW_CORNERS and s["frames"][0]["cam0_corners"] == 7
+    assert s["cam1"]["refused"][REFUSE_FEW_CORNERS] == 1 and s["frames"][2]["cam1_corners"] == 0
+    assert s["frames"][2]["stereo_matches"] == 0
     rows = (out / "features.csv").read_text().splitlines()[1:]
+    assert not any(r.startswith(f"{empty.stem},1,") for r in rows)
+    assert any(r.startswith(f"{empty.stem},0,") for r in rows)
     assert sum(r.split(",")[1] == "0" for r in rows) == 7 + sum(len(f.read_text().splitlines()) - 1
                                                               for f in sorted((src / "cam0").glob("*.csv"))[1:])
 
@@ -229,7 +235,8 @@ def test_frames_with_few_corners_or_large_reprojection_get_no_pose(april_dir, tm
      "imu0.csv:13: not a number"),
     (lambda d: _rewrite_imu(d, lambda ls: ls[:10] + [ls[9]] + ls[11:]), "imu0.csv:11: duplicate timestamp"),
     (lambda d: (d / "imu0.csv").unlink(), "imu0.csv: missing"),
-])
+], ids=["no_cam1", "bad_header", "non_numeric", "bad_corner_idx", "duplicate_id", "ts_mismatch", "imu_header",
+        "imu_nan", "imu_non_numeric", "imu_duplicate", "imu_missing"])
 def test_bad_input_names_file_and_line(april_dir, tmp_path, capsys, edit, message):
     src = _small_copy(april_dir, tmp_path / "in")
     edit(src)

@@ -151,6 +151,9 @@ def read_camera_frames(cam_dir: Path) -> list[GridFrame]:
     files = sorted(cam_dir.glob("*.csv"), key=_stamp_of_name)
     if not files:
         raise ToolError(f"{cam_dir}: no <timestamp_ns>.csv detection files")
+    for a, b in zip(files, files[1:]):
+        if _stamp_of_name(a) == _stamp_of_name(b):
+            raise ToolError(f"{b}: same stamp as {a.name}")
     return [read_grid_frame(f) for f in files]
 
 
@@ -211,11 +214,14 @@ def reprojection_errors_px(cam: Camera, frame: GridFrame, T_c_grid: np.ndarray) 
 def _pnp(cam: Camera, frame: GridFrame) -> np.ndarray | None:
     """IPPE (planar target) for the start, then Levenberg-Marquardt on the pixel reprojection error."""
     obj, img = frame.points.astype(np.float64), frame.uv.astype(np.float64)
-    ok, rvec, tvec = cv2.solvePnP(obj, img, cam.K, cam.dist, flags=cv2.SOLVEPNP_IPPE)
-    if not ok:
+    try:
+        ok, rvec, tvec = cv2.solvePnP(obj, img, cam.K, cam.dist, flags=cv2.SOLVEPNP_IPPE)
+        if not ok:
+            return None
+        ok, rvec, tvec = cv2.solvePnP(obj, img, cam.K, cam.dist, rvec, tvec, useExtrinsicGuess=True,
+                                      flags=cv2.SOLVEPNP_ITERATIVE)
+    except cv2.error:  # IPPE refuses non-planar or degenerate (collinear) points
         return None
-    ok, rvec, tvec = cv2.solvePnP(obj, img, cam.K, cam.dist, rvec, tvec, useExtrinsicGuess=True,
-                                  flags=cv2.SOLVEPNP_ITERATIVE)
     if not ok or not np.all(np.isfinite(tvec)) or tvec.ravel()[2] <= 0:  # the grid must be in front
         return None
     return _to_T(rvec, tvec)
