@@ -23,7 +23,8 @@ def register(sub) -> None:
     p.set_defaults(func=run_bag2tum)
 
     p = sub.add_parser("april2features",
-                       help="AprilGrid detections (EuRoC imu_april) to vins_offline --features input + PnP ground truth")
+                       help="AprilGrid detections (EuRoC imu_april) to vins_offline --features input, "
+                            "with a PnP ground truth")
     p.add_argument("april", type=Path, help="folder with cam0/<stamp_ns>.csv, cam1/<stamp_ns>.csv and imu0.csv")
     p.add_argument("out", type=Path, help="output folder (features.csv, imu0/data.csv, groundtruth.tum, ...)")
     p.add_argument("--config", type=Path, default=None,
