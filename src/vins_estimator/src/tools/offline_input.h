@@ -25,6 +25,7 @@
 #include <sensor_msgs/image_encodings.h>
 
 #include "feature_tracker/calibration.h"
+#include "feature_tracker/feature_frame.h"
 
 namespace vins_offline {
 
@@ -44,6 +45,8 @@ struct InputSpec {
 struct Sink {
   std::function<void(int64_t t_ns, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr)> imu;
   std::function<void(int64_t t_ns, const cv::Mat& left, const cv::Mat& right)> stereo;
+  // Externally tracked features (--features): a frame that bypasses the front end.
+  std::function<void(const feature_tracker::FeatureFrame& frame)> features;
   std::function<void(const std::string& what, const std::string& reason)> skipped;  // a frame or sample dropped
 };
 

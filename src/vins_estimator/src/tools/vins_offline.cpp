@@ -6,6 +6,8 @@
 //   vins_offline --config CFG (--asl DIR | --bag FILE) --output DIR [--no-imu-prediction] [--realtime-solver-cap]
 //   vins_offline --config CFG (--asl DIR | --bag FILE) --check   (validate config and input only; vins-tools demo
 //                                                                 runs it before starting roslaunch)
+//   vins_offline --config CFG --features DIR --output DIR   (the estimator alone on externally tracked features,
+//                                                           layout in vins_estimator/feature_csv.h)
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -17,8 +19,10 @@
 
 #include "feature_tracker/feature_msg.h"
 #include "feature_tracker/tracker.h"
+#include "feature_source.h"
 #include "offline_input.h"
 #include "vins_estimator/estimator.h"
+#include "vins_estimator/feature_csv.h"
 #include "vins_estimator/measurement_buffer.h"
 #include "vins_estimator/propagator.h"
 #include "vins_estimator/run_outputs.h"
@@ -26,19 +30,21 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: vins_offline --config CFG (--asl DIR | --bag FILE) --output DIR [--no-imu-prediction]\n"
+    "usage: vins_offline --config CFG (--asl DIR | --bag FILE | --features DIR) --output DIR [--no-imu-prediction]\n"
     "                    [--realtime-solver-cap] [--quiet]\n"
     "       vins_offline --config CFG (--asl DIR | --bag FILE) --check\n"
     "  --config FILE          VINS-Stereo YAML (e.g. config/euroc/euroc_stereo_imu.yaml)\n"
     "  --asl DIR              EuRoC/ASL folder (DIR or DIR/mav0 with cam0, cam1, imu0)\n"
     "  --bag FILE             ROS 1 bag with the configured image0/image1/imu topics\n"
+    "  --features DIR         externally tracked features: DIR/features.csv (timestamp_ns,camera,id,u,v in\n"
+    "                         distorted pixels) and DIR/imu0/data.csv (ASL); the estimator runs without the front end\n"
     "  --output DIR           run outputs (trajectory.tum, imu_propagate.tum, timing_*.csv, ...)\n"
     "  --no-imu-prediction    front end without the eq. 1-5 KLT prediction\n"
     "  --realtime-solver-cap  keep the config's max_solver_time (faster on slow machines, not deterministic)\n"
     "  --check                check the config and the input (topics, counts, image size), write nothing, exit\n";
 
 struct Args {
-  std::string config, asl, bag, output;
+  std::string config, asl, bag, features, output;
   bool imu_prediction = true, solver_cap = false, quiet = false, check = false;
 };
 
@@ -59,6 +65,8 @@ bool parseArgs(int argc, char** argv, Args* a, std::string* err) {
       if (!value(&a->asl)) return false;
     } else if (k == "--bag") {
       if (!value(&a->bag)) return false;
+    } else if (k == "--features") {
+      if (!value(&a->features)) return false;
     } else if (k == "--output") {
       if (!value(&a->output)) return false;
     } else if (k == "--no-imu-prediction") {
@@ -78,7 +86,8 @@ bool parseArgs(int argc, char** argv, Args* a, std::string* err) {
     }
   }
   if (a->config.empty()) *err = "--config is required";
-  else if (a->asl.empty() == a->bag.empty()) *err = "give exactly one of --asl DIR or --bag FILE";
+  else if (a->asl.empty() + a->bag.empty() + a->features.empty() != 2)
+    *err = "give exactly one of --asl DIR, --bag FILE or --features DIR";
   else if (a->output.empty() && !a->check) *err = "--output is required";
   return err->empty();
 }
@@ -119,6 +128,12 @@ class OfflinePipeline {
     } else {
       pending_.push_back({t, left, right});
     }
+  }
+
+  // An externally tracked frame (--features): straight into the buffer, through the same float32 message encoding.
+  void features(const feature_tracker::FeatureFrame& frame) {
+    buffer_.addFrame(feature_tracker::decode(feature_tracker::encode(frame)));
+    drain();
   }
 
   void skipped(const std::string& what, const std::string& reason) {
@@ -230,6 +245,8 @@ int main(int argc, char** argv) {
   try {
     if (!args.asl.empty())
       source = std::make_unique<vins_offline::AslSource>(args.asl, spec);
+    else if (!args.features.empty())
+      source = std::make_unique<vins_offline::FeatureSource>(args.features, spec, tcfg.calib);
     else
       source = std::make_unique<vins_offline::BagSource>(args.bag, spec);
   } catch (const std::exception& e) {
@@ -247,13 +264,14 @@ int main(int argc, char** argv) {
     out.writeConfigUsed(args.config, overrides);
     vins_estimator::RunSummary summary;
     summary.runner = "vins_offline";
-    summary.source = args.asl.empty() ? args.bag : args.asl;
+    summary.source = !args.asl.empty() ? args.asl : !args.bag.empty() ? args.bag : args.features;
     summary.imu_prediction = tcfg.use_imu_prediction;
 
     OfflinePipeline pipe(tcfg, ecfg, &out, &summary, args.quiet);
     vins_offline::Sink sink;
     sink.imu = [&](int64_t t, const Eigen::Vector3d& a, const Eigen::Vector3d& g) { pipe.imu(t, a, g); };
     sink.stereo = [&](int64_t t, const cv::Mat& l, const cv::Mat& r) { pipe.stereo(t, l, r); };
+    sink.features = [&](const feature_tracker::FeatureFrame& f) { pipe.features(f); };
     sink.skipped = [&](const std::string& w, const std::string& r) { pipe.skipped(w, r); };
     int rc = 0;
     try {
