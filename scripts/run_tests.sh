@@ -25,12 +25,9 @@ for bin in $(find "$ROOT/build/feature_tracker/gtest" "$ROOT/build/vins_estimato
   EXPECTED+=("$RESULTS/gtest/$name.xml")
 done
 
-echo "=== pytest"
-"$ROOT/.venv/bin/python" -m pytest -q "$ROOT/tests" --junitxml="$RESULTS/pytest.xml" -p no:cacheprovider
-EXPECTED+=("$RESULTS/pytest.xml")
-
-echo "=== rostest"
-# Fixtures the rostests read: the real EuRoC excerpt converted to a bag.
+echo "=== fixtures"
+# Fixtures of the rostests and of tests/test_offline_checksum.py (rendered before pytest so that it finds them):
+# the real EuRoC excerpt converted to a bag.
 if [ -d "$VINS_SHARED_DATA/euroc_micro" ]; then
   "$ROOT/.venv/bin/vins-tools" euroc2bag "$VINS_SHARED_DATA/euroc_micro" "$RESULTS/fixtures/micro.bag" --quiet \
     > "$RESULTS/fixtures/micro.log" 2>&1 || echo "euroc2bag of the excerpt failed (see $RESULTS/fixtures/micro.log)"
@@ -62,6 +59,12 @@ if [ -d "$VINS_SHARED_DATA/euroc_groundtruth" ]; then
       --seed 3 --imu real --real-imu "$VINS_SHARED_DATA/euroc_micro/mav0/imu0/data.csv"
 fi
 export VINS_TEST_FIXTURES="$RESULTS/fixtures"
+
+echo "=== pytest"
+"$ROOT/.venv/bin/python" -m pytest -q "$ROOT/tests" --junitxml="$RESULTS/pytest.xml" -p no:cacheprovider
+EXPECTED+=("$RESULTS/pytest.xml")
+
+echo "=== rostest"
 for t in $(find "$ROOT/tests/rostest" -name '*.test' | sort); do
   name="$(basename "$t" .test)"
   out="$RESULTS/rostest/$name"

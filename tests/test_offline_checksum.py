@@ -1,0 +1,59 @@
+"""vins_offline is deterministic, so a change that should not change behaviour (issue 10, the vins_core refactor) is
+checked to the bit: the sha256 of trajectory.tum on two fixtures the suite renders anyway.
+
+- the embedded default (hover_then_fly, seed 1, 65 s; results/sim_cache, shared with `vins-tools demo` and
+  tests/test_offline_runner.py), run from its ASL folder;
+- 60 s of V1_01 with the real recorded IMU (scripts/run_tests.sh sim_fixture v1_01_real_imu, $VINS_TEST_FIXTURES),
+  run from its bag.
+
+A deliberate behaviour change (estimator, tracker, readers, configuration) must update the checksum below in the same
+commit, and its commit message must say so and why. Checksums recorded on commit 2a18b80 (before issue 10).
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+from pathlib import Path
+
+
+from conftest import require
+from vins_py_tools.paths import REPO_ROOT
+
+CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
+EXE = REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimator" / "vins_offline"
+
+SHA256 = {
+    "hover_then_fly": "39b5b9342b2e67aa9dc0739795cf845dc765413b67a4798005c8b3a0a418af96",
+    "v1_01_real_imu": "284cb2773e92036a07d41af73c566bca4dacb20cca478f625b9c2dd790aa7698",
+}
+
+
+def run_and_hash(source: list[str], out: Path) -> str:
+    require(EXE.is_file(), f"{EXE} (colcon build of vins_estimator)")
+    env = {k: v for k, v in os.environ.items() if k != "LD_LIBRARY_PATH"}  # RPATH finds the libraries
+    r = subprocess.run([str(EXE), "--config", str(CONFIG), *source, "--output", str(out), "--quiet"],
+                       capture_output=True, text=True, timeout=900, env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    traj = out / "trajectory.tum"
+    # An empty or short trajectory would hash just as stably: demand that the run tracked the sequence.
+    assert len(traj.read_text().splitlines()) > 1000, f"{traj}: too few poses"
+    return hashlib.sha256(traj.read_bytes()).hexdigest()
+
+
+def test_embedded_default_trajectory_is_unchanged(tmp_path: Path) -> None:
+    from vins_py_tools import demo
+
+    # need_bag: the same cache entry as test_offline_runner's ROS run, so it is rendered once per suite.
+    inputs = demo.simulate_default(REPO_ROOT / "results" / "sim_cache", demo.DEFAULT_SEED, None, need_bag=True)
+    assert run_and_hash(["--asl", str(inputs.asl)], tmp_path / "out") == SHA256["hover_then_fly"]
+
+
+def test_v1_01_real_imu_trajectory_is_unchanged(tmp_path: Path) -> None:
+    fixtures = os.environ.get("VINS_TEST_FIXTURES", "")
+    bag = Path(fixtures) / "v1_01_real_imu" / "sim.bag"
+    # Skips only outside CI (with the reason); with CI=true a missing fixture fails.
+    require(bool(fixtures) and bag.is_file(), f"{bag} (scripts/run_tests.sh renders it; set VINS_TEST_FIXTURES)")
+    assert run_and_hash(["--bag", str(bag)], tmp_path / "out") == SHA256["v1_01_real_imu"]
+
+
