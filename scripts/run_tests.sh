@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The whole test suite: gtest of both C++ packages, pytest of tests/, rostest of tests/rostest.
+# The whole test suite: gtest of the C++ packages, pytest of tests/, rostest of tests/rostest.
 # Installs and builds what is missing first (scripts/setup.sh). Ends with one line "N passed, N failed"
 # and exits non-zero on any failure, including a suite that crashed before writing its results.
 set -uo pipefail
@@ -17,7 +17,7 @@ source "$ROOT/install/setup.bash"
 set -u
 
 echo "=== gtest"
-for bin in $(find "$ROOT/build/feature_tracker/gtest" "$ROOT/build/vins_estimator/gtest" -maxdepth 1 -type f -perm -u+x -name '*_gtest' 2>/dev/null | sort); do
+for bin in $(find "$ROOT/build/vins_core/gtest" "$ROOT/build/feature_tracker/gtest" "$ROOT/build/vins_estimator/gtest" -maxdepth 1 -type f -perm -u+x -name '*_gtest' 2>/dev/null | sort); do
   name="$(basename "$bin")"
   echo "--- $name"
   (cd "$ROOT" && "$bin" --gtest_output="xml:$RESULTS/gtest/$name.xml") > "$RESULTS/gtest/$name.log" 2>&1

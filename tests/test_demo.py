@@ -231,7 +231,7 @@ def built_pipeline(install_dir):
     from conftest import require
     from vins_py_tools import demo
 
-    require(demo.offline_runner().is_file(), f"{demo.offline_runner()} (colcon build of vins_estimator)")
+    require(demo.offline_runner().is_file(), f"{demo.offline_runner()} (colcon build of vins_offline)")
     require(os.path.isfile("/usr/bin/roslaunch"), "/usr/bin/roslaunch (Debian ROS)")
     demo.check_ros(Path(demo.REPO_ROOT) / "launch" / "vins_stereo_bag.launch")
 

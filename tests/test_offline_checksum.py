@@ -18,10 +18,10 @@ from pathlib import Path
 
 
 from conftest import require
-from vins_py_tools.paths import REPO_ROOT
+from vins_py_tools.paths import REPO_ROOT, offline_runner
 
 CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
-EXE = REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimator" / "vins_offline"
+EXE = offline_runner()
 
 SHA256 = {
     "hover_then_fly": "39b5b9342b2e67aa9dc0739795cf845dc765413b67a4798005c8b3a0a418af96",
@@ -30,7 +30,7 @@ SHA256 = {
 
 
 def run_and_hash(source: list[str], out: Path) -> str:
-    require(EXE.is_file(), f"{EXE} (colcon build of vins_estimator)")
+    require(EXE.is_file(), f"{EXE} (colcon build of vins_offline)")
     env = {k: v for k, v in os.environ.items() if k != "LD_LIBRARY_PATH"}  # RPATH finds the libraries
     r = subprocess.run([str(EXE), "--config", str(CONFIG), *source, "--output", str(out), "--quiet"],
                        capture_output=True, text=True, timeout=900, env=env)

@@ -1,6 +1,6 @@
 """vins_offline (issue 6 "Offline runner", "Bad input"): determinism and the refusal of bad inputs before any work.
 
-Runs the installed binary (colcon build of vins_estimator) on the real EuRoC excerpt (95 stereo pairs, static MAV)
+Runs the installed binary (colcon build of vins_offline) on the real EuRoC excerpt (95 stereo pairs, static MAV)
 and on small hand-made bags.
 """
 from __future__ import annotations
@@ -16,7 +16,7 @@ from rosbags.rosbag1 import Writer
 from rosbags.typesys import Stores, get_typestore
 
 from conftest import require
-from vins_py_tools.paths import REPO_ROOT
+from vins_py_tools.paths import REPO_ROOT, offline_runner
 
 CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 TS = get_typestore(Stores.ROS1_NOETIC)
@@ -25,8 +25,8 @@ T = TS.types
 
 @pytest.fixture(scope="module")
 def vins_offline() -> Path:
-    exe = REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimator" / "vins_offline"
-    require(exe.is_file(), f"{exe} (colcon build of vins_estimator)")
+    exe = offline_runner()
+    require(exe.is_file(), f"{exe} (colcon build of vins_offline)")
     return exe
 
 

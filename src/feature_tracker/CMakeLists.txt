@@ -7,7 +7,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
-find_package(catkin REQUIRED COMPONENTS roscpp nodelet pluginlib std_msgs sensor_msgs geometry_msgs cv_bridge
+find_package(catkin REQUIRED COMPONENTS vins_core roscpp nodelet pluginlib std_msgs sensor_msgs geometry_msgs cv_bridge
   image_transport)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc video calib3d features2d highgui imgcodecs)
 find_package(Eigen3 REQUIRED)
@@ -16,17 +16,21 @@ find_package(yaml-cpp REQUIRED)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES feature_tracker_core
-  CATKIN_DEPENDS roscpp sensor_msgs std_msgs geometry_msgs
+  CATKIN_DEPENDS vins_core roscpp sensor_msgs std_msgs geometry_msgs
   DEPENDS OpenCV)
 
-# ROS-free core: camera models, detection, prediction, stereo matching, RANSAC, tracker, config.
+# ROS-free core: detection, prediction, stereo matching, RANSAC, tracker, config. Camera models, calibration and
+# the FeatureFrame come from vins_core (its exported libraries also carry vins_core_ros, unused by this code).
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
 add_library(feature_tracker_core ${CORE_SOURCES})
-target_include_directories(feature_tracker_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(feature_tracker_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
+target_include_directories(feature_tracker_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS}
+  ${vins_core_INCLUDE_DIRS})
+target_link_libraries(feature_tracker_core PUBLIC ${vins_core_LIBRARIES} ${OpenCV_LIBS} yaml-cpp)
 
 # Installed binaries (lib/feature_tracker/*) and the nodelet library (lib/) find libfeature_tracker_core.so in lib/
-# through $ORIGIN, without LD_LIBRARY_PATH; the build-tree RPATH stays CMake's absolute one.
+# through $ORIGIN and vins_core's (another colcon prefix) through its link path, without LD_LIBRARY_PATH; the
+# build-tree RPATH stays CMake's absolute one.
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH TRUE)
 file(RELATIVE_PATH FT_BIN_TO_LIB /${CATKIN_PACKAGE_BIN_DESTINATION} /${CATKIN_GLOBAL_LIB_DESTINATION})
 set(FT_BIN_RPATH "$ORIGIN/${FT_BIN_TO_LIB}")
 set(FT_LIB_RPATH "$ORIGIN")
@@ -73,8 +77,7 @@ if(CATKIN_ENABLE_TESTING)
     get_filename_component(name ${src} NAME_WE)
     set(tgt ${PROJECT_NAME}_${name}_gtest)
     add_executable(${tgt} ${src})
-    # catkin headers/libs for the message round trip (feature_msg.h); ROS shell tests (ros_*_test) also get the
-    # nodelet library.
+    # ROS shell tests (ros_*_test) also get the nodelet library.
     target_include_directories(${tgt} PRIVATE ${catkin_INCLUDE_DIRS})
     target_link_libraries(${tgt} feature_tracker_core ${catkin_LIBRARIES} GTest::gtest GTest::gtest_main pthread)
     if(name MATCHES "^ros_" AND TARGET feature_tracker_nodelet)

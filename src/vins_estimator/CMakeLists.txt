@@ -7,11 +7,11 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # Installed programs (lib/vins_estimator/) and the nodelet library (lib/) find libvins_estimator_core.so through
-# $ORIGIN and feature_tracker's library (another colcon prefix) through its link path: no LD_LIBRARY_PATH needed.
+# $ORIGIN and vins_core's libraries (another colcon prefix) through its link path: no LD_LIBRARY_PATH needed.
 set(CMAKE_INSTALL_RPATH "$ORIGIN/..;$ORIGIN")
 set(CMAKE_INSTALL_RPATH_USE_LINK_PATH TRUE)
 
-find_package(catkin REQUIRED COMPONENTS feature_tracker roscpp nodelet pluginlib std_msgs sensor_msgs geometry_msgs
+find_package(catkin REQUIRED COMPONENTS vins_core roscpp nodelet pluginlib std_msgs sensor_msgs geometry_msgs
   nav_msgs visualization_msgs tf rosbag cv_bridge)
 find_package(Ceres REQUIRED)
 find_package(Eigen3 REQUIRED)
@@ -21,14 +21,14 @@ find_package(yaml-cpp REQUIRED)  # run_outputs.cpp writes config_used.yaml
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES vins_estimator_core
-  CATKIN_DEPENDS feature_tracker roscpp)
+  CATKIN_DEPENDS vins_core roscpp)
 
-# ROS-free core. feature_tracker_core provides the FeatureFrame contract, calibration and YAML loading.
+# ROS-free core. vins_core provides the FeatureFrame contract, IMU types, calibration and YAML loading.
 file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
 add_library(vins_estimator_core ${CORE_SOURCES})
 target_include_directories(vins_estimator_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${catkin_INCLUDE_DIRS})
 target_link_libraries(vins_estimator_core PUBLIC ${catkin_LIBRARIES} Ceres::ceres ${OpenCV_LIBS} yaml-cpp)
-# catkin_LIBRARIES above carries feature_tracker_core (and roscpp, unused by the core's code).
+# catkin_LIBRARIES above carries vins_core (and roscpp, unused by the core's code).
 
 file(GLOB ROS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/ros/*.cpp)
 list(FILTER ROS_SOURCES EXCLUDE REGEX ".*_main\\.cpp$")

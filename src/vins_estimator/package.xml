@@ -7,7 +7,7 @@
   <maintainer email="dev@vins-stereo.invalid">VINS-Stereo developers</maintainer>
   <license>BSD-3-Clause</license>
   <buildtool_depend>catkin</buildtool_depend>
-  <depend>feature_tracker</depend>
+  <depend>vins_core</depend>
   <depend>roscpp</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>

@@ -7,7 +7,7 @@
 
 #include "feature_tracker/tracker_config.h"
 
-using feature_tracker::ConfigError;
+using vins_core::ConfigError;
 using feature_tracker::TrackerConfig;
 
 namespace {
@@ -36,7 +36,7 @@ void expectRefusal(const std::string& path, const std::string& key_substring) {
   try {
     TrackerConfig::load(path);
     FAIL() << "config was accepted, expected refusal naming " << key_substring;
-  } catch (const ConfigError& e) {
+  } catch (const vins_core::ConfigError& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find(path), std::string::npos) << msg;
     EXPECT_NE(msg.find(key_substring), std::string::npos) << msg;

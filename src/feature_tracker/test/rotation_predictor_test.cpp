@@ -7,7 +7,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "feature_tracker/camera_model.h"
+#include "vins_core/camera_model.h"
 #include "feature_tracker/klt_tracker.h"
 #include "feature_tracker/rotation_predictor.h"
 #include "feature_tracker/tracker_config.h"
@@ -28,7 +28,7 @@ Eigen::Matrix3d expSO3(const Eigen::Vector3d& phi) {
 }
 
 // Pixel grid of the image, away from the border.
-std::vector<cv::Point2f> pixelGrid(const CameraCalib& c, int step) {
+std::vector<cv::Point2f> pixelGrid(const vins_core::CameraCalib& c, int step) {
   std::vector<cv::Point2f> pts;
   for (int v = 20; v < c.height - 20; v += step)
     for (int u = 20; u < c.width - 20; u += step) pts.emplace_back(static_cast<float>(u), static_cast<float>(v));
@@ -36,7 +36,7 @@ std::vector<cv::Point2f> pixelGrid(const CameraCalib& c, int step) {
 }
 
 // Worst distance between eq. 5's prediction and the true position of rays rotated by R_ck1_ck_true.
-double worstPredictionError(const CameraModel& cam, const Eigen::Matrix3d& R_pred, const Eigen::Matrix3d& R_true,
+double worstPredictionError(const vins_core::CameraModel& cam, const Eigen::Matrix3d& R_pred, const Eigen::Matrix3d& R_true,
                             int* n_compared) {
   double worst = 0;
   *n_compared = 0;
@@ -57,7 +57,7 @@ double worstPredictionError(const CameraModel& cam, const Eigen::Matrix3d& R_pre
 
 TEST(RotationPredictor, ConstantRateWithBiasPredictsWithinOnePixel) {
   const TrackerConfig& cfg = eurocConfig();
-  const auto cam = makeCameraModel(cfg.calib.cam0);
+  const auto cam = vins_core::makeCameraModel(cfg.calib.cam0);
   const Eigen::Matrix3d R_b_c = cfg.calib.cam0.R_b_c();
   RotationPredictor pred(R_b_c);
   const Eigen::Vector3d w_true(0.4, -0.9, 1.3);  // rad/s in the body frame (a fast turn: ~4.7 deg per frame)
@@ -87,7 +87,7 @@ TEST(RotationPredictor, ConstantRateWithBiasPredictsWithinOnePixel) {
 
 TEST(RotationPredictor, VaryingRateAt200HzPredictsWithinOnePixel) {
   const TrackerConfig& cfg = eurocConfig();
-  const auto cam = makeCameraModel(cfg.calib.cam0);
+  const auto cam = vins_core::makeCameraModel(cfg.calib.cam0);
   RotationPredictor pred(cfg.calib.cam0.R_b_c());
   auto w = [](double t) { return Eigen::Vector3d(1.5 * std::sin(7 * t), 0.8 * std::cos(5 * t), -1.0 + 2 * t); };
   for (int64_t t = 0; t <= 200'000'000; t += 5'000'000) pred.addGyro(t, w(1e-9 * t));
@@ -124,13 +124,13 @@ TEST(RotationPredictor, RefusesGapsAndDropsOutOfOrderSamples) {
 // Large pure rotation between two rendered images: the eq. 5 initial guess lets KLT converge where the previous
 // position does not. Images are rendered from one textured "sky" (rays -> texture) with the pinhole model.
 TEST(RotationPredictor, PredictionCutsKltFailuresOnALargeRotation) {
-  CameraCalib c;
+  vins_core::CameraCalib c;
   c.width = 752;
   c.height = 480;
   c.fx = c.fy = 460;
   c.cx = 376;
   c.cy = 240;
-  const auto cam = makeCameraModel(c);
+  const auto cam = vins_core::makeCameraModel(c);
   // Texture on a sphere parameterised by azimuth/elevation: smoothed noise at 0.1 deg resolution.
   cv::Mat tex(1800, 3600, CV_8UC1);
   cv::RNG rng(7);

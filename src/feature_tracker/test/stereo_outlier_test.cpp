@@ -5,7 +5,7 @@
 #include <Eigen/Geometry>
 #include <random>
 
-#include "feature_tracker/camera_model.h"
+#include "vins_core/camera_model.h"
 #include "feature_tracker/outlier_rejector.h"
 #include "feature_tracker/stereo_matcher.h"
 #include "feature_tracker/tracker_config.h"
@@ -28,7 +28,7 @@ struct StereoPoint {
 // Random 3D points in front of the left camera that both cameras see.
 std::vector<StereoPoint> stereoPoints(int n, unsigned seed) {
   const TrackerConfig& cfg = eurocConfig();
-  const auto cl = makeCameraModel(cfg.calib.cam0), cr = makeCameraModel(cfg.calib.cam1);
+  const auto cl = vins_core::makeCameraModel(cfg.calib.cam0), cr = vins_core::makeCameraModel(cfg.calib.cam1);
   const Eigen::Matrix4d T = cfg.calib.T_c1_c0();
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0, 751), v(0, 479), depth(1.0, 12.0);
@@ -64,7 +64,7 @@ TEST(Epipolar, EssentialMatrixFromTheExtrinsicsAnnihilatesTrueMatches) {
 
 TEST(Epipolar, RejectsAMatchMovedThreePixelsOffItsLine) {
   const TrackerConfig& cfg = eurocConfig();
-  const auto cr = makeCameraModel(cfg.calib.cam1);
+  const auto cr = vins_core::makeCameraModel(cfg.calib.cam1);
   const EpipolarChecker epi(cfg.calib.T_c1_c0(), cfg.calib.cam1.meanFocal());
   const double max_px = cfg.epipolar_max_px;
   ASSERT_LT(max_px, 3.0);
@@ -97,7 +97,7 @@ TEST(Epipolar, RejectsAMatchMovedThreePixelsOffItsLine) {
 
 TEST(StereoPrediction, OffsetOfEq7MovesAlongTheBaseline) {
   const TrackerConfig& cfg = eurocConfig();
-  const auto cl = makeCameraModel(cfg.calib.cam0), cr = makeCameraModel(cfg.calib.cam1);
+  const auto cl = vins_core::makeCameraModel(cfg.calib.cam0), cr = vins_core::makeCameraModel(cfg.calib.cam1);
   const StereoMatcher m(cl, cr, cfg.calib.T_c1_c0(), 0.9, 1.5);
   const Eigen::Vector3d t = cfg.calib.T_c1_c0().topRightCorner<3, 1>();
   const cv::Point2f l(300, 200);
@@ -120,13 +120,13 @@ TEST(StereoPrediction, OffsetOfEq7MovesAlongTheBaseline) {
 TEST(FundamentalRansac, RemovesAtLeast95PercentOfInjectedOutliers) {
   // Two views of a 3D scene with general motion, pixel noise 0.3 px, 25 % of the matches replaced by outliers
   // displaced 5-60 px in a random direction.
-  CameraCalib c;
+  vins_core::CameraCalib c;
   c.width = 752;
   c.height = 480;
   c.fx = c.fy = 458;
   c.cx = 376;
   c.cy = 240;
-  const auto cam = makeCameraModel(c);
+  const auto cam = vins_core::makeCameraModel(c);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> uni(-1.0, 1.0), depth(2.0, 10.0), mag(5.0, 60.0), ang(0, 2 * M_PI);
   std::normal_distribution<double> noise(0.0, 0.3);

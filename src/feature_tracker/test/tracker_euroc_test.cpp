@@ -10,11 +10,12 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "feature_tracker/asl_reader.h"
+#include "vins_core/asl_reader.h"
 #include "feature_tracker/tracker.h"
 #include "test_util.h"
 
 using namespace feature_tracker;
+using namespace vins_core;
 
 namespace {
 
@@ -61,14 +62,14 @@ TEST(TrackerEuroc, RealStereoPairsMeetTheFrontEndTargets) {
   for (size_t k = 0; k < seq.frames.size(); ++k) {
     const AslStereoFrame& fr = seq.frames[k];
     while (imu_i < seq.imu.size() && seq.imu[imu_i].t_ns <= fr.stamp_ns + 5'000'000) {
-      tracker.addImu(seq.imu[imu_i].t_ns, seq.imu[imu_i].gyro);
+      tracker.addImu(seq.imu[imu_i].t_ns, seq.imu[imu_i].gyr);
       ++imu_i;
     }
-    const FeatureFrame f = tracker.track(fr.stamp_ns, loadGray(fr.left_path), loadGray(fr.right_path));
+    const vins_core::FeatureFrame f = tracker.track(fr.stamp_ns, loadGray(fr.left_path), loadGray(fr.right_path));
     const TrackingStats& s = tracker.lastStats();
     EXPECT_EQ(f.stamp_ns, fr.stamp_ns);
     std::map<int, int> count;
-    for (const FeaturePoint& p : f.features) {
+    for (const vins_core::FeaturePoint& p : f.features) {
       if (count.count(p.id)) ++id_errors;  // duplicate id within a frame
       count[p.id] = p.track_count;
       const auto it = last_count.find(p.id);
@@ -123,7 +124,7 @@ TEST(TrackerEuroc, BadImagesAreRefusedWithTheReasonAndTrackingGoesOn) {
   const AslSequence seq = loadAslSequence(microDir());
   StereoTracker tracker(cfg);
   const cv::Mat l0 = loadGray(seq.frames[0].left_path), r0 = loadGray(seq.frames[0].right_path);
-  const FeatureFrame f0 = tracker.track(seq.frames[0].stamp_ns, l0, r0);
+  const vins_core::FeatureFrame f0 = tracker.track(seq.frames[0].stamp_ns, l0, r0);
   ASSERT_GT(f0.features.size(), 50u);
   auto expectRefusal = [&](int64_t stamp, const cv::Mat& l, const cv::Mat& r, const std::string& words) {
     try {
@@ -145,7 +146,7 @@ TEST(TrackerEuroc, BadImagesAreRefusedWithTheReasonAndTrackingGoesOn) {
   expectRefusal(t1, wide, r0, "640x480");
   expectRefusal(seq.frames[0].stamp_ns, l0, r0, "not after the previous");
   // The state is untouched: the next good frame continues the same tracks.
-  const FeatureFrame f1 = tracker.track(t1, loadGray(seq.frames[1].left_path), loadGray(seq.frames[1].right_path));
+  const vins_core::FeatureFrame f1 = tracker.track(t1, loadGray(seq.frames[1].left_path), loadGray(seq.frames[1].right_path));
   std::set<int> ids0;
   for (const auto& p : f0.features) ids0.insert(p.id);
   int continued = 0;

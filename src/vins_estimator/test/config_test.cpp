@@ -8,7 +8,7 @@
 #include "vins_estimator/estimator_config.h"
 #include "vins_estimator/solver_options.h"
 
-using feature_tracker::ConfigError;
+using vins_core::ConfigError;
 using vins_estimator::EstimatorConfig;
 
 namespace {
@@ -31,7 +31,7 @@ void expectRefusal(const std::string& path, const std::string& key) {
   try {
     EstimatorConfig::load(path);
     FAIL() << "accepted; expected a refusal naming " << key;
-  } catch (const ConfigError& e) {
+  } catch (const vins_core::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
   }

@@ -40,7 +40,7 @@ struct RunResult {
   int max_ba_iterations = 0, ba_solves = 0, ba_capped = 0;
 };
 
-RunResult run(Estimator& e, const vins_sim::SimData& d, const std::vector<vins_estimator::ImuSample>& imu) {
+RunResult run(Estimator& e, const vins_sim::SimData& d, const std::vector<vins_core::ImuSample>& imu) {
   RunResult r;
   int64_t prev = std::numeric_limits<int64_t>::min();
   for (size_t f = 0; f < d.frames.size(); ++f) {
@@ -212,7 +212,7 @@ TEST(Estimator, DuplicatedOutOfOrderAndEmptyFrames) {
   EXPECT_EQ(e.droppedFrames(), 2);
   EXPECT_EQ(e.status(), EstimatorStatus::kTracking);
   // An empty frame with no IMU: no crash, the window restarts.
-  feature_tracker::FeatureFrame empty;
+  vins_core::FeatureFrame empty;
   empty.stamp_ns = d.frames.back().stamp_ns + 50000000;
   EXPECT_NO_THROW(e.processFrame(empty, {}));
   EXPECT_NE(e.status(), EstimatorStatus::kTracking);
@@ -238,7 +238,7 @@ TEST(Estimator, ImuGapOver50msIsMarkedAndWarned) {
   so.duration_s = 4.0;
   so.cam_rate_hz = 10.0;
   const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
-  std::vector<vins_estimator::ImuSample> imu;
+  std::vector<vins_core::ImuSample> imu;
   // 60 ms between samples inside the interval (2.0, 2.1] s; 30 ms inside (3.0, 3.1] is no gap.
   for (const auto& m : d.imu)
     if (!(m.t_ns > vins_sim::secToNs(2.02) && m.t_ns < vins_sim::secToNs(2.08)) &&

@@ -101,7 +101,7 @@ void expectGradientCheckerPasses(const ceres::CostFunction* cost, std::vector<Bl
 
 ImuPreintegration randomPreintegration(std::mt19937& rng, const Eigen::Vector3d& ba, const Eigen::Vector3d& bg) {
   std::normal_distribution<double> n(0.0, 1.0);
-  feature_tracker::ImuNoise noise;
+  vins_core::ImuNoise noise;
   noise.acc_n = 0.08;
   noise.gyr_n = 0.004;
   noise.acc_w = 0.00004;

@@ -53,7 +53,7 @@ TEST(FeatureManager, KeyframeByParallaxAndTrackedCount) {
     EXPECT_NEAR(fm.lastParallaxPx(), 0.0, 1e-9);
   }
   // A frame of unseen features only: tracked count 0 < 20 -> keyframe.
-  feature_tracker::FeatureFrame fresh = ds.frames[6];
+  vins_core::FeatureFrame fresh = ds.frames[6];
   for (auto& f : fresh.features) f.id += 7 * vins_sim::kIdStride;
   EXPECT_TRUE(fm.addFrame(6, fresh));
   EXPECT_EQ(fm.lastTrackedCount(), 0);

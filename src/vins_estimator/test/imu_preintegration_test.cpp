@@ -42,8 +42,8 @@ Eigen::Vector3d accAt(double t) {
 }
 Eigen::Vector3d gyrAt(double t) { return truthAt(t).omega_b; }
 
-feature_tracker::ImuNoise euroNoise() {
-  feature_tracker::ImuNoise n;
+vins_core::ImuNoise euroNoise() {
+  vins_core::ImuNoise n;
   n.acc_n = 2.0e-3;
   n.gyr_n = 1.6968e-4;
   n.acc_w = 3.0e-3;
@@ -166,7 +166,7 @@ TEST(ImuPreintegration, CovarianceIsSymmetricPositiveDefiniteAndGrows) {
 
 TEST(ImuPreintegration, CovarianceMatchesMonteCarlo) {
   // Sample-level noise (density / sqrt(dt) per sample, bias random walk per step), inflated so it dominates.
-  feature_tracker::ImuNoise noise;
+  vins_core::ImuNoise noise;
   noise.acc_n = 0.05;
   noise.gyr_n = 0.01;
   noise.acc_w = 0.02;

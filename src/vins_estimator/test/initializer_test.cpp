@@ -31,7 +31,7 @@ WindowResult runWindow(bool moving, int first, int stride, bool noisy = true) {
   traj.moving = moving;
   const auto d = vins_sim::simulate(traj, so);
   const auto calib = vins_sim::simCalib();
-  feature_tracker::ImuNoise noise;
+  vins_core::ImuNoise noise;
   noise.acc_n = so.acc_n;
   noise.gyr_n = so.gyr_n;
   noise.acc_w = so.acc_w;

@@ -262,7 +262,7 @@ TEST(Marginalization, LinearGaussianWithDroppedScalarBlocks) {
 TEST(Marginalization, PriorFactorJacobiansOnPoseBlocks) {
   std::mt19937 rng(5);
   std::normal_distribution<double> n(0.0, 1.0);
-  feature_tracker::ImuNoise noise;
+  vins_core::ImuNoise noise;
   noise.acc_n = 0.08;
   noise.gyr_n = 0.004;
   noise.acc_w = 4e-4;

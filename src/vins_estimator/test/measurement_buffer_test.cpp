@@ -8,15 +8,15 @@
 using namespace vins_estimator;
 
 namespace {
-ImuSample imu(int64_t t_ms) {
-  ImuSample s;
+vins_core::ImuSample imu(int64_t t_ms) {
+  vins_core::ImuSample s;
   s.t_ns = t_ms * 1000000;
   s.acc = Eigen::Vector3d(0, 0, 9.81);
   s.gyr = Eigen::Vector3d(0.001 * t_ms, 0, 0);
   return s;
 }
-feature_tracker::FeatureFrame frame(int64_t t_ms) {
-  feature_tracker::FeatureFrame f;
+vins_core::FeatureFrame frame(int64_t t_ms) {
+  vins_core::FeatureFrame f;
   f.stamp_ns = t_ms * 1000000;
   return f;
 }

@@ -44,13 +44,13 @@ TEST(RunOutputs, WritesEveryFileWithItsHeader) {
     s.t_ns = 2'000'000'001;
     out.addTrajectory(s);
     out.addImuPropagate(s);
-    feature_tracker::FrontendTiming ft;
+    vins_core::FrontendTiming ft;
     ft.total_ms = 3.25;
     ft.detected = true;
     ft.num_features = 150;
     ft.num_stereo = 120;
     out.addFrontendTiming(7, ft);
-    vins_estimator::BackendTiming bt;
+    vins_core::BackendTiming bt;
     bt.total_ms = 9.5;
     bt.keyframe = true;
     bt.num_landmarks = 80;

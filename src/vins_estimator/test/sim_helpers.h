@@ -12,8 +12,8 @@
 #include <set>
 #include <vector>
 
-#include "feature_tracker/calibration.h"
-#include "feature_tracker/feature_frame.h"
+#include "vins_core/calibration.h"
+#include "vins_core/feature_frame.h"
 #include "vins_estimator/estimator.h"
 
 namespace vins_sim {
@@ -63,8 +63,8 @@ struct Trajectory {
 };
 
 // Cameras look along body x (cam z -> body x, cam x -> -body y, cam y -> -body z); 11 cm baseline.
-inline feature_tracker::StereoCalib simCalib() {
-  feature_tracker::StereoCalib c;
+inline vins_core::StereoCalib simCalib() {
+  vins_core::StereoCalib c;
   for (auto* cam : {&c.cam0, &c.cam1}) {
     cam->width = 752;
     cam->height = 480;
@@ -98,8 +98,8 @@ struct SimOptions {
 };
 
 struct SimData {
-  std::vector<vins_estimator::ImuSample> imu;
-  std::vector<feature_tracker::FeatureFrame> frames;
+  std::vector<vins_core::ImuSample> imu;
+  std::vector<vins_core::FeatureFrame> frames;
   std::vector<TruthState> truth;          // per frame
   std::vector<Eigen::Vector3d> bias_a, bias_g;  // per frame (true biases)
   std::vector<Eigen::Vector3d> landmarks;
@@ -135,7 +135,7 @@ inline SimData simulate(const Trajectory& traj, const SimOptions& o) {
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   d.landmarks = roomLandmarks(o.num_landmarks, rng);
-  const feature_tracker::StereoCalib calib = simCalib();
+  const vins_core::StereoCalib calib = simCalib();
   const Eigen::Vector3d g_up(0, 0, o.g);
 
   // IMU: exact specific force and rate plus white noise and bias random walk (discrete sigmas).
@@ -146,7 +146,7 @@ inline SimData simulate(const Trajectory& traj, const SimOptions& o) {
   for (int k = 0; k < n_imu; ++k) {
     const double t = k * dt;
     const TruthState s = traj.at(t);
-    vins_estimator::ImuSample m;
+    vins_core::ImuSample m;
     m.t_ns = secToNs(t);
     m.acc = s.R.transpose() * (s.a + g_up) + ba;
     m.gyr = s.omega_b + bg;
@@ -182,20 +182,20 @@ inline SimData simulate(const Trajectory& traj, const SimOptions& o) {
     d.bias_a.push_back(ba_at[imu_idx]);
     d.bias_g.push_back(bg_at[imu_idx]);
     auto project = [&](int id, const Eigen::Matrix3d& R_b_c, const Eigen::Vector3d& p_b_c,
-                       const feature_tracker::CameraCalib& cam, Eigen::Vector2d* uv) {
+                       const vins_core::CameraCalib& cam, Eigen::Vector2d* uv) {
       const Eigen::Vector3d p_b = s.R.transpose() * (d.landmarks[id] - s.p);
       const Eigen::Vector3d p_c = R_b_c.transpose() * (p_b - p_b_c);
       if (p_c.z() < 0.3) return false;
       *uv = Eigen::Vector2d(cam.fx * p_c.x() / p_c.z() + cam.cx, cam.fy * p_c.y() / p_c.z() + cam.cy);
       return uv->x() >= 2 && uv->y() >= 2 && uv->x() < cam.width - 2 && uv->y() < cam.height - 2;
     };
-    feature_tracker::FeatureFrame frame;
+    vins_core::FeatureFrame frame;
     frame.stamp_ns = secToNs(t);
     std::set<int> next;
     auto emit = [&](int id) {
       Eigen::Vector2d uv, uv_r;
       if (!project(id, R_b_c0, p_b_c0, calib.cam0, &uv)) return false;
-      feature_tracker::FeaturePoint fp;
+      vins_core::FeaturePoint fp;
       fp.id = id + kIdStride * epoch[id];
       fp.left_uv = uv + o.pixel_noise * Eigen::Vector2d(n01(rng), n01(rng));
       fp.left_norm = Eigen::Vector3d((fp.left_uv.x() - calib.cam0.cx) / calib.cam0.fx,
@@ -230,9 +230,9 @@ inline SimData simulate(const Trajectory& traj, const SimOptions& o) {
 }
 
 // IMU samples in (t0, t1] plus the first one after t1 (the MeasurementBuffer contract).
-inline std::vector<vins_estimator::ImuSample> imuBetween(const std::vector<vins_estimator::ImuSample>& imu,
+inline std::vector<vins_core::ImuSample> imuBetween(const std::vector<vins_core::ImuSample>& imu,
                                                          int64_t t0, int64_t t1) {
-  std::vector<vins_estimator::ImuSample> out;
+  std::vector<vins_core::ImuSample> out;
   for (const auto& m : imu) {
     if (m.t_ns <= t0) continue;
     out.push_back(m);
@@ -241,7 +241,9 @@ inline std::vector<vins_estimator::ImuSample> imuBetween(const std::vector<vins_
   return out;
 }
 
-// Posyaw alignment (Zhang & Scaramuzza 2018): yaw + translation least squares mapping est onto gt.
+// Posyaw alignment (Zhang & Scaramuzza 2018): yaw + translation least squares mapping est onto gt. The same closed
+// form as vins_py_tools/eval/align.py (the repository's one alignment for evaluation), kept here because the gtests
+// and vins_backend_bench run in C++ without Python and align inside the process, after each simulated flight.
 struct PosYaw {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t = Eigen::Vector3d::Zero();

@@ -30,7 +30,7 @@ import psutil
 from . import run_io
 from .cpu_monitor import CpuMonitor
 from .errors import ToolError
-from .paths import REPO_ROOT, default_config
+from .paths import REPO_ROOT, default_config, offline_runner
 
 DEFAULT_BUILTIN = "hover_then_fly"
 DEFAULT_SEED = 1
@@ -256,10 +256,6 @@ def user_inputs(args: argparse.Namespace, cache_root: Path, need_bag: bool) -> I
 
 
 # --- running VINS-Stereo -----------------------------------------------------------------------------------------
-def offline_runner() -> Path:
-    return REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimator" / "vins_offline"
-
-
 def free_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind(("127.0.0.1", 0))

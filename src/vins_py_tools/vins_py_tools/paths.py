@@ -21,3 +21,8 @@ def config_dir() -> Path:
 
 def default_config() -> Path:
     return config_dir() / "euroc" / "euroc_stereo_imu.yaml"
+
+
+def offline_runner() -> Path:
+    """The installed offline runner `vins_offline` (colcon package vins_offline, scripts/setup.sh builds it)."""
+    return REPO_ROOT / "install" / "vins_offline" / "lib" / "vins_offline" / "vins_offline"

@@ -1,4 +1,4 @@
-// The "bad input" decisions of the front end's ROS shell, without ROS (issue 4): image encoding conversion, stereo
+// The "bad input" decisions of the front end's ROS shell, without ROS (issue 4): stereo
 // pairing by stamp, IMU sample checks and the no-IMU warning. Each skip is counted and described by a message
 // naming the topic, so the shell only logs what these return and a gtest can feed each bad input.
 #pragma once
@@ -16,21 +16,6 @@
 #include <opencv2/core.hpp>
 
 namespace feature_tracker {
-
-// An image as it comes off the wire (sensor_msgs/Image fields).
-struct RawImage {
-  int width = 0, height = 0;
-  std::string encoding;  // sensor_msgs/image_encodings names
-  bool is_bigendian = false;
-  size_t step = 0;       // bytes per row
-  const uint8_t* data = nullptr;
-  size_t size = 0;       // bytes available at data
-};
-
-// mono8 of a raw image: mono8/8UC1 as a view of the buffer (no copy); rgb8, bgr8, rgba8, bgra8 converted to grey;
-// mono16/16UC1 keep their top 8 bits (value / 256; either byte order). Anything else, or a step/size that does
-// not fit width x height, returns an empty Mat and the reason in *reason.
-cv::Mat toMono8(const RawImage& img, std::string* reason);
 
 // Pairs left (stream 0) and right (stream 1) images whose stamps differ by at most the tolerance. Images of one
 // stream must arrive in stamp order; an image not after its stream's previous one is dropped as out of order.

@@ -10,7 +10,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "feature_tracker/camera_model.h"
+#include "vins_core/camera_model.h"
 
 namespace feature_tracker {
 
@@ -35,7 +35,7 @@ class RotationPredictor {
   }
 
   // Eq. 5 for every point: pi(R_ck1_ck pi^-1(u)). Points that cannot be predicted keep their old position.
-  static std::vector<cv::Point2f> predict(const CameraModel& cam, const Eigen::Matrix3d& R_ck1_ck,
+  static std::vector<cv::Point2f> predict(const vins_core::CameraModel& cam, const Eigen::Matrix3d& R_ck1_ck,
                                           const std::vector<cv::Point2f>& pts);
 
   // Drop samples older than t_ns (keeps the last one before it for interpolation).

@@ -7,7 +7,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "feature_tracker/camera_model.h"
+#include "vins_core/camera_model.h"
 #include "feature_tracker/klt_tracker.h"
 
 namespace feature_tracker {
@@ -36,7 +36,7 @@ struct StereoMatch {
 
 class StereoMatcher {
  public:
-  StereoMatcher(std::shared_ptr<const CameraModel> left, std::shared_ptr<const CameraModel> right,
+  StereoMatcher(std::shared_ptr<const vins_core::CameraModel> left, std::shared_ptr<const vins_core::CameraModel> right,
                 const Eigen::Matrix4d& T_c1_c0, double offset_gain, double epipolar_max_px);
 
   // Eqs. 6-7 prediction for one left pixel, given the mean disparity of the last stereo pair.
@@ -55,7 +55,7 @@ class StereoMatcher {
   double epipolarMaxPx() const { return max_px_; }
 
  private:
-  std::shared_ptr<const CameraModel> left_, right_;
+  std::shared_ptr<const vins_core::CameraModel> left_, right_;
   Eigen::Matrix3d R_c1_c0_;
   Eigen::Vector2d offset_dir_;  // eq. 7: (t / |t|)_xy
   double gain_, max_px_;

@@ -11,9 +11,10 @@
 
 #include <opencv2/core.hpp>
 
-#include "feature_tracker/camera_model.h"
+#include "vins_core/camera_model.h"
 #include "feature_tracker/detector.h"
-#include "feature_tracker/feature_frame.h"
+#include "vins_core/feature_frame.h"
+#include "vins_core/timing.h"
 #include "feature_tracker/klt_tracker.h"
 #include "feature_tracker/rotation_predictor.h"
 #include "feature_tracker/stereo_matcher.h"
@@ -26,15 +27,6 @@ namespace feature_tracker {
 class ImageError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
-};
-
-// Wall time of each module; the *_cpu_ms twins are this thread's CPU time (what the frame costs on a shared machine).
-struct FrontendTiming {
-  double prediction_ms = 0, tracking_ms = 0, stereo_ms = 0, detection_ms = 0, ransac_ms = 0, total_ms = 0;
-  double prediction_cpu_ms = 0, tracking_cpu_ms = 0, stereo_cpu_ms = 0, detection_cpu_ms = 0, ransac_cpu_ms = 0,
-         total_cpu_ms = 0;
-  bool detected = false;
-  int num_features = 0, num_stereo = 0;
 };
 
 // What happened to the features of one frame (for tests, ft_bench and the debug image).
@@ -64,19 +56,19 @@ class StereoTracker {
   void addImu(int64_t t_ns, const Eigen::Vector3d& gyro);  // raw gyro [rad/s], for eqs. 1-3
   void setGyroBias(const Eigen::Vector3d& b_g);             // from the estimator's bias output
   // mono8 images of the configured size; throws ImageError otherwise (state untouched).
-  FeatureFrame track(int64_t stamp_ns, const cv::Mat& left, const cv::Mat& right);
-  const FrontendTiming& lastTiming() const { return timing_; }
+  vins_core::FeatureFrame track(int64_t stamp_ns, const cv::Mat& left, const cv::Mat& right);
+  const vins_core::FrontendTiming& lastTiming() const { return timing_; }
   const TrackingStats& lastStats() const { return stats_; }
   cv::Mat drawDebug() const;  // only called when someone looks
 
   const TrackerConfig& config() const { return cfg_; }
-  const CameraModel& leftCamera() const { return *cam_l_; }
-  const CameraModel& rightCamera() const { return *cam_r_; }
+  const vins_core::CameraModel& leftCamera() const { return *cam_l_; }
+  const vins_core::CameraModel& rightCamera() const { return *cam_r_; }
   int droppedImuSamples() const { return predictor_.droppedSamples(); }
   int64_t imuMaxGapNs() const { return predictor_.max_gap_ns; }  // a longer IMU hole voids the prediction
 
   // Checks one image against the configuration; throws ImageError naming `stream` and the reason.
-  void checkImage(const cv::Mat& img, const std::string& stream, const CameraCalib& calib) const;
+  void checkImage(const cv::Mat& img, const std::string& stream, const vins_core::CameraCalib& calib) const;
 
  private:
   struct Track {
@@ -92,7 +84,7 @@ class StereoTracker {
   bool detectionDue(int64_t stamp_ns) const;
 
   TrackerConfig cfg_;
-  std::shared_ptr<const CameraModel> cam_l_, cam_r_;
+  std::shared_ptr<const vins_core::CameraModel> cam_l_, cam_r_;
   KltOptions klt_;            // temporal tracking; its levels are those of the left pyramid
   KltOptions klt_predicted_;  // temporal tracking from an eq. 5 guess
   KltOptions stereo_klt_;  // left -> right matching
@@ -108,7 +100,7 @@ class StereoTracker {
   int64_t prev_stamp_ = -1, last_detection_ns_ = -1;
   int next_id_ = 0;
 
-  FrontendTiming timing_;
+  vins_core::FrontendTiming timing_;
   TrackingStats stats_;
   // For drawDebug(): this frame's images and the predictions of the tracked points.
   cv::Mat left_img_, right_img_;

@@ -3,15 +3,15 @@
 
 #include <string>
 
-#include "feature_tracker/calibration.h"
+#include "vins_core/calibration.h"
 
 namespace feature_tracker {
 
 struct TrackerConfig {
   std::string source_file;  // the YAML it was read from
   std::string imu_topic = "/imu0", image0_topic = "/cam0/image_raw", image1_topic = "/cam1/image_raw";
-  StereoCalib calib;
-  ImuNoise imu;
+  vins_core::StereoCalib calib;
+  vins_core::ImuNoise imu;
 
   int max_cnt = 200;               // maximum features per frame
   int min_dist = 25;               // circular mask radius [px]

@@ -47,7 +47,7 @@ bool RotationPredictor::integrate(int64_t t0, int64_t t1, Eigen::Matrix3d* R) co
   return true;
 }
 
-std::vector<cv::Point2f> RotationPredictor::predict(const CameraModel& cam, const Eigen::Matrix3d& R_ck1_ck,
+std::vector<cv::Point2f> RotationPredictor::predict(const vins_core::CameraModel& cam, const Eigen::Matrix3d& R_ck1_ck,
                                                     const std::vector<cv::Point2f>& pts) {
   std::vector<cv::Point2f> out(pts.size());
   for (size_t i = 0; i < pts.size(); ++i) {

@@ -24,7 +24,7 @@ double EpipolarChecker::distancePx(const Eigen::Vector3d& p_l, const Eigen::Vect
   return std::abs(d) * focal_;                                     // eq. 13
 }
 
-StereoMatcher::StereoMatcher(std::shared_ptr<const CameraModel> left, std::shared_ptr<const CameraModel> right,
+StereoMatcher::StereoMatcher(std::shared_ptr<const vins_core::CameraModel> left, std::shared_ptr<const vins_core::CameraModel> right,
                              const Eigen::Matrix4d& T_c1_c0, double offset_gain, double epipolar_max_px)
     : left_(std::move(left)),
       right_(std::move(right)),

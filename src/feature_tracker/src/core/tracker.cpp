@@ -1,39 +1,20 @@
 #include "feature_tracker/tracker.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <sstream>
 
-#include <time.h>
 
 #include <opencv2/imgproc.hpp>
 
 #include "feature_tracker/detector.h"
 #include "feature_tracker/outlier_rejector.h"
+#include "vins_core/stopwatch.h"
 
 namespace feature_tracker {
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double threadCpuMs() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
-// Wall and thread-CPU time since construction or the last restart().
-struct Stopwatch {
-  Clock::time_point wall = Clock::now();
-  double cpu = threadCpuMs();
-  void restart() {
-    wall = Clock::now();
-    cpu = threadCpuMs();
-  }
-  void addTo(double* wall_ms, double* cpu_ms) const {
-    *wall_ms += std::chrono::duration<double, std::milli>(Clock::now() - wall).count();
-    *cpu_ms += threadCpuMs() - cpu;
-  }
-};
+using vins_core::Stopwatch;
 cv::Point2f toCv(const Eigen::Vector2d& v) { return cv::Point2f(static_cast<float>(v.x()), static_cast<float>(v.y())); }
 // Median intensity from the histogram of every second pixel of every second row (robust to a bright occluder in
 // one view, unlike the mean).
@@ -59,8 +40,8 @@ double median(std::vector<double> v) {
 
 StereoTracker::StereoTracker(const TrackerConfig& cfg)
     : cfg_(cfg),
-      cam_l_(makeCameraModel(cfg.calib.cam0)),
-      cam_r_(makeCameraModel(cfg.calib.cam1)),
+      cam_l_(vins_core::makeCameraModel(cfg.calib.cam0)),
+      cam_r_(vins_core::makeCameraModel(cfg.calib.cam1)),
       predictor_(cfg.calib.cam0.R_b_c()),
       stereo_(cam_l_, cam_r_, cfg.calib.T_c1_c0(), cfg.stereo_offset_gain, cfg.epipolar_max_px),
       coverage_(cv::Size(cfg.calib.cam0.width, cfg.calib.cam0.height)) {
@@ -80,7 +61,7 @@ void StereoTracker::setGyroBias(const Eigen::Vector3d& b_g) {
   if (b_g.allFinite()) predictor_.setGyroBias(b_g);
 }
 
-void StereoTracker::checkImage(const cv::Mat& img, const std::string& stream, const CameraCalib& calib) const {
+void StereoTracker::checkImage(const cv::Mat& img, const std::string& stream, const vins_core::CameraCalib& calib) const {
   std::ostringstream os;
   if (img.empty()) {
     os << stream << ": empty image";
@@ -104,7 +85,7 @@ bool StereoTracker::detectionDue(int64_t stamp_ns) const {
   return static_cast<double>(stamp_ns - last_detection_ns_) + half_frame >= period_ns;
 }
 
-FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, const cv::Mat& right_in) {
+vins_core::FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, const cv::Mat& right_in) {
   checkImage(left_in, "left image (cam0)", cfg_.calib.cam0);
   checkImage(right_in, "right image (cam1)", cfg_.calib.cam1);
   if (prev_stamp_ >= 0 && stamp_ns <= prev_stamp_) {
@@ -113,7 +94,7 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
     throw ImageError(os.str());
   }
   const Stopwatch t_start;
-  timing_ = FrontendTiming();
+  timing_ = vins_core::FrontendTiming();
   stats_ = TrackingStats();
 
   cv::Mat left, right;  // never written in place: they may share the caller's buffers
@@ -337,7 +318,7 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
   t0.addTo(&timing_.ransac_ms, &timing_.ransac_cpu_ms);
 
   // ---- output ----
-  FeatureFrame frame;
+  vins_core::FeatureFrame frame;
   frame.stamp_ns = stamp_ns;
   frame.features.reserve(next.size());
   const double dt = prev_stamp_ >= 0 ? 1e-9 * static_cast<double>(stamp_ns - prev_stamp_) : 0.0;
@@ -350,7 +331,7 @@ FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, cons
       continue;
     }
     kept.push_back(t);
-    FeaturePoint f;
+    vins_core::FeaturePoint f;
     f.id = t.id;
     f.left_norm = t.norm;
     f.left_uv = Eigen::Vector2d(t.uv.x, t.uv.y);

@@ -5,8 +5,8 @@
 namespace feature_tracker {
 
 TrackerConfig TrackerConfig::load(const std::string& path) {
-  const YamlConfig cfg(path);
-  cfg.rejectUnknownKeys("", knownTopLevelKeys());
+  const vins_core::YamlConfig cfg(path);
+  cfg.rejectUnknownKeys("", vins_core::knownTopLevelKeys());
   cfg.rejectUnknownKeys("feature_tracker",
                         {"max_cnt", "min_dist", "detection_rate", "quality_level", "detection_level", "F_threshold",
                          "epipolar_max_px", "stereo_offset_gain", "use_imu_prediction", "flow_back", "stereo_flow_back",
@@ -19,8 +19,8 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
   c.imu_topic = cfg.getString("imu_topic");
   c.image0_topic = cfg.getString("image0_topic");
   c.image1_topic = cfg.getString("image1_topic");
-  c.calib = loadStereoCalib(cfg);
-  c.imu = loadImuNoise(cfg);
+  c.calib = vins_core::loadStereoCalib(cfg);
+  c.imu = vins_core::loadImuNoise(cfg);
   const std::string s = "feature_tracker.";
   c.max_cnt = cfg.getPositiveInt(s + "max_cnt");
   c.min_dist = cfg.getPositiveInt(s + "min_dist");

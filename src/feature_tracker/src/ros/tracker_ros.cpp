@@ -9,7 +9,8 @@
 #include <sensor_msgs/image_encodings.h>
 #include <std_msgs/Float64MultiArray.h>
 
-#include "feature_tracker/feature_msg.h"
+#include "vins_core/ros/feature_msg.h"
+#include "vins_core/ros/image_msg.h"
 #include "feature_tracker/memory_policy.h"
 
 namespace feature_tracker {
@@ -29,7 +30,7 @@ TrackerRos::TrackerRos(ros::NodeHandle nh, ros::NodeHandle pnh) {
   std::string config_file;
   if (!pnh.getParam("config_file", config_file) || config_file.empty())
     throw std::runtime_error("parameter " + pnh.resolveName("config_file") + " is not set (path of the YAML)");
-  cfg_ = TrackerConfig::load(config_file);  // throws ConfigError naming file and key
+  cfg_ = TrackerConfig::load(config_file);  // throws vins_core::ConfigError naming file and key
   bool use_pred = cfg_.use_imu_prediction;
   if (pnh.getParam("use_imu_prediction", use_pred)) cfg_.use_imu_prediction = use_pred;  // ROS overrides YAML
   tracker_ = std::make_unique<StereoTracker>(cfg_);
@@ -151,20 +152,6 @@ void TrackerRos::refuse(int stream, const std::string& reason) {
                       static_cast<long long>(refusals_.count()));
 }
 
-namespace {
-RawImage rawOf(const sensor_msgs::Image& m) {
-  RawImage r;
-  r.width = static_cast<int>(m.width);
-  r.height = static_cast<int>(m.height);
-  r.encoding = m.encoding;
-  r.is_bigendian = m.is_bigendian != 0;
-  r.step = m.step;
-  r.data = m.data.data();
-  r.size = m.data.size();
-  return r;
-}
-}  // namespace
-
 void TrackerRos::imageCallback(const sensor_msgs::ImageConstPtr& msg, int stream) {
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<std::string> notes;
@@ -183,9 +170,9 @@ void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const s
   const int64_t stamp = static_cast<int64_t>(left_msg->header.stamp.toNSec());
   std::string reason;
   // Views of the message buffers for mono8 (the messages outlive the call), converted copies otherwise.
-  const cv::Mat left = toMono8(rawOf(*left_msg), &reason);
+  const cv::Mat left = vins_core::imageToMono8(*left_msg, &reason);
   if (left.empty()) return refuse(0, reason);
-  const cv::Mat right = toMono8(rawOf(*right_msg), &reason);
+  const cv::Mat right = vins_core::imageToMono8(*right_msg, &reason);
   if (right.empty()) return refuse(1, reason);
   try {
     tracker_->checkImage(left, topics_[0], cfg_.calib.cam0);
@@ -198,7 +185,7 @@ void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const s
     return refuse(1, e.what());
   }
 
-  FeatureFrame frame;
+  vins_core::FeatureFrame frame;
   try {
     frame = tracker_->track(stamp, left, right);
   } catch (const ImageError& e) {
@@ -213,7 +200,7 @@ void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const s
     if (!w.empty()) ROS_WARN("feature_tracker: %s", w.c_str());
   }
 
-  sensor_msgs::PointCloudPtr out = boost::make_shared<sensor_msgs::PointCloud>(encode(frame));
+  sensor_msgs::PointCloudPtr out = boost::make_shared<sensor_msgs::PointCloud>(vins_core::encode(frame));
   out->header.stamp = left_msg->header.stamp;
   pub_feature_.publish(out);  // shared pointer: zero-copy to the estimator nodelet in the same manager
   publishTiming(left_msg->header.stamp, tracker_->lastTiming());
@@ -227,7 +214,7 @@ void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const s
   }
 }
 
-void TrackerRos::publishTiming(const ros::Time& stamp, const FrontendTiming& t) {
+void TrackerRos::publishTiming(const ros::Time& stamp, const vins_core::FrontendTiming& t) {
   if (timing_csv_.is_open()) {
     timing_csv_ << stamp.toNSec() << ',' << t.prediction_ms << ',' << t.tracking_ms << ',' << t.stereo_ms << ','
                 << t.detection_ms << ',' << t.ransac_ms << ',' << t.total_ms << ',' << (t.detected ? 1 : 0) << ','

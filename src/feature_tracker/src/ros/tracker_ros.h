@@ -50,7 +50,7 @@ class TrackerRos {
   void processPair(const sensor_msgs::ImageConstPtr& left, const sensor_msgs::ImageConstPtr& right);
   void drainGate();  // tracks the pairs the gate releases (mutex_ held)
   void refuse(int stream, const std::string& reason);
-  void publishTiming(const ros::Time& stamp, const FrontendTiming& t);
+  void publishTiming(const ros::Time& stamp, const vins_core::FrontendTiming& t);
 
   std::mutex mutex_;
   TrackerConfig cfg_;

@@ -15,11 +15,13 @@
 
 #include <opencv2/core.hpp>
 
-#include "feature_tracker/asl_reader.h"
+#include "vins_core/asl_reader.h"
+#include "vins_core/bench_stats.h"
 #include "feature_tracker/memory_policy.h"
 #include "feature_tracker/tracker.h"
 
 using namespace feature_tracker;
+using namespace vins_core;
 
 namespace {
 
@@ -27,15 +29,6 @@ void usage() {
   std::cerr << "usage: ft_bench --asl DIR --config CFG [--no-imu-prediction] [--max-cnt N] [--csv FILE]\n"
                "                [--threads N] [--quiet] [--gyro-bias BX,BY,BZ] [--max-frames N]\n"
                "                [--no-retain-memory]\n";
-}
-
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t i = static_cast<size_t>(pos);
-  const double f = pos - i;
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
 }  // namespace
@@ -139,15 +132,15 @@ int main(int argc, char** argv) {
   for (const AslStereoFrame& fr : seq.frames) {
     // Hand over the IMU up to one sample past the frame (the predictor interpolates the last interval).
     while (imu_i < seq.imu.size() && seq.imu[imu_i].t_ns <= fr.stamp_ns) {
-      tracker.addImu(seq.imu[imu_i].t_ns, seq.imu[imu_i].gyro);
+      tracker.addImu(seq.imu[imu_i].t_ns, seq.imu[imu_i].gyr);
       ++imu_i;
     }
     if (imu_i < seq.imu.size()) {
-      tracker.addImu(seq.imu[imu_i].t_ns, seq.imu[imu_i].gyro);
+      tracker.addImu(seq.imu[imu_i].t_ns, seq.imu[imu_i].gyr);
       ++imu_i;
     }
     cv::Mat l, r;
-    FeatureFrame f;
+    vins_core::FeatureFrame f;
     try {
       l = loadGray(fr.left_path);
       r = loadGray(fr.right_path);
@@ -160,7 +153,7 @@ int main(int argc, char** argv) {
       ++bad_frames;
       continue;
     }
-    const FrontendTiming& t = tracker.lastTiming();
+    const vins_core::FrontendTiming& t = tracker.lastTiming();
     const TrackingStats& s = tracker.lastStats();
     if (out)
       out << fr.stamp_ns << "," << t.prediction_ms << "," << t.tracking_ms << "," << t.stereo_ms << ","
@@ -208,9 +201,8 @@ int main(int argc, char** argv) {
               threads, retained ? "retained" : "returned to the kernel");
   std::printf("%-12s %9s %9s %9s\n", "module", "mean_ms", "median_ms", "p95_ms");
   auto row = [](const char* name, const std::vector<double>& v) {
-    double m = 0;
-    for (double x : v) m += x;
-    std::printf("%-12s %9.3f %9.3f %9.3f\n", name, m / v.size(), quantile(v, 0.5), quantile(v, 0.95));
+    const SeriesStats st = seriesStats(v);
+    std::printf("%-12s %9.3f %9.3f %9.3f\n", name, st.mean, st.median, st.p95);
   };
   row("prediction", pred);
   row("tracking", trk);
@@ -227,35 +219,29 @@ int main(int argc, char** argv) {
   row("total_cpu", cpu);
   row("process_cpu", proc);
   const double klt_fail_rate = klt_attempted ? static_cast<double>(klt_failed) / klt_attempted : 0.0;
-  double ge = 0;
-  for (double x : guess_err) ge += x;
-  ge = guess_err.empty() ? 0.0 : ge / guess_err.size();
+  const double ge = mean(guess_err);
+  const double features_per_frame = static_cast<double>(feat_sum) / n;
+  const double stereo_ratio = feat_sum ? static_cast<double>(stereo_sum) / feat_sum : 0.0;
+  const double survival = prev_sum ? static_cast<double>(tracked_sum) / prev_sum : 0.0;
   std::printf("features/frame %.1f, stereo ratio %.3f, survival %.3f, KLT failure rate %.4f, "
               "initial-guess error %.3f px, median epipolar %.3f px\n",
-              static_cast<double>(feat_sum) / n, feat_sum ? static_cast<double>(stereo_sum) / feat_sum : 0.0,
-              prev_sum ? static_cast<double>(tracked_sum) / prev_sum : 0.0, klt_fail_rate, ge, quantile(epi, 0.5));
-  double mean_total = 0;
-  for (double x : tot) mean_total += x;
-  mean_total /= tot.size();
+              features_per_frame, stereo_ratio, survival, klt_fail_rate, ge, quantile(epi, 0.5));
   // One machine-readable line for vins-tools bench frontend.
-  std::printf("SUMMARY {\"frames\": %d, \"skipped\": %d, \"prediction\": %s, \"max_cnt\": %d, "
-              "\"median_total_ms\": %.4f, \"p95_total_ms\": %.4f, \"median_cpu_ms\": %.4f, \"p95_cpu_ms\": %.4f, "
-              "\"median_process_cpu_ms\": %.4f, \"p95_process_cpu_ms\": %.4f, \"mean_total_ms\": %.4f, "
-              "\"median_prediction_ms\": %.4f, \"median_tracking_ms\": %.4f, \"median_stereo_ms\": %.4f, "
-              "\"median_detection_ms\": %.4f, \"median_ransac_ms\": %.4f, "
-              "\"median_prediction_cpu_ms\": %.4f, \"median_tracking_cpu_ms\": %.4f, \"median_stereo_cpu_ms\": %.4f, "
-              "\"median_detection_cpu_ms\": %.4f, \"p95_detection_cpu_ms\": %.4f, \"median_ransac_cpu_ms\": %.4f, "
-              "\"features_per_frame\": %.2f, "
-              "\"stereo_ratio\": %.4f, \"survival\": %.4f, \"klt_failure_rate\": %.5f, \"guess_error_px\": %.4f, "
-              "\"median_epipolar_px\": %.4f, \"prediction_frames\": %d, \"retain_memory\": %s}\n",
-              frames, bad_frames, cfg.use_imu_prediction ? "true" : "false", cfg.max_cnt, quantile(tot, 0.5),
-              quantile(tot, 0.95), quantile(cpu, 0.5), quantile(cpu, 0.95),
-              quantile(proc, 0.5), quantile(proc, 0.95), mean_total,
-              quantile(pred, 0.5), quantile(trk, 0.5), quantile(ster, 0.5), quantile(det, 0.5), quantile(ran, 0.5),
-              quantile(pred_c, 0.5), quantile(trk_c, 0.5), quantile(ster_c, 0.5), quantile(det_c, 0.5),
-              quantile(det_c, 0.95), quantile(ran_c, 0.5),
-              static_cast<double>(feat_sum) / n, feat_sum ? static_cast<double>(stereo_sum) / feat_sum : 0.0,
-              prev_sum ? static_cast<double>(tracked_sum) / prev_sum : 0.0, klt_fail_rate, ge, quantile(epi, 0.5),
-              pred_frames, retained ? "true" : "false");
+  JsonLine j;
+  j.add("frames", frames).add("skipped", bad_frames).add("prediction", cfg.use_imu_prediction);
+  j.add("max_cnt", cfg.max_cnt).add("median_total_ms", quantile(tot, 0.5)).add("p95_total_ms", quantile(tot, 0.95));
+  j.add("median_cpu_ms", quantile(cpu, 0.5)).add("p95_cpu_ms", quantile(cpu, 0.95));
+  j.add("median_process_cpu_ms", quantile(proc, 0.5)).add("p95_process_cpu_ms", quantile(proc, 0.95));
+  j.add("mean_total_ms", mean(tot));
+  const std::pair<const char*, const std::vector<double>*> medians[] = {
+      {"median_prediction_ms", &pred},    {"median_tracking_ms", &trk},     {"median_stereo_ms", &ster},
+      {"median_detection_ms", &det},      {"median_ransac_ms", &ran},       {"median_prediction_cpu_ms", &pred_c},
+      {"median_tracking_cpu_ms", &trk_c}, {"median_stereo_cpu_ms", &ster_c}, {"median_detection_cpu_ms", &det_c}};
+  for (const auto& [key, series] : medians) j.add(key, quantile(*series, 0.5));
+  j.add("p95_detection_cpu_ms", quantile(det_c, 0.95)).add("median_ransac_cpu_ms", quantile(ran_c, 0.5));
+  j.add("features_per_frame", features_per_frame, "%.2f").add("stereo_ratio", stereo_ratio).add("survival", survival);
+  j.add("klt_failure_rate", klt_fail_rate, "%.5f").add("guess_error_px", ge);
+  j.add("median_epipolar_px", quantile(epi, 0.5)).add("prediction_frames", pred_frames).add("retain_memory", retained);
+  std::printf("SUMMARY %s\n", j.str().c_str());
   return bad_frames == frames ? 1 : 0;
 }

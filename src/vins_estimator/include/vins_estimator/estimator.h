@@ -13,7 +13,8 @@
 #include <ceres/loss_function.h>
 #include <ceres/manifold.h>
 
-#include "feature_tracker/feature_frame.h"
+#include "vins_core/feature_frame.h"
+#include "vins_core/timing.h"
 #include "vins_estimator/estimator_config.h"
 #include "vins_estimator/factor_pool.h"
 #include "vins_estimator/factors/reprojection_factor.h"
@@ -28,22 +29,6 @@
 #include "vins_estimator/solver_options.h"
 
 namespace vins_estimator {
-
-struct BackendTiming {
-  double triangulation_ms = 0, local_ba_ms = 0, marginalization_ms = 0, total_ms = 0;  // wall time
-  double triangulation_cpu_ms = 0, local_ba_cpu_ms = 0, marginalization_cpu_ms = 0, total_cpu_ms = 0;  // thread CPU
-  bool keyframe = false;
-  int num_landmarks = 0;  // landmarks in the local BA
-  int ba_iterations = 0;  // Ceres iterations (steps tried) of the local BA, <= max_num_iterations
-  int ba_jacobian_evals = 0;  // Jacobian evaluations of the local BA (the start point and each accepted step)
-  bool ba_time_capped = false;  // the solve stopped at max_solver_time
-  // Where the local BA's time goes: thread CPU of building the Problem and of ceres::Solve, and Ceres' own
-  // Summary (wall) split of the solve.
-  double ba_build_cpu_ms = 0, ba_solve_cpu_ms = 0;
-  double ceres_preprocessor_ms = 0, ceres_minimizer_ms = 0, ceres_postprocessor_ms = 0;
-  double ceres_linear_solver_ms = 0, ceres_residual_ms = 0, ceres_jacobian_ms = 0;
-  int num_residual_blocks = 0;  // in the local BA
-};
 
 enum class EstimatorStatus { kInitializing, kTracking, kReset };
 
@@ -63,11 +48,11 @@ class Estimator {
 
   // IMU samples must cover (previous frame stamp, frame stamp]; MeasurementBuffer hands them over (with the first
   // sample past the stamp, used to interpolate to it). Returns kReset for the frame that triggered a reset.
-  EstimatorStatus processFrame(const feature_tracker::FeatureFrame& frame, const std::vector<ImuSample>& imu);
+  EstimatorStatus processFrame(const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu);
   EstimatorStatus status() const { return status_; }
   NavState latestState() const;                    // newest frame of the window (valid when kTracking)
   std::vector<Eigen::Vector3d> landmarks() const;  // world points of the window
-  const BackendTiming& lastTiming() const { return timing_; }
+  const vins_core::BackendTiming& lastTiming() const { return timing_; }
   const std::vector<InitAttempt>& initLog() const { return init_log_; }
   int resetCount() const { return resets_; }
   std::string lastResetReason() const { return last_reset_reason_; }
@@ -84,10 +69,10 @@ class Estimator {
   Eigen::Vector3d gravity() const { return g_w_; }  // W g = [0 0 g]^T (eq. 20)
 
  private:
-  bool integrateImu(const feature_tracker::FeatureFrame& frame, const std::vector<ImuSample>& imu,
+  bool integrateImu(const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu,
                     std::string* invalid_reason);
   void predictNewest(int idx);
-  bool tryInitialize(int idx, const feature_tracker::FeatureFrame& frame);
+  bool tryInitialize(int idx, const vins_core::FeatureFrame& frame);
   void optimize(int idx);      // local BA (eq. 18) and outlier removal, timed
   void solveLocalBa(int idx);  // builds and solves the Ceres problem
   void marginalizeOldest(int idx);
@@ -97,8 +82,8 @@ class Estimator {
   void slideWindow(bool keyframe, bool tracking);
   void clearWindow();
   // imu: the samples of the frame that failed (carry the anchor up to its stamp).
-  void reset(int64_t stamp_ns, const std::string& reason, const std::vector<ImuSample>& imu);
-  void feedDeadReckoning(const std::vector<ImuSample>& imu, int64_t stamp_ns);
+  void reset(int64_t stamp_ns, const std::string& reason, const std::vector<vins_core::ImuSample>& imu);
+  void feedDeadReckoning(const std::vector<vins_core::ImuSample>& imu, int64_t stamp_ns);
   void repropagateIfBiasMoved(int idx);
   WindowPoses windowPoses(int idx) const;
   NavState stateAt(int k) const;
@@ -136,7 +121,7 @@ class Estimator {
   std::shared_ptr<MarginalizationInfo> prior_;
   std::vector<double*> prior_blocks_;
 
-  ImuSample last_imu_;  // raw sample at the newest frame's stamp (start of the next interval)
+  vins_core::ImuSample last_imu_;  // raw sample at the newest frame's stamp (start of the next interval)
   bool have_last_imu_ = false;
   int64_t last_stamp_ = INT64_MIN;
   bool newest_keyframe_ = false;
@@ -155,7 +140,7 @@ class Estimator {
   NavState window_anchor_;      // dead-reckoned state at the first frame of the current window
   bool have_window_anchor_ = false;
 
-  BackendTiming timing_;
+  vins_core::BackendTiming timing_;
   std::vector<InitAttempt> init_log_;
   std::vector<EstimatorEvent> events_;
   int resets_ = 0, dropped_frames_ = 0, imu_gaps_ = 0, keyframes_ = 0, repropagations_ = 0;

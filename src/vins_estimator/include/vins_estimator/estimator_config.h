@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "feature_tracker/calibration.h"
+#include "vins_core/calibration.h"
 
 namespace vins_estimator {
 
@@ -13,8 +13,8 @@ struct EstimatorConfig {
   std::string source_file;
   std::string imu_topic = "/imu0";
   std::string output_path;
-  feature_tracker::StereoCalib calib;  // T_b_c of both cameras (initial guess when estimate_extrinsic)
-  feature_tracker::ImuNoise imu;
+  vins_core::StereoCalib calib;  // T_b_c of both cameras (initial guess when estimate_extrinsic)
+  vins_core::ImuNoise imu;
 
   int window_size = 10;               // N of eq. 16: the window holds N + 1 frames
   bool estimate_extrinsic = false;
@@ -39,7 +39,7 @@ struct EstimatorConfig {
   // Focal length used to express the pixel sigma on the normalized plane.
   double focal() const { return calib.cam0.meanFocal(); }
 
-  // Throws feature_tracker::ConfigError naming the file and key.
+  // Throws vins_core::ConfigError naming the file and key.
   static EstimatorConfig load(const std::string& yaml_path);
 };
 

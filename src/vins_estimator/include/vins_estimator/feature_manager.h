@@ -7,7 +7,7 @@
 #include <map>
 #include <vector>
 
-#include "feature_tracker/feature_frame.h"
+#include "vins_core/feature_frame.h"
 #include "vins_estimator/triangulation.h"
 
 namespace vins_estimator {
@@ -52,7 +52,7 @@ class FeatureManager {
 
   // Adds the observations of window frame `frame_index`; returns whether it is a keyframe: too few tracked
   // features, or average parallax between the two frames before it of at least keyframe_parallax px.
-  bool addFrame(int frame_index, const feature_tracker::FeatureFrame& f);
+  bool addFrame(int frame_index, const vins_core::FeatureFrame& f);
   double lastParallaxPx() const { return last_parallax_px_; }
   int lastTrackedCount() const { return last_track_num_; }
 

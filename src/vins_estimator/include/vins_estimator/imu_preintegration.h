@@ -7,7 +7,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "feature_tracker/calibration.h"
+#include "vins_core/calibration.h"
 
 namespace vins_estimator {
 
@@ -22,7 +22,7 @@ class ImuPreintegration {
 
   // acc0 / gyr0: raw sample at the start frame's stamp; b_a / b_g: linearization biases.
   ImuPreintegration(const Eigen::Vector3d& acc0, const Eigen::Vector3d& gyr0, const Eigen::Vector3d& b_a,
-                    const Eigen::Vector3d& b_g, const feature_tracker::ImuNoise& noise);
+                    const Eigen::Vector3d& b_g, const vins_core::ImuNoise& noise);
 
   // Integrate one raw sample taken dt seconds after the previous one (midpoint rule).
   // Throws std::invalid_argument if dt is not finite and positive or a sample is not finite.
@@ -61,13 +61,13 @@ class ImuPreintegration {
   Eigen::Vector3d linearized_acc, linearized_gyr;
   std::vector<double> dt_buf;
   std::vector<Eigen::Vector3d> acc_buf, gyr_buf;
-  const feature_tracker::ImuNoise& noise() const { return noise_; }
+  const vins_core::ImuNoise& noise() const { return noise_; }
 
  private:
   void reset(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_g);
   void integrate(double dt, const Eigen::Vector3d& acc1, const Eigen::Vector3d& gyr1);
 
-  feature_tracker::ImuNoise noise_;
+  vins_core::ImuNoise noise_;
   Eigen::Vector3d acc_0_, gyr_0_;            // previous sample (midpoint rule)
 };
 

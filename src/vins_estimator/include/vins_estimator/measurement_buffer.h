@@ -10,28 +10,22 @@
 #include <mutex>
 #include <vector>
 
-#include "feature_tracker/feature_frame.h"
-#include <Eigen/Core>
+#include "vins_core/feature_frame.h"
+#include "vins_core/imu_types.h"
 
 namespace vins_estimator {
 
-// One raw IMU sample (body frame): accelerometer [m/s^2] and gyro [rad/s].
-struct ImuSample {
-  int64_t t_ns = 0;
-  Eigen::Vector3d acc = Eigen::Vector3d::Zero(), gyr = Eigen::Vector3d::Zero();
-};
-
 struct Measurement {
-  feature_tracker::FeatureFrame frame;
+  vins_core::FeatureFrame frame;
   // Samples with t in (previous frame stamp, frame stamp], then the first sample after the stamp (if the last
   // one is not exactly at the stamp) so the estimator can interpolate to the frame stamp.
-  std::vector<ImuSample> imu;
+  std::vector<vins_core::ImuSample> imu;
 };
 
 class MeasurementBuffer {
  public:
-  void addImu(const ImuSample& s);
-  void addFrame(const feature_tracker::FeatureFrame& f);
+  void addImu(const vins_core::ImuSample& s);
+  void addFrame(const vins_core::FeatureFrame& f);
 
   // Pops the oldest frame once an IMU sample at or after its stamp has arrived. Returns false if none is ready.
   bool tryPop(Measurement* out);
@@ -49,8 +43,8 @@ class MeasurementBuffer {
 
   mutable std::mutex mu_;
   std::condition_variable cv_;
-  std::deque<ImuSample> imu_;
-  std::deque<feature_tracker::FeatureFrame> frames_;
+  std::deque<vins_core::ImuSample> imu_;
+  std::deque<vins_core::FeatureFrame> frames_;
   int64_t last_frame_ns_ = INT64_MIN;   // last accepted frame stamp
   int64_t last_imu_ns_ = INT64_MIN;
   int64_t last_popped_frame_ns_ = INT64_MIN;

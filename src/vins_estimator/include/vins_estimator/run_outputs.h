@@ -8,7 +8,8 @@
 #include <memory>
 #include <string>
 
-#include "feature_tracker/tracker.h"
+#include "vins_core/feature_frame.h"
+#include "vins_core/timing.h"
 #include "vins_estimator/estimator.h"
 #include "vins_estimator/init_log.h"
 #include "vins_estimator/nav_state.h"
@@ -51,8 +52,8 @@ class RunOutputs {
 
   void addTrajectory(const NavState& s);     // trajectory.tum (window rate)
   void addImuPropagate(const NavState& s);   // imu_propagate.tum (IMU rate)
-  void addFrontendTiming(int64_t stamp_ns, const feature_tracker::FrontendTiming& t);
-  void addBackendTiming(int64_t stamp_ns, const BackendTiming& t);
+  void addFrontendTiming(int64_t stamp_ns, const vins_core::FrontendTiming& t);
+  void addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t);
   void addInitAttempt(const InitAttempt& a);
   void addEvent(int64_t stamp_ns, const std::string& event, const std::string& reason);
   void writeSummary(const RunSummary& s);    // summary.json (rewritten each call)
@@ -63,7 +64,7 @@ class RunOutputs {
 
   // After each Estimator::processFrame: backend timing, the trajectory line (when tracking), the new init attempts
   // and the estimator's events; keeps the counters of `summary` (frames, keyframes, resets, init time).
-  void recordUpdate(const feature_tracker::FeatureFrame& frame, EstimatorStatus status, Estimator& est,
+  void recordUpdate(const vins_core::FeatureFrame& frame, EstimatorStatus status, Estimator& est,
                     RunSummary* summary);
 
  private:

@@ -4,9 +4,6 @@
 
 #include <ceres/ceres.h>
 
-#include <time.h>
-
-#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <unordered_map>
@@ -17,27 +14,14 @@
 #include "vins_estimator/failure_detector.h"
 #include "vins_estimator/math_utils.h"
 #include "vins_estimator/solver_options.h"
+#include "vins_core/stopwatch.h"
 
 namespace vins_estimator {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-double threadCpuMs() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-// Wall and thread CPU time of one module (CPU time is what a shared machine does not inflate).
-struct Stopwatch {
-  Clock::time_point wall0 = Clock::now();
-  double cpu0 = threadCpuMs();
-  double wallMs() const { return msSince(wall0); }
-  double cpuMs() const { return threadCpuMs() - cpu0; }
-};
+using vins_core::Stopwatch;
+using vins_core::threadCpuMs;
 
 // Gaps longer than this make the preintegration meaningless: the window is restarted.
 constexpr double kMaxImuIntervalSeconds = 0.5;
@@ -46,7 +30,7 @@ constexpr double kRepropagateBa = 0.1, kRepropagateBg = 0.01;
 // IMU dead reckoning of the last good state after a reset: position error grows with t^2, so not for long.
 constexpr double kMaxDeadReckonSeconds = 3.0;
 
-bool finiteSample(const ImuSample& s) { return s.acc.allFinite() && s.gyr.allFinite(); }
+bool finiteSample(const vins_core::ImuSample& s) { return s.acc.allFinite() && s.gyr.allFinite(); }
 
 void setPose(std::array<double, 7>& b, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
   Eigen::Map<Eigen::Vector3d>(b.data()) = p;
@@ -106,7 +90,7 @@ Estimator::Estimator(const EstimatorConfig& cfg)
   stamp_.assign(frames, 0);
   pre_.resize(frames);
   for (int c = 0; c < 2; ++c) {
-    const feature_tracker::CameraCalib& cam = c == 0 ? cfg_.calib.cam0 : cfg_.calib.cam1;
+    const vins_core::CameraCalib& cam = c == 0 ? cfg_.calib.cam0 : cfg_.calib.cam1;
     setPose(ext_[c], cam.p_b_c(), Eigen::Quaterniond(cam.R_b_c()));
   }
   clearWindow();
@@ -190,7 +174,7 @@ void Estimator::clearWindow() {
   init_first_stamp_ = INT64_MIN;
 }
 
-void Estimator::reset(int64_t stamp_ns, const std::string& reason, const std::vector<ImuSample>& imu) {
+void Estimator::reset(int64_t stamp_ns, const std::string& reason, const std::vector<vins_core::ImuSample>& imu) {
   // Keep the last good state and carry it forward with the IMU until the next initialization is placed on it.
   if (tracking_ && have_prev_newest_) {
     have_anchor_ = true;
@@ -205,7 +189,7 @@ void Estimator::reset(int64_t stamp_ns, const std::string& reason, const std::ve
   feedDeadReckoning(imu, stamp_ns);
 }
 
-void Estimator::feedDeadReckoning(const std::vector<ImuSample>& imu, int64_t stamp_ns) {
+void Estimator::feedDeadReckoning(const std::vector<vins_core::ImuSample>& imu, int64_t stamp_ns) {
   if (!have_anchor_ || !dead_reckon_.initialized()) return;
   for (const auto& s : imu) {
     if (s.t_ns > stamp_ns) break;  // the sample past the stamp comes again with the next frame
@@ -217,16 +201,16 @@ void Estimator::feedDeadReckoning(const std::vector<ImuSample>& imu, int64_t sta
 
 // Preintegrates (previous frame, frame] into pre_[n_] (eqs. 21-23); interpolates the last sample to the stamp.
 // Returns false (with the reason) when the interval cannot be integrated: non-finite samples or a long gap.
-bool Estimator::integrateImu(const feature_tracker::FeatureFrame& frame, const std::vector<ImuSample>& imu,
+bool Estimator::integrateImu(const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu,
                              std::string* invalid_reason) {
   const int64_t t1 = frame.stamp_ns;
   bool non_finite = false;
   for (const auto& s : imu)
     if (!finiteSample(s)) non_finite = true;
   // The sample at the stamp: interpolated between the samples around it, or the nearest finite one.
-  auto sampleAtStamp = [&](ImuSample* out) {
-    const ImuSample* before = nullptr;
-    const ImuSample* after = nullptr;
+  auto sampleAtStamp = [&](vins_core::ImuSample* out) {
+    const vins_core::ImuSample* before = nullptr;
+    const vins_core::ImuSample* after = nullptr;
     for (const auto& s : imu) {
       if (!finiteSample(s)) continue;
       if (s.t_ns <= t1) before = &s;
@@ -238,7 +222,7 @@ bool Estimator::integrateImu(const feature_tracker::FeatureFrame& frame, const s
       out->acc = (1 - w) * before->acc + w * after->acc;
       out->gyr = (1 - w) * before->gyr + w * after->gyr;
     } else {
-      const ImuSample* s = before ? before : after;
+      const vins_core::ImuSample* s = before ? before : after;
       out->acc = s->acc;
       out->gyr = s->gyr;
     }
@@ -248,7 +232,7 @@ bool Estimator::integrateImu(const feature_tracker::FeatureFrame& frame, const s
 
   if (n_ == 0 || !have_last_imu_) {
     // First frame of a window: nothing to integrate, only the interval's starting sample.
-    ImuSample s;
+    vins_core::ImuSample s;
     if (sampleAtStamp(&s)) {
       last_imu_ = s;
       have_last_imu_ = true;
@@ -264,7 +248,7 @@ bool Estimator::integrateImu(const feature_tracker::FeatureFrame& frame, const s
     return true;
   }
   if (non_finite) {
-    ImuSample s;
+    vins_core::ImuSample s;
     if (sampleAtStamp(&s)) last_imu_ = s;
     *invalid_reason = "non-finite IMU sample";
     return false;
@@ -273,14 +257,14 @@ bool Estimator::integrateImu(const feature_tracker::FeatureFrame& frame, const s
   if (interval > kMaxImuIntervalSeconds) {
     std::ostringstream s;
     s << "IMU interval of " << interval << " s between frames";
-    ImuSample st;
+    vins_core::ImuSample st;
     if (sampleAtStamp(&st)) last_imu_ = st;
     *invalid_reason = s.str();
     return false;
   }
   const Eigen::Map<const Eigen::Vector3d> ba(sb_[n_ - 1].data() + 3), bg(sb_[n_ - 1].data() + 6);
   auto pre = std::make_unique<ImuPreintegration>(last_imu_.acc, last_imu_.gyr, ba, bg, cfg_.imu);
-  ImuSample prev = last_imu_;
+  vins_core::ImuSample prev = last_imu_;
   double max_dt = 0.0;
   for (const auto& s : imu) {
     if (s.t_ns <= prev.t_ns) continue;
@@ -292,7 +276,7 @@ bool Estimator::integrateImu(const feature_tracker::FeatureFrame& frame, const s
     } else {
       // First sample past the stamp: interpolate to the stamp, integrate up to it only.
       const double w = double(t1 - prev.t_ns) / double(s.t_ns - prev.t_ns);
-      ImuSample m;
+      vins_core::ImuSample m;
       m.t_ns = t1;
       m.acc = (1 - w) * prev.acc + w * s.acc;
       m.gyr = (1 - w) * prev.gyr + w * s.gyr;
@@ -335,10 +319,10 @@ void Estimator::predictNewest(int idx) {
   Eigen::Map<Eigen::Vector3d>(sb_[idx].data()) = vj;
 }
 
-EstimatorStatus Estimator::processFrame(const feature_tracker::FeatureFrame& frame,
-                                        const std::vector<ImuSample>& imu) {
+EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& frame,
+                                        const std::vector<vins_core::ImuSample>& imu) {
   const Stopwatch sw_total;
-  timing_ = BackendTiming();
+  timing_ = vins_core::BackendTiming();
   if (frame.stamp_ns <= last_stamp_) {
     ++dropped_frames_;
     addEvent(frame.stamp_ns, "dropped_frame", frame.stamp_ns == last_stamp_ ? "duplicate stamp" : "out of order");
@@ -459,7 +443,7 @@ EstimatorStatus Estimator::processFrame(const feature_tracker::FeatureFrame& fra
   return status_;
 }
 
-bool Estimator::tryInitialize(int idx, const feature_tracker::FeatureFrame& frame) {
+bool Estimator::tryInitialize(int idx, const vins_core::FeatureFrame& frame) {
   InitAttempt a;
   a.stamp_ns = frame.stamp_ns;
   a.t_since_first_s = (frame.stamp_ns - init_first_stamp_) * 1e-9;

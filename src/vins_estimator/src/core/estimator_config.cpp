@@ -2,11 +2,11 @@
 
 namespace vins_estimator {
 
-using feature_tracker::YamlConfig;
+using vins_core::YamlConfig;
 
 EstimatorConfig EstimatorConfig::load(const std::string& path) {
-  const YamlConfig cfg(path);
-  cfg.rejectUnknownKeys("", feature_tracker::knownTopLevelKeys());
+  const vins_core::YamlConfig cfg(path);
+  cfg.rejectUnknownKeys("", vins_core::knownTopLevelKeys());
   cfg.rejectUnknownKeys("estimator",
                         {"window_size", "estimate_extrinsic", "keyframe_parallax", "min_tracked_for_keyframe",
                          "max_num_iterations", "max_solver_time", "trust_region", "cauchy_scale",
@@ -17,8 +17,8 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");
   c.output_path = cfg.getString("output_path");
-  c.calib = feature_tracker::loadStereoCalib(cfg);
-  c.imu = feature_tracker::loadImuNoise(cfg);
+  c.calib = vins_core::loadStereoCalib(cfg);
+  c.imu = vins_core::loadImuNoise(cfg);
   const std::string s = "estimator.";
   c.window_size = cfg.getPositiveInt(s + "window_size");
   if (c.window_size < 2 || c.window_size > 30) cfg.fail(s + "window_size", "must be between 2 and 30");

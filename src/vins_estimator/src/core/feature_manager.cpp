@@ -5,7 +5,7 @@
 
 namespace vins_estimator {
 
-bool FeatureManager::addFrame(int frame_index, const feature_tracker::FeatureFrame& f) {
+bool FeatureManager::addFrame(int frame_index, const vins_core::FeatureFrame& f) {
   last_track_num_ = 0;
   for (const auto& fp : f.features) {
     if (!fp.left_norm.allFinite() || (fp.has_right && !fp.right_norm.allFinite())) continue;

@@ -23,7 +23,7 @@ void requireFinite(const Eigen::Vector3d& v, const char* what, double dt) {
 
 ImuPreintegration::ImuPreintegration(const Eigen::Vector3d& acc0, const Eigen::Vector3d& gyr0,
                                      const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_g,
-                                     const feature_tracker::ImuNoise& noise)
+                                     const vins_core::ImuNoise& noise)
     : linearized_acc(acc0), linearized_gyr(gyr0), noise_(noise) {
   requireFinite(acc0, "initial accelerometer", 0.0);
   requireFinite(gyr0, "initial gyroscope", 0.0);

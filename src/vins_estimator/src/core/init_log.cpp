@@ -1,6 +1,6 @@
 #include "vins_estimator/init_log.h"
 
-#include "vins_estimator/json_format.h"
+#include "vins_core/json_format.h"
 
 #include <cmath>
 #include <cstdio>
@@ -18,13 +18,13 @@ std::string toString(InitResult r) {
 }
 
 namespace {
-std::string num(double v) { return jsonNumber(v, "%.6g"); }
+std::string num(double v) { return vins_core::jsonNumber(v, "%.6g"); }
 }  // namespace
 
 std::string toJson(const InitAttempt& a) {
   std::ostringstream o;
   o << "{\"stamp_ns\": " << a.stamp_ns << ", \"t_since_first_s\": " << num(a.t_since_first_s)
-    << ", \"result\": \"" << toString(a.result) << "\", \"reason\": \"" << jsonEscape(a.reason)
+    << ", \"result\": \"" << toString(a.result) << "\", \"reason\": \"" << vins_core::jsonEscape(a.reason)
     << "\", \"num_features\": " << a.num_features << ", \"parallax_px\": " << num(a.parallax_px)
     << ", \"pnp_inliers\": " << a.pnp_inliers << ", \"gravity_error\": " << num(a.gravity_error)
     << ", \"residual\": " << num(a.residual) << "}";

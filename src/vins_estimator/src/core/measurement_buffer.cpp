@@ -2,7 +2,7 @@
 
 namespace vins_estimator {
 
-void MeasurementBuffer::addImu(const ImuSample& s) {
+void MeasurementBuffer::addImu(const vins_core::ImuSample& s) {
   {
     std::lock_guard<std::mutex> lk(mu_);
     if (s.t_ns <= last_imu_ns_) {
@@ -15,7 +15,7 @@ void MeasurementBuffer::addImu(const ImuSample& s) {
   cv_.notify_one();
 }
 
-void MeasurementBuffer::addFrame(const feature_tracker::FeatureFrame& f) {
+void MeasurementBuffer::addFrame(const vins_core::FeatureFrame& f) {
   {
     std::lock_guard<std::mutex> lk(mu_);
     if (f.stamp_ns <= last_frame_ns_) {  // duplicate or out of order

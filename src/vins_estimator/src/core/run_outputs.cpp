@@ -1,6 +1,6 @@
 #include "vins_estimator/run_outputs.h"
 
-#include "vins_estimator/json_format.h"
+#include "vins_core/json_format.h"
 
 #include <sys/resource.h>
 
@@ -24,7 +24,7 @@ double processCpuSeconds() {
 
 namespace {
 // Stamps in seconds keep nanosecond digits.
-std::string jsonFixed(double v) { return jsonNumber(v, "%.9f"); }
+std::string jsonFixed(double v) { return vins_core::jsonNumber(v, "%.9f"); }
 }  // namespace
 
 struct RunOutputs::File {
@@ -82,7 +82,7 @@ void RunOutputs::addImuPropagate(const NavState& s) {
   imu_->line(tumLine(s), ++imu_lines_ % 50 == 0);
 }
 
-void RunOutputs::addFrontendTiming(int64_t stamp_ns, const feature_tracker::FrontendTiming& t) {
+void RunOutputs::addFrontendTiming(int64_t stamp_ns, const vins_core::FrontendTiming& t) {
   char buf[256];
   std::snprintf(buf, sizeof(buf), "%lld,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%d,%d", static_cast<long long>(stamp_ns),
                 t.prediction_ms, t.tracking_ms, t.stereo_ms, t.detection_ms, t.ransac_ms, t.total_ms,
@@ -90,7 +90,7 @@ void RunOutputs::addFrontendTiming(int64_t stamp_ns, const feature_tracker::Fron
   fe_->line(buf);
 }
 
-void RunOutputs::addBackendTiming(int64_t stamp_ns, const BackendTiming& t) {
+void RunOutputs::addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t) {
   char buf[256];
   std::snprintf(buf, sizeof(buf), "%lld,%.4f,%.4f,%.4f,%.4f,%d,%d", static_cast<long long>(stamp_ns),
                 t.triangulation_ms, t.local_ba_ms, t.marginalization_ms, t.total_ms, t.keyframe ? 1 : 0,
@@ -101,8 +101,8 @@ void RunOutputs::addBackendTiming(int64_t stamp_ns, const BackendTiming& t) {
 void RunOutputs::addInitAttempt(const InitAttempt& a) { init_->line(toJson(a)); }  // init_log.h owns the format
 
 void RunOutputs::addEvent(int64_t stamp_ns, const std::string& event, const std::string& reason) {
-  events_->line("{\"stamp_ns\": " + std::to_string(stamp_ns) + ", \"event\": \"" + jsonEscape(event) +
-                "\", \"reason\": \"" + jsonEscape(reason) + "\"}");
+  events_->line("{\"stamp_ns\": " + std::to_string(stamp_ns) + ", \"event\": \"" + vins_core::jsonEscape(event) +
+                "\", \"reason\": \"" + vins_core::jsonEscape(reason) + "\"}");
 }
 
 void RunOutputs::writeSummary(const RunSummary& s) {
@@ -112,8 +112,8 @@ void RunOutputs::writeSummary(const RunSummary& s) {
     std::ofstream out(tmp);
     if (!out) throw std::runtime_error("cannot write run output file " + path);
     out << "{\n"
-        << "  \"runner\": \"" << jsonEscape(s.runner) << "\",\n"
-        << "  \"source\": \"" << jsonEscape(s.source) << "\",\n"
+        << "  \"runner\": \"" << vins_core::jsonEscape(s.runner) << "\",\n"
+        << "  \"source\": \"" << vins_core::jsonEscape(s.source) << "\",\n"
         << "  \"frames\": " << s.frames << ",\n"
         << "  \"keyframes\": " << s.keyframes << ",\n"
         << "  \"resets\": " << s.resets << ",\n"
@@ -122,10 +122,10 @@ void RunOutputs::writeSummary(const RunSummary& s) {
         << "  \"dropped_imu\": " << s.dropped_imu << ",\n"
         << "  \"initialized\": " << (s.init_time_s >= 0 ? "true" : "false") << ",\n"
         << "  \"first_frame_s\": " << (s.first_frame_s >= 0 ? jsonFixed(s.first_frame_s) : "null") << ",\n"
-        << "  \"init_time_s\": " << (s.init_time_s >= 0 ? jsonNumber(s.init_time_s) : "null") << ",\n"
-        << "  \"data_s\": " << jsonNumber(s.data_s) << ",\n"
-        << "  \"wall_s\": " << jsonNumber(s.wall_s) << ",\n"
-        << "  \"cpu_s\": " << jsonNumber(s.cpu_s) << ",\n"
+        << "  \"init_time_s\": " << (s.init_time_s >= 0 ? vins_core::jsonNumber(s.init_time_s) : "null") << ",\n"
+        << "  \"data_s\": " << vins_core::jsonNumber(s.data_s) << ",\n"
+        << "  \"wall_s\": " << vins_core::jsonNumber(s.wall_s) << ",\n"
+        << "  \"cpu_s\": " << vins_core::jsonNumber(s.cpu_s) << ",\n"
         << "  \"imu_prediction\": " << (s.imu_prediction ? "true" : "false") << "\n"
         << "}\n";
   }
@@ -159,7 +159,7 @@ void RunOutputs::writeConfigUsed(const std::string& source_yaml,
   out << em.c_str() << "\n";
 }
 
-void RunOutputs::recordUpdate(const feature_tracker::FeatureFrame& frame, EstimatorStatus status, Estimator& est,
+void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorStatus status, Estimator& est,
                               RunSummary* summary) {
   ++summary->frames;
   if (summary->first_frame_s < 0) summary->first_frame_s = 1e-9 * static_cast<double>(frame.stamp_ns);

@@ -3,7 +3,7 @@
 #include <geometry_msgs/PoseArray.h>
 #include <nav_msgs/Odometry.h>
 
-#include "feature_tracker/feature_msg.h"
+#include "vins_core/ros/feature_msg.h"
 
 namespace vins_estimator {
 
@@ -12,7 +12,7 @@ namespace {
 EstimatorConfig loadConfig(const ros::NodeHandle& pnh, std::string* config_file) {
   if (!pnh.getParam("config_file", *config_file) || config_file->empty())
     throw std::runtime_error("parameter " + pnh.resolveName("config_file") + " is not set (path of the YAML)");
-  return EstimatorConfig::load(*config_file);  // throws ConfigError naming file and key
+  return EstimatorConfig::load(*config_file);  // throws vins_core::ConfigError naming file and key
 }
 
 geometry_msgs::Pose toPose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
@@ -101,7 +101,7 @@ EstimatorRos::~EstimatorRos() {
 }
 
 void EstimatorRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
-  ImuSample s;
+  vins_core::ImuSample s;
   s.t_ns = static_cast<int64_t>(msg->header.stamp.toNSec());
   s.acc = Eigen::Vector3d(msg->linear_acceleration.x, msg->linear_acceleration.y, msg->linear_acceleration.z);
   s.gyr = Eigen::Vector3d(msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z);
@@ -134,8 +134,8 @@ void EstimatorRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
 
 void EstimatorRos::featureCallback(const sensor_msgs::PointCloudConstPtr& msg) {
   try {
-    buffer_.addFrame(feature_tracker::decode(*msg));
-  } catch (const feature_tracker::FeatureMsgError& e) {
+    buffer_.addFrame(vins_core::decode(*msg));
+  } catch (const vins_core::FeatureMsgError& e) {
     ++bad_feature_msgs_;
     ROS_WARN("vins_estimator: /feature_tracker/feature: message at %.6f s refused: %s", msg->header.stamp.toSec(),
              e.what());
@@ -153,7 +153,7 @@ void EstimatorRos::frontendTimingCallback(const std_msgs::Float64MultiArrayConst
     return;
   }
   const auto& d = msg->data;
-  feature_tracker::FrontendTiming t;
+  vins_core::FrontendTiming t;
   t.prediction_ms = d[2];
   t.tracking_ms = d[3];
   t.stereo_ms = d[4];
@@ -214,7 +214,7 @@ void EstimatorRos::processLoop() {
 }
 
 void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus st) {
-  const BackendTiming& t = estimator_->lastTiming();
+  const vins_core::BackendTiming& t = estimator_->lastTiming();
   if (pub_timing_.getNumSubscribers() > 0) {
     std_msgs::Float64MultiArrayPtr m = boost::make_shared<std_msgs::Float64MultiArray>();
     m->layout.dim.resize(1);

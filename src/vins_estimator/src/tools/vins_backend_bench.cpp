@@ -15,30 +15,14 @@
 #include <vector>
 
 #include "../../test/sim_helpers.h"
+#include "vins_core/bench_stats.h"
+#include "vins_core/stopwatch.h"
 #include "vins_estimator/estimator.h"
 
 namespace {
 
-double threadCpuMs() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
-
-struct Stats {
-  double median = 0, p95 = 0, mean = 0;
-};
-
-Stats stats(std::vector<double> v) {
-  Stats s;
-  if (v.empty()) return s;
-  std::sort(v.begin(), v.end());
-  s.median = v[v.size() / 2];
-  s.p95 = v[std::min(v.size() - 1, static_cast<size_t>(0.95 * v.size()))];
-  for (double x : v) s.mean += x;
-  s.mean /= v.size();
-  return s;
-}
+using vins_core::seriesStats;
+using vins_core::threadCpuMs;
 
 int usage(const char* why) {
   std::fprintf(stderr, "vins_backend_bench: %s\nusage: vins_backend_bench [--config YAML] [--seconds S] "
@@ -150,7 +134,7 @@ int main(int argc, char** argv) {
               "keyframes %d\n", seconds, cam_rate, window, features, tracked, est.resetCount(), est.keyframes());
   std::printf("%-20s %10s %10s %10s\n", "module", "median_ms", "p95_ms", "mean_ms");
   auto row = [](const char* name, const std::vector<double>& v) {
-    const Stats s = stats(v);
+    const vins_core::SeriesStats s = seriesStats(v);
     std::printf("%-20s %10.2f %10.2f %10.2f\n", name, s.median, s.p95, s.mean);
   };
   row("triangulation", tri);
@@ -170,13 +154,13 @@ int main(int argc, char** argv) {
   row("ceres_residual_eval", c_res);
   row("ceres_jacobian_eval", c_jac);
   row("ceres_postprocessor", c_post);
-  const Stats l = stats(landmarks);
+  const vins_core::SeriesStats l = seriesStats(landmarks);
   std::printf("landmarks_in_ba median %.0f\n", l.median);
-  std::printf("residual_blocks_in_ba median %.0f\n", stats(blocks).median);
+  std::printf("residual_blocks_in_ba median %.0f\n", seriesStats(blocks).median);
   std::printf("ba_iterations mean %.2f, jacobian evaluations mean %.2f, capped_by_time %d of %d\n",
-              stats(iters).mean, stats(jac_evals).mean, capped, tracked);
+              seriesStats(iters).mean, seriesStats(jac_evals).mean, capped, tracked);
   std::printf("update_split total_cpu median: keyframe updates %.2f ms (%zu), other updates %.2f ms (%zu)\n",
-              stats(total_kf).median, total_kf.size(), stats(total_nonkf).median, total_nonkf.size());
+              seriesStats(total_kf).median, total_kf.size(), seriesStats(total_nonkf).median, total_nonkf.size());
   if (!est_p.empty()) std::printf("ate_posyaw_m %.4f\n", vins_sim::atePosYaw(est_p, gt_p));
   return tracked > 0 ? 0 : 1;
 }

@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import run_io
 from ..errors import ToolError
-from ..paths import REPO_ROOT, default_config, shared_data_dir
+from ..paths import REPO_ROOT, default_config, offline_runner, shared_data_dir
 
 BUILTINS = ("hover_then_fly", "pure_rotation", "fast")
 QUICK_SECONDS = 30.0
@@ -153,10 +153,6 @@ def groundtruth_of(asl: Path) -> Path:
 
 
 # --- one offline run ---------------------------------------------------------------------------------------------
-def offline_runner() -> Path:
-    return REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimator" / "vins_offline"
-
-
 @dataclass
 class RunResult:
     exit_code: int

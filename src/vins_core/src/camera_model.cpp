@@ -1,10 +1,10 @@
-#include "feature_tracker/camera_model.h"
+#include "vins_core/camera_model.h"
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <stdexcept>
 
-namespace feature_tracker {
+namespace vins_core {
 
 bool CameraModel::liftNormalized(const Eigen::Vector2d& uv, Eigen::Vector3d* xy1) const {
   const Eigen::Vector3d ray = liftRay(uv);
@@ -145,4 +145,4 @@ std::shared_ptr<const CameraModel> makeCameraModel(const CameraCalib& calib) {
   throw std::invalid_argument("makeCameraModel: unknown camera model");
 }
 
-}  // namespace feature_tracker
+}  // namespace vins_core

@@ -5,9 +5,9 @@
 #include <Eigen/Core>
 #include <memory>
 
-#include "feature_tracker/calibration.h"
+#include "vins_core/calibration.h"
 
-namespace feature_tracker {
+namespace vins_core {
 
 class CameraModel {
  public:
@@ -63,4 +63,4 @@ class EquidistantCamera : public CameraModel {
 // Factory: the model named by the calibration.
 std::shared_ptr<const CameraModel> makeCameraModel(const CameraCalib& calib);
 
-}  // namespace feature_tracker
+}  // namespace vins_core

@@ -5,15 +5,15 @@
 #include <Eigen/Dense>
 #include <random>
 
-#include "feature_tracker/camera_model.h"
-#include "feature_tracker/tracker_config.h"
+#include "vins_core/calibration.h"
+#include "vins_core/camera_model.h"
 
-using namespace feature_tracker;
+using namespace vins_core;
 
 namespace {
 
 CameraCalib eurocCam0() {
-  return TrackerConfig::load(std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml").calib.cam0;
+  return loadCameraCalib(YamlConfig(std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml"), "cam0");
 }
 
 CameraCalib tumviFisheye() {  // TUM-VI cam0 (equidistant, 512x512, ~195 deg field of view)

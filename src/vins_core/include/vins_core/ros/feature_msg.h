@@ -12,9 +12,9 @@
 
 #include <sensor_msgs/PointCloud.h>
 
-#include "feature_tracker/feature_frame.h"
+#include "vins_core/feature_frame.h"
 
-namespace feature_tracker {
+namespace vins_core {
 
 // Thrown by decode() for a message that does not follow the layout; what() names the channel.
 class FeatureMsgError : public std::runtime_error {
@@ -112,4 +112,4 @@ inline FeatureFrame decode(const sensor_msgs::PointCloud& msg) {
   return frame;
 }
 
-}  // namespace feature_tracker
+}  // namespace vins_core

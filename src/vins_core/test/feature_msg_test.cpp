@@ -4,10 +4,10 @@
 #include <limits>
 #include <random>
 
-#include "feature_tracker/feature_msg.h"
+#include "vins_core/ros/feature_msg.h"
 
-using feature_tracker::FeatureFrame;
-using feature_tracker::FeaturePoint;
+using vins_core::FeatureFrame;
+using vins_core::FeaturePoint;
 
 namespace {
 FeatureFrame randomFrame(int n, unsigned seed) {
@@ -35,7 +35,7 @@ FeatureFrame randomFrame(int n, unsigned seed) {
 
 TEST(FeatureMsg, RoundTripKeepsEveryFieldToFloatPrecision) {
   const FeatureFrame in = randomFrame(200, 42);
-  const sensor_msgs::PointCloud msg = feature_tracker::encode(in);
+  const sensor_msgs::PointCloud msg = vins_core::encode(in);
   ASSERT_EQ(msg.points.size(), 200u);
   ASSERT_EQ(msg.channels.size(), 11u);
   EXPECT_EQ(msg.channels[0].name, "id");
@@ -43,7 +43,7 @@ TEST(FeatureMsg, RoundTripKeepsEveryFieldToFloatPrecision) {
   EXPECT_EQ(msg.header.frame_id, "cam0");
   EXPECT_EQ(msg.header.stamp.toNSec(), static_cast<uint64_t>(in.stamp_ns));
 
-  const FeatureFrame out = feature_tracker::decode(msg);
+  const FeatureFrame out = vins_core::decode(msg);
   EXPECT_EQ(out.stamp_ns, in.stamp_ns);  // nanoseconds survive exactly
   ASSERT_EQ(out.features.size(), in.features.size());
   for (size_t i = 0; i < in.features.size(); ++i) {
@@ -67,32 +67,32 @@ TEST(FeatureMsg, RoundTripKeepsEveryFieldToFloatPrecision) {
 TEST(FeatureMsg, EmptyFrameRoundTrips) {
   FeatureFrame in;
   in.stamp_ns = 5;
-  const FeatureFrame out = feature_tracker::decode(feature_tracker::encode(in));
+  const FeatureFrame out = vins_core::decode(vins_core::encode(in));
   EXPECT_EQ(out.stamp_ns, 5);
   EXPECT_TRUE(out.features.empty());
 }
 
 TEST(FeatureMsg, MalformedMessagesAreRefusedNamingTheChannel) {
-  const sensor_msgs::PointCloud good = feature_tracker::encode(randomFrame(5, 1));
+  const sensor_msgs::PointCloud good = vins_core::encode(randomFrame(5, 1));
 
   sensor_msgs::PointCloud missing = good;
   missing.channels.pop_back();
-  EXPECT_THROW(feature_tracker::decode(missing), feature_tracker::FeatureMsgError);
+  EXPECT_THROW(vins_core::decode(missing), vins_core::FeatureMsgError);
 
   sensor_msgs::PointCloud renamed = good;
   renamed.channels[3].name = "vx";
   try {
-    feature_tracker::decode(renamed);
+    vins_core::decode(renamed);
     FAIL() << "renamed channel accepted";
-  } catch (const feature_tracker::FeatureMsgError& e) {
+  } catch (const vins_core::FeatureMsgError& e) {
     EXPECT_NE(std::string(e.what()).find("velocity_x"), std::string::npos) << e.what();
   }
 
   sensor_msgs::PointCloud short_channel = good;
   short_channel.channels[2].values.pop_back();
-  EXPECT_THROW(feature_tracker::decode(short_channel), feature_tracker::FeatureMsgError);
+  EXPECT_THROW(vins_core::decode(short_channel), vins_core::FeatureMsgError);
 
   sensor_msgs::PointCloud nan_value = good;
   nan_value.channels[1].values[0] = std::numeric_limits<float>::quiet_NaN();
-  EXPECT_THROW(feature_tracker::decode(nan_value), feature_tracker::FeatureMsgError);
+  EXPECT_THROW(vins_core::decode(nan_value), vins_core::FeatureMsgError);
 }

@@ -1,6 +1,6 @@
-#include "feature_tracker/calibration.h"
+#include "vins_core/calibration.h"
 
-namespace feature_tracker {
+namespace vins_core {
 
 CameraCalib loadCameraCalib(const YamlConfig& cfg, const std::string& s) {
   cfg.rejectUnknownKeys(s, {"model", "image_width", "image_height", "intrinsics", "distortion", "body_T_cam"});
@@ -57,4 +57,4 @@ const std::set<std::string>& knownTopLevelKeys() {
   return keys;
 }
 
-}  // namespace feature_tracker
+}  // namespace vins_core

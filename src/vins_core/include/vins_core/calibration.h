@@ -7,9 +7,10 @@
 #include <array>
 #include <string>
 
-#include "feature_tracker/yaml_config.h"
+#include "vins_core/imu_types.h"
+#include "vins_core/yaml_config.h"
 
-namespace feature_tracker {
+namespace vins_core {
 
 enum class CameraModelType { kPinholeRadtan, kEquidistant };
 
@@ -31,10 +32,6 @@ struct StereoCalib {
   Eigen::Matrix4d T_c1_c0() const { return cam1.T_b_c.inverse() * cam0.T_b_c; }
 };
 
-struct ImuNoise {
-  double rate_hz = 200, acc_n = 0, gyr_n = 0, acc_w = 0, gyr_w = 0, g_norm = 9.81;
-};
-
 // Read and validate one camera block (`cam0`, `cam1`): refuses unknown keys, size 0, bad intrinsics,
 // non-orthonormal rotation.
 CameraCalib loadCameraCalib(const YamlConfig& cfg, const std::string& section);
@@ -44,4 +41,4 @@ ImuNoise loadImuNoise(const YamlConfig& cfg);
 // Top-level keys the shared YAML may hold (both packages' sections).
 const std::set<std::string>& knownTopLevelKeys();
 
-}  // namespace feature_tracker
+}  // namespace vins_core

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-namespace vins_estimator {
+namespace vins_core {
 
 inline std::string jsonNumber(double v, const char* fmt = "%.9g") {
   if (!std::isfinite(v)) return "null";
@@ -39,4 +39,4 @@ inline std::string jsonEscape(const std::string& s) {
   return out;
 }
 
-}  // namespace vins_estimator
+}  // namespace vins_core

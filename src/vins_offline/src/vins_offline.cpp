@@ -15,9 +15,10 @@
 #include <memory>
 #include <string>
 
-#include "feature_tracker/feature_msg.h"
 #include "feature_tracker/tracker.h"
-#include "offline_input.h"
+#include "vins_core/dataset_source.h"
+#include "vins_core/ros/bag_source.h"
+#include "vins_core/ros/feature_msg.h"
 #include "vins_estimator/estimator.h"
 #include "vins_estimator/measurement_buffer.h"
 #include "vins_estimator/propagator.h"
@@ -143,7 +144,7 @@ class OfflinePipeline {
   };
 
   void trackPair(const Pair& p) {
-    feature_tracker::FeatureFrame frame;
+    vins_core::FeatureFrame frame;
     try {
       frame = tracker_.track(p.t, p.left, p.right);
     } catch (const feature_tracker::ImageError& e) {
@@ -153,7 +154,7 @@ class OfflinePipeline {
     out_->addFrontendTiming(p.t, tracker_.lastTiming());
     // Through the feature message's float32 encoding, as the nodelets exchange it: same input, same numbers, so
     // the offline trajectory equals the pipeline's instead of drifting apart from rounding at 1e-8.
-    buffer_.addFrame(feature_tracker::decode(feature_tracker::encode(frame)));
+    buffer_.addFrame(vins_core::decode(vins_core::encode(frame)));
   }
 
   void drain() {
@@ -216,7 +217,7 @@ int main(int argc, char** argv) {
     overrides["estimator.max_solver_time"] = "1.0e6";
   }
 
-  vins_offline::InputSpec spec;
+  vins_core::InputSpec spec;
   spec.imu_topic = tcfg.imu_topic;
   spec.image0_topic = tcfg.image0_topic;
   spec.image1_topic = tcfg.image1_topic;
@@ -226,12 +227,12 @@ int main(int argc, char** argv) {
   spec.config_file = args.config;
 
   // Every input check happens here, before any output is written.
-  std::unique_ptr<vins_offline::Source> source;
+  std::unique_ptr<vins_core::Source> source;
   try {
     if (!args.asl.empty())
-      source = std::make_unique<vins_offline::AslSource>(args.asl, spec);
+      source = std::make_unique<vins_core::AslSource>(args.asl, spec);
     else
-      source = std::make_unique<vins_offline::BagSource>(args.bag, spec);
+      source = std::make_unique<vins_core::BagSource>(args.bag, spec);
   } catch (const std::exception& e) {
     std::cerr << "vins_offline: error: " << e.what() << "\n";
     return 3;
@@ -251,14 +252,14 @@ int main(int argc, char** argv) {
     summary.imu_prediction = tcfg.use_imu_prediction;
 
     OfflinePipeline pipe(tcfg, ecfg, &out, &summary, args.quiet);
-    vins_offline::Sink sink;
+    vins_core::Sink sink;
     sink.imu = [&](int64_t t, const Eigen::Vector3d& a, const Eigen::Vector3d& g) { pipe.imu(t, a, g); };
     sink.stereo = [&](int64_t t, const cv::Mat& l, const cv::Mat& r) { pipe.stereo(t, l, r); };
     sink.skipped = [&](const std::string& w, const std::string& r) { pipe.skipped(w, r); };
     int rc = 0;
     try {
       source->run(sink);
-    } catch (const vins_offline::InputError& e) {
+    } catch (const vins_core::DatasetError& e) {
       std::cerr << "vins_offline: error: " << e.what() << "\n";
       rc = 3;
     }

@@ -10,7 +10,7 @@
 
 #include <yaml-cpp/yaml.h>
 
-namespace feature_tracker {
+namespace vins_core {
 
 // Thrown for any configuration problem; what() names the file and the key.
 class ConfigError : public std::runtime_error {
@@ -50,4 +50,4 @@ class YamlConfig {
   YAML::Node root_;
 };
 
-}  // namespace feature_tracker
+}  // namespace vins_core

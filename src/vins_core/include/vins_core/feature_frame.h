@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace feature_tracker {
+namespace vins_core {
 
 struct FeaturePoint {
   int id = -1;                                         // stable track id
@@ -25,4 +25,4 @@ struct FeatureFrame {
   std::vector<FeaturePoint> features;
 };
 
-}  // namespace feature_tracker
+}  // namespace vins_core

@@ -1,10 +1,10 @@
-#include "feature_tracker/yaml_config.h"
+#include "vins_core/yaml_config.h"
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <sstream>
 
-namespace feature_tracker {
+namespace vins_core {
 
 YamlConfig::YamlConfig(const std::string& path) : path_(path) {
   try {
@@ -138,4 +138,4 @@ void YamlConfig::rejectUnknownKeys(const std::string& section, const std::set<st
   }
 }
 
-}  // namespace feature_tracker
+}  // namespace vins_core
