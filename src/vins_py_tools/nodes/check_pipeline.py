@@ -9,7 +9,8 @@ mode "ate" (synthetic sequence with ground truth ~gt, TUM):
   posyaw-aligned (4-DoF) ATE RMSE of /vins_estimator/odometry below ~max_ate [m], with the estimate covering at
   least ~min_coverage of the bag's image span.
 
-Debian's python3 with rospy, rosbag and numpy only.
+Debian's python3 with rospy, rosbag and numpy; the alignment comes from the repository's vins_py_tools sources
+(posyaw needs numpy only), found from this file, installed or not.
 """
 import math
 import sys
@@ -22,6 +23,11 @@ import rosbag
 import rospy
 import rostest
 from nav_msgs.msg import Odometry
+
+from _repo_tools import vins_py_tools_importable
+
+vins_py_tools_importable()
+from vins_py_tools.eval.align import align_posyaw  # noqa: E402 (needs the path above)
 
 PKG = "vins_py_tools"
 
@@ -58,7 +64,8 @@ def quat_angle_deg(q0, q1):
 
 
 def posyaw_ate(t_est, p_est, gt):
-    """RMSE [m] after the 4-DoF (yaw + translation) alignment of the estimate to the ground truth.
+    """RMSE [m] after the 4-DoF (yaw + translation) alignment of the estimate to the ground truth
+    (vins_py_tools.eval.align.align_posyaw, the alignment of `vins-tools eval`).
 
     Ground-truth positions are interpolated linearly at the estimate stamps; estimates outside the ground-truth span
     are ignored. Returns (rmse, number of associated poses).
@@ -69,14 +76,8 @@ def posyaw_ate(t_est, p_est, gt):
     if len(t) < 3:
         return float("nan"), len(t)
     pg = np.column_stack([np.interp(t, t_gt, p_gt[:, k]) for k in range(3)])
-    me, mg = pe.mean(axis=0), pg.mean(axis=0)
-    e, g = pe - me, pg - mg
-    # Yaw of the 2-D Procrustes problem in x-y; z only gets the translation.
-    yaw = math.atan2(np.sum(e[:, 0] * g[:, 1] - e[:, 1] * g[:, 0]), np.sum(e[:, 0] * g[:, 0] + e[:, 1] * g[:, 1]))
-    c, s = math.cos(yaw), math.sin(yaw)
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    aligned = (R @ e.T).T + mg
-    err = np.linalg.norm(aligned - pg, axis=1)
+    a = align_posyaw(pe, pg)
+    err = np.linalg.norm(pe @ a.R.T + a.t - pg, axis=1)
     return float(np.sqrt(np.mean(err ** 2))), len(t)
 
 

@@ -3,6 +3,9 @@
 se3 and sim3 use evo's Umeyama; posyaw (translation + rotation about gravity, the 4-DoF gauge of VIO) is written
 here because evo has none. posyaw follows rpg_trajectory_evaluation (Zhang & Scaramuzza 2018): all associated
 frames, centroids removed, the yaw that maximises trace(Rz(yaw) * sum_i e_i g_i^T), then t = mean_g - Rz mean_e.
+
+The one alignment of the repository: `vins-tools eval` and the rostest checkers (nodes/check_pipeline.py, under
+Debian's python3 with its numpy and no evo) use it, so evo is imported only for se3 and sim3.
 """
 from __future__ import annotations
 
@@ -10,7 +13,6 @@ import enum
 from dataclasses import dataclass
 
 import numpy as np
-from evo.core.geometry import GeometryException, umeyama_alignment
 
 from ..errors import ToolError
 
@@ -63,6 +65,8 @@ def align(kind: Alignment | str, p_est: np.ndarray, p_gt: np.ndarray) -> AlignRe
         return align_posyaw(p_est, p_gt)
     if len(p_est) < 3:
         raise ToolError(f"{kind.value} alignment needs at least 3 associated poses, got {len(p_est)}")
+    from evo.core.geometry import GeometryException, umeyama_alignment  # not needed by posyaw (see above)
+
     try:
         R, t, s = umeyama_alignment(p_est.T, p_gt.T, with_scale=kind is Alignment.SIM3)
     except GeometryException as exc:
