@@ -23,12 +23,7 @@ EstimatorConfig simConfig(const vins_sim::SimOptions& so) {
   c.reprojection_sigma_px = so.pixel_noise;
   c.max_solver_time = 2.0;
   c.calib = vins_sim::simCalib();
-  c.imu.rate_hz = so.imu_rate_hz;
-  c.imu.acc_n = so.acc_n;
-  c.imu.gyr_n = so.gyr_n;
-  c.imu.acc_w = so.acc_w;
-  c.imu.gyr_w = so.gyr_w;
-  c.imu.g_norm = so.g;
+  c.imu = vins_sim::imuNoise(so);
   return c;
 }
 

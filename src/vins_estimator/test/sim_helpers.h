@@ -97,6 +97,18 @@ struct SimOptions {
   unsigned seed = 7;
 };
 
+// The noise the simulator draws with, as the estimator's configuration takes it.
+inline vins_core::ImuNoise imuNoise(const SimOptions& so) {
+  vins_core::ImuNoise n;
+  n.rate_hz = so.imu_rate_hz;
+  n.acc_n = so.acc_n;
+  n.gyr_n = so.gyr_n;
+  n.acc_w = so.acc_w;
+  n.gyr_w = so.gyr_w;
+  n.g_norm = so.g;
+  return n;
+}
+
 struct SimData {
   std::vector<vins_core::ImuSample> imu;
   std::vector<vins_core::FeatureFrame> frames;

@@ -81,7 +81,31 @@ class StereoTracker {
     cv::Point2f right_uv;
     Eigen::Vector3d right_norm;
   };
+  // This frame's tracks and, for each of the first num_tracked (the temporal ones), its state in the previous frame.
+  struct FrameTracks {
+    std::vector<Track> next, prev_of;
+    size_t num_tracked = 0;
+  };
+
+  // The steps of track(), in order; each adds its time to its module of timing_ and its counts to stats_.
+  void prepareImages(const cv::Mat& left_in, const cv::Mat& right_in, cv::Mat* left, cv::Mat* right);  // CLAHE
+  // tracker_temporal.cpp: eqs. 1-5 guess, KLT with the reverse check, F-RANSAC between the last two left frames.
+  std::vector<cv::Point2f> predict(int64_t stamp_ns, const std::vector<cv::Point2f>& prev_uv);
+  FrameTracks trackTemporal(const std::vector<cv::Point2f>& prev_uv, const std::vector<cv::Point2f>& guess);
+  void rejectTemporalOutliers(FrameTracks* f);
+  void recordPredictions(const std::vector<cv::Point2f>& prev_uv, const std::vector<cv::Point2f>& guess,
+                         const std::vector<Track>& next);
+  // tracker_detection.cpp: Shi-Tomasi corners at detection_rate, away from the tracked ones.
   bool detectionDue(int64_t stamp_ns) const;
+  void detect(int64_t stamp_ns, const cv::Mat& left, std::vector<Track>* next);
+  // tracker_stereo.cpp: right-image gain, stereo KLT with eqs. 6-14, F-RANSAC of the pair and of the right frames.
+  cv::Mat gainCompensated(const cv::Mat& left, const cv::Mat& right);
+  void matchStereo(const cv::Mat& left, const cv::Mat& right, std::vector<Track>* next);
+  void rejectStereoOutliers(FrameTracks* f);
+  // tracker_output.cpp: stereo bookkeeping, the FeatureFrame, and what the next frame and drawDebug() keep.
+  void updateStereoBookkeeping(std::vector<Track>* next);
+  vins_core::FeatureFrame output(int64_t stamp_ns, const FrameTracks& f);
+  void finishFrame(int64_t stamp_ns, const cv::Mat& left_in, const cv::Mat& right_in);
 
   TrackerConfig cfg_;
   std::shared_ptr<const vins_core::CameraModel> cam_l_, cam_r_;

@@ -78,11 +78,7 @@ int main(int argc, char** argv) {
   if (sigma > 0) cfg.reprojection_sigma_px = sigma;
   if (small_gain >= 0) cfg.ba_small_gain = small_gain;
   cfg.calib = vins_sim::simCalib();
-  cfg.imu.acc_n = so.acc_n;
-  cfg.imu.gyr_n = so.gyr_n;
-  cfg.imu.acc_w = so.acc_w;
-  cfg.imu.gyr_w = so.gyr_w;
-  cfg.imu.g_norm = so.g;
+  cfg.imu = vins_sim::imuNoise(so);
   const vins_sim::SimData d = vins_sim::simulate(vins_sim::Trajectory(), so);
   vins_estimator::Estimator est(cfg);
   std::vector<double> tri, ba, marg, total, cpu, landmarks, tri_cpu, ba_cpu, marg_cpu, iters, blocks;

@@ -1,0 +1,61 @@
+// The local bundle adjustment of eq. 18 over the window: builds the Ceres problem (the prior r_M, IMU factors of
+// eq. 20, stereo and mono reprojection factors of eqs. 24-27 under the Cauchy loss of eq. 19), solves it with the
+// inverse depths eliminated first, and writes the depths back to the landmarks. Its factor objects are pooled
+// across solves.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+#include <ceres/loss_function.h>
+#include <ceres/manifold.h>
+#include <ceres/problem.h>
+
+#include "vins_core/timing.h"
+#include "vins_estimator/estimator_config.h"
+#include "vins_estimator/factor_pool.h"
+#include "vins_estimator/factors/reprojection_factor.h"
+#include "vins_estimator/feature_manager.h"
+#include "vins_estimator/sliding_window.h"
+#include "vins_estimator/solver_options.h"
+#include "vins_estimator/window_prior.h"
+
+namespace vins_estimator {
+
+class LocalBa {
+ public:
+  explicit LocalBa(const EstimatorConfig& cfg);
+  ~LocalBa();
+
+  // Solves frames 0..idx in place. keyframe: the newest frame is a keyframe (runs to convergence, see .cpp).
+  // Fills the landmark count, iterations and the time split of `timing`.
+  void solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowPrior& prior, bool keyframe,
+             const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing);
+
+ private:
+  void restartPools();
+  // The window's landmarks with two or more observations, their depths in ba_depths_; returns how many.
+  int collectLandmarks(FeatureManager& fm, int idx);
+  void addVisualFactors(ceres::Problem* problem, SlidingWindow& w);
+  void addObservation(ceres::Problem* problem, SlidingWindow& w, const Landmark& lm, size_t o, double* depth);
+  std::shared_ptr<ceres::ParameterBlockOrdering> ordering(SlidingWindow& w, int idx);
+
+  EstimatorConfig cfg_;
+  double sqrt_info_;  // focal / sigma_px: the reprojection residuals' weight on the normalized plane
+  std::unique_ptr<ceres::Manifold> pose_manifold_;
+  std::unique_ptr<ceres::LossFunction> cauchy_;
+  SmallGainStop small_gain_stop_;  // callback of the local BA (solver_options.h)
+  FactorPool<MonoReprojectionFactor> mono_pool_;
+  FactorPool<StereoSameFrameFactor> same_pool_;
+  FactorPool<StereoPairFactor> pair_pool_;
+  // estimate_extrinsic: false: the extrinsics are constants of the visual factors, not parameter blocks.
+  FixedExtrinsics fixed_ext_;
+  FactorPool<MonoFixedExtFactor> mono_fixed_pool_;
+  FactorPool<StereoSameFrameFixedExtFactor> same_fixed_pool_;
+  FactorPool<StereoPairFixedExtFactor> pair_fixed_pool_;
+  std::vector<Landmark*> ba_landmarks_;  // the local BA's landmarks, id order
+  std::vector<double> ba_depths_;        // their inverse depths during the solve (contiguous: see collectLandmarks)
+};
+
+}  // namespace vins_estimator

@@ -1,0 +1,63 @@
+// The window of N + 1 frames (eqs. 16-17): each frame's pose and speed-bias parameter blocks, its stamp and the
+// preintegration from the frame before, and the two camera extrinsics. The arrays are sized once so that the
+// parameter block addresses stay fixed: the Ceres problem and the marginalization prior hold them.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "vins_core/calibration.h"
+#include "vins_estimator/feature_manager.h"  // WindowPoses
+#include "vins_estimator/imu_preintegration.h"
+#include "vins_estimator/nav_state.h"
+
+namespace vins_estimator {
+
+// Pose block layout: p(3) then q(x, y, z, w), the quaternion normalized.
+void setPose(double* block, const Eigen::Vector3d& p, const Eigen::Quaterniond& q);
+
+class SlidingWindow {
+ public:
+  SlidingWindow(int window_size, const vins_core::StereoCalib& calib);
+
+  int frames() const { return n_; }             // frames in the window
+  int capacity() const { return static_cast<int>(pose_.size()); }  // N + 1
+  void setFrames(int n) { n_ = n; }
+
+  double* pose(int k) { return pose_[k].data(); }          // p_w_b, q_w_b
+  double* speedBias(int k) { return sb_[k].data(); }       // v_w_b, b_a, b_g
+  double* extrinsic(int cam) { return ext_[cam].data(); }  // T_b_c0, T_b_c1
+  int64_t stamp(int k) const { return stamp_[k]; }
+  void setStamp(int k, int64_t t_ns) { stamp_[k] = t_ns; }
+  std::unique_ptr<ImuPreintegration>& pre(int k) { return pre_[k]; }  // frame k-1 -> k
+  const ImuPreintegration* pre(int k) const { return pre_[k].get(); }
+
+  NavState state(int k) const;
+  Eigen::Matrix4d extrinsicMatrix(int cam) const;  // T_b_c
+  WindowPoses poses(int idx) const;                // frames 0..idx and the extrinsics
+  bool finite(int idx) const;                      // every state of frames 0..idx
+
+  // Initial guess of frame idx by IMU dead reckoning from idx - 1 (eqs. 21-23 inverted); W g = [0 0 g].
+  void predict(int idx, const Eigen::Vector3d& g_w);
+  // Re-runs eqs. 21-23 of the intervals whose bias estimate moved past the first-order correction; returns how many.
+  int repropagateIfBiasMoved(int idx);
+
+  void clear();              // no frames; states zero, poses identity
+  void dropOldest();         // frames 1..N move to 0..N-1 (a keyframe came in)
+  void dropSecondNewest();   // frame N replaces N-1, its IMU merged into N-1's interval
+
+ private:
+  int n_ = 0;
+  std::vector<std::array<double, 7>> pose_;
+  std::vector<std::array<double, 9>> sb_;
+  std::vector<int64_t> stamp_;
+  std::vector<std::unique_ptr<ImuPreintegration>> pre_;
+  std::array<std::array<double, 7>, 2> ext_;
+};
+
+}  // namespace vins_estimator

@@ -1,0 +1,48 @@
+// The marginalization prior r_M of eq. 18 over the window's blocks, and the two ways the window slides: a keyframe
+// marginalizes the oldest frame (its pose, speed-bias and the depths anchored in it) into the prior by the Schur
+// complement; a non-keyframe drops the second newest frame, and removes its states from the prior if it holds them.
+#pragma once
+
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Core>
+#include <ceres/cost_function.h>
+
+#include "vins_estimator/estimator_config.h"
+#include "vins_estimator/feature_manager.h"
+#include "vins_estimator/marginalization.h"
+#include "vins_estimator/sliding_window.h"
+
+namespace vins_estimator {
+
+class WindowPrior {
+ public:
+  explicit WindowPrior(const EstimatorConfig& cfg);
+
+  bool exists() const { return prior_ != nullptr; }
+  bool usable() const { return prior_ && prior_->valid; }
+  void clear();
+  // A new residual of the prior over blocks() for the local BA (the caller owns it).
+  ceres::CostFunction* newFactor() const { return new MarginalizationFactor(prior_); }
+  const std::vector<double*>& blocks() const { return blocks_; }
+
+  // Before frames 1..idx move down (keyframe): prior, IMU factor 0 -> 1 and the visual factors of the landmarks
+  // anchored in frame 0 are linearized and frame 0's blocks marginalized.
+  void marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& fm, const Eigen::Vector3d& g_w);
+  // Before frame idx replaces idx - 1 (non-keyframe).
+  void marginalizeSecondNewest(SlidingWindow& w, int idx);
+
+ private:
+  // Schur-complements info (eq. 18) and makes it the prior, its kept blocks moved by shift; drops it if unusable.
+  void adopt(const std::shared_ptr<MarginalizationInfo>& info, std::unordered_map<long, double*>& shift);
+
+  bool estimate_extrinsic_;
+  double cauchy_scale_;  // eq. 19
+  double sqrt_info_;     // focal / sigma_px, as in the local BA
+  std::shared_ptr<MarginalizationInfo> prior_;
+  std::vector<double*> blocks_;  // addresses in the SlidingWindow
+};
+
+}  // namespace vins_estimator

@@ -1,0 +1,169 @@
+#include "vins_estimator/local_ba.h"
+
+#include <ceres/ceres.h>
+
+#include <string>
+
+#include "vins_core/stopwatch.h"
+#include "vins_estimator/factors/imu_factor.h"
+#include "vins_estimator/factors/pose_manifold.h"
+
+namespace vins_estimator {
+
+using vins_core::threadCpuMs;
+
+LocalBa::LocalBa(const EstimatorConfig& cfg)
+    : cfg_(cfg),
+      sqrt_info_(cfg.focal() / cfg.reprojection_sigma_px),
+      pose_manifold_(makePoseManifold()),
+      cauchy_(new ceres::CauchyLoss(cfg.cauchy_scale)),
+      small_gain_stop_(cfg.ba_small_gain) {}
+
+LocalBa::~LocalBa() = default;
+
+void LocalBa::restartPools() {
+  mono_pool_.restart();
+  same_pool_.restart();
+  pair_pool_.restart();
+  mono_fixed_pool_.restart();
+  same_fixed_pool_.restart();
+  pair_fixed_pool_.restart();
+}
+
+int LocalBa::collectLandmarks(FeatureManager& fm, int idx) {
+  // The depths are solved in one contiguous buffer in landmark-id order: Ceres orders the blocks of an elimination
+  // group by address, so depths scattered over the heap would make the Schur sums (and the trajectory) depend on
+  // where malloc put them, which varies with thread timing. Same input, same trajectory.
+  ba_landmarks_.clear();
+  for (auto& kv : fm.landmarks()) {
+    const Landmark& lm = kv.second;
+    if (lm.triangulated && lm.obs.size() >= 2 && lm.start_frame <= idx) ba_landmarks_.push_back(&kv.second);
+  }
+  ba_depths_.resize(ba_landmarks_.size());
+  return static_cast<int>(ba_landmarks_.size());
+}
+
+// Observation o of lm (in frame start_frame + o) as one residual block, eqs. 24-27.
+void LocalBa::addObservation(ceres::Problem* problem, SlidingWindow& w, const Landmark& lm, size_t o,
+                             double* depth) {
+  const bool fixed_ext = !cfg_.estimate_extrinsic;
+  const int i = lm.start_frame;
+  const int j = i + static_cast<int>(o);
+  const Eigen::Vector3d& pts_i = lm.obs[0].left;
+  const FeatureObservation& ob = lm.obs[o];
+  ceres::LossFunction* loss = cauchy_.get();
+  if (o > 0 && ob.has_right) {  // left_i -> left_j stacked on left_i -> right_j (eqs. 24-27), one block
+    if (fixed_ext)
+      problem->AddResidualBlock(pair_fixed_pool_.get(pts_i, ob.left, ob.right, sqrt_info_, &fixed_ext_), loss,
+                                w.pose(i), w.pose(j), depth);
+    else
+      problem->AddResidualBlock(pair_pool_.get(pts_i, ob.left, ob.right, sqrt_info_), loss, w.pose(i), w.pose(j),
+                                w.extrinsic(0), w.extrinsic(1), depth);
+  } else if (o > 0) {  // left_i -> left_j only (no right observation in frame j)
+    if (fixed_ext)
+      problem->AddResidualBlock(mono_fixed_pool_.get(pts_i, ob.left, sqrt_info_, &fixed_ext_), loss, w.pose(i),
+                                w.pose(j), depth);
+    else
+      problem->AddResidualBlock(mono_pool_.get(pts_i, ob.left, sqrt_info_), loss, w.pose(i), w.pose(j),
+                                w.extrinsic(0), depth);
+  } else if (ob.has_right) {  // left_i -> right_i (eq. 27 with i = j)
+    if (fixed_ext)
+      problem->AddResidualBlock(same_fixed_pool_.get(pts_i, ob.right, sqrt_info_, &fixed_ext_), loss, depth);
+    else
+      problem->AddResidualBlock(same_pool_.get(pts_i, ob.right, sqrt_info_), loss, w.extrinsic(0), w.extrinsic(1),
+                                depth);
+  }
+}
+
+void LocalBa::addVisualFactors(ceres::Problem* problem, SlidingWindow& w) {
+  for (size_t u = 0; u < ba_landmarks_.size(); ++u) {
+    const Landmark& lm = *ba_landmarks_[u];
+    double* depth = &ba_depths_[u];
+    *depth = lm.inv_depth;
+    problem->AddParameterBlock(depth, 1);
+    for (size_t o = 0; o < lm.obs.size(); ++o) addObservation(problem, w, lm, o, depth);
+  }
+}
+
+// Landmarks (1-dim inverse depths) are eliminated first: the reduced system holds poses and speed-biases.
+std::shared_ptr<ceres::ParameterBlockOrdering> LocalBa::ordering(SlidingWindow& w, int idx) {
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (double& d : ba_depths_) ordering->AddElementToGroup(&d, 0);
+  for (int k = 0; k <= idx; ++k) {
+    ordering->AddElementToGroup(w.pose(k), 1);
+    ordering->AddElementToGroup(w.speedBias(k), 1);
+  }
+  for (int c = 0; c < 2 && cfg_.estimate_extrinsic; ++c) ordering->AddElementToGroup(w.extrinsic(c), 1);
+  return ordering;
+}
+
+void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowPrior& prior, bool keyframe,
+                    const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing) {
+  const double build_cpu0 = threadCpuMs();
+  ceres::Problem::Options popt;
+  popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  // The visual factors come from the pools (no new/delete per update); the few others are owned here.
+  popt.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned;  // outlives the problem
+  auto own = [&owned](ceres::CostFunction* f) {
+    owned.emplace_back(f);
+    return f;
+  };
+  restartPools();
+  const bool fixed_ext = !cfg_.estimate_extrinsic;
+  for (int c = 0; c < 2; ++c) fixed_ext_.set(c, w.extrinsic(c));
+  popt.disable_all_safety_checks = true;  // blocks and sizes are ours and fixed; the checks cost per residual
+  ceres::Problem problem(popt);
+  for (int k = 0; k <= idx; ++k) {
+    problem.AddParameterBlock(w.pose(k), 7, pose_manifold_.get());
+    problem.AddParameterBlock(w.speedBias(k), 9);
+  }
+  for (int c = 0; c < 2 && !fixed_ext; ++c) problem.AddParameterBlock(w.extrinsic(c), 7, pose_manifold_.get());
+  // Gauge: with gravity, roll and pitch are observable; position and yaw (4 DOF) are not. Once a prior exists
+  // it carries the earlier estimate of the whole window (as in VINS) and the trust region keeps the solution
+  // from wandering along the null space, so nothing is fixed. Before the first marginalization (right after
+  // initialization) there is no such anchor: the oldest pose is held constant instead, at the initializer's
+  // gravity-aligned estimate.
+  if (prior.usable()) {
+    problem.AddResidualBlock(own(prior.newFactor()), nullptr, prior.blocks());
+  } else {
+    problem.SetParameterBlockConstant(w.pose(0));
+  }
+  for (int k = 1; k <= idx; ++k) {
+    if (!w.pre(k) || w.pre(k)->sum_dt > 10.0) continue;  // beyond 10 s the linearized covariance is meaningless
+    problem.AddResidualBlock(own(new ImuFactor(w.pre(k).get(), g_w)), nullptr, w.pose(k - 1), w.speedBias(k - 1),
+                             w.pose(k), w.speedBias(k));
+  }
+  const int used = collectLandmarks(fm, idx);
+  addVisualFactors(&problem, w);
+  timing->num_landmarks = used;
+  // The small-gain stop only on a non-keyframe update: its frame's observations are dropped after the solve and
+  // nothing is linearized at this estimate (the prior is only re-marginalized), so the next update finishes the
+  // convergence; a keyframe update fixes its estimate in the prior of the oldest frame and runs to convergence.
+  ceres::Solver::Options opt = localBaSolverOptions(cfg_, keyframe ? nullptr : &small_gain_stop_);
+  opt.linear_solver_ordering = ordering(w, idx);
+  timing->num_residual_blocks = problem.NumResidualBlocks();
+  const double solve_cpu0 = threadCpuMs();
+  timing->ba_build_cpu_ms = solve_cpu0 - build_cpu0;
+  ceres::Solver::Summary summary;
+  ceres::Solve(opt, &problem, &summary);
+  timing->ba_solve_cpu_ms = threadCpuMs() - solve_cpu0;
+  timing->ceres_preprocessor_ms = 1e3 * summary.preprocessor_time_in_seconds;
+  timing->ceres_minimizer_ms = 1e3 * summary.minimizer_time_in_seconds;
+  timing->ceres_postprocessor_ms = 1e3 * summary.postprocessor_time_in_seconds;
+  timing->ceres_linear_solver_ms = 1e3 * summary.linear_solver_time_in_seconds;
+  timing->ceres_residual_ms = 1e3 * summary.residual_evaluation_time_in_seconds;
+  timing->ceres_jacobian_ms = 1e3 * summary.jacobian_evaluation_time_in_seconds;
+  // iterations[0] is the evaluation at the start point, not a step.
+  timing->ba_iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
+  timing->ba_jacobian_evals = summary.num_jacobian_evaluations;
+  // Ceres ends a capped solve with NO_CONVERGENCE and "Maximum solver time reached."
+  timing->ba_time_capped = summary.termination_type == ceres::NO_CONVERGENCE &&
+                           summary.message.find("Maximum solver time") != std::string::npos;
+  for (int u = 0; u < used; ++u) ba_landmarks_[u]->inv_depth = ba_depths_[u];
+  // Quaternion blocks stay unit (the manifold keeps them so); guard against drift of the sign convention.
+  for (int k = 0; k <= idx; ++k) Eigen::Map<Eigen::Quaterniond>(w.pose(k) + 3).normalize();
+}
+
+}  // namespace vins_estimator

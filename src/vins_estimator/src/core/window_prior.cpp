@@ -1,0 +1,124 @@
+#include "vins_estimator/window_prior.h"
+
+#include <ceres/loss_function.h>
+
+#include <exception>
+
+#include "vins_estimator/factors/imu_factor.h"
+#include "vins_estimator/factors/reprojection_factor.h"
+
+namespace vins_estimator {
+
+namespace {
+// Linearize and Schur-complement; false if there was nothing to drop or the result is not usable.
+bool finishMarginalization(MarginalizationInfo* info) {
+  try {
+    info->preMarginalize();
+    info->marginalize();
+  } catch (const std::exception&) {
+    return false;
+  }
+  return info->valid;
+}
+
+long key(double* block) { return reinterpret_cast<long>(block); }
+}  // namespace
+
+WindowPrior::WindowPrior(const EstimatorConfig& cfg)
+    : estimate_extrinsic_(cfg.estimate_extrinsic),
+      cauchy_scale_(cfg.cauchy_scale),
+      sqrt_info_(cfg.focal() / cfg.reprojection_sigma_px) {}
+
+void WindowPrior::clear() {
+  prior_.reset();
+  blocks_.clear();
+}
+
+// Frame 0 and what is anchored in it leave the window into the prior of eq. 18.
+void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& fm, const Eigen::Vector3d& g_w) {
+  auto info = std::make_shared<MarginalizationInfo>();
+  // Fixed extrinsics stay out of the prior: the local BA never moves them, so their columns would only cost.
+  if (!estimate_extrinsic_)
+    for (int c = 0; c < 2; ++c) info->setConstantBlock(w.extrinsic(c));
+  ceres::CauchyLoss loss(cauchy_scale_);
+  if (usable()) {
+    std::vector<int> drop;
+    for (size_t b = 0; b < blocks_.size(); ++b)
+      if (blocks_[b] == w.pose(0) || blocks_[b] == w.speedBias(0)) drop.push_back(int(b));
+    info->addResidualBlock(ResidualBlockInfo(new MarginalizationFactor(prior_), nullptr, blocks_, drop));
+  }
+  if (w.pre(1) && w.pre(1)->sum_dt <= 10.0)
+    info->addResidualBlock(ResidualBlockInfo(new ImuFactor(w.pre(1).get(), g_w), nullptr,
+                                             {w.pose(0), w.speedBias(0), w.pose(1), w.speedBias(1)}, {0, 1}));
+  const double sqrt_info = sqrt_info_;
+  double* ext0 = w.extrinsic(0);
+  double* ext1 = w.extrinsic(1);
+  for (auto& kv : fm.landmarks()) {
+    Landmark& lm = kv.second;
+    if (lm.start_frame != 0 || !lm.triangulated || lm.obs.size() < 2) continue;
+    const Eigen::Vector3d& pts_i = lm.obs[0].left;
+    for (size_t o = 0; o < lm.obs.size() && static_cast<int>(o) <= idx; ++o) {
+      const int j = static_cast<int>(o);
+      const FeatureObservation& ob = lm.obs[o];
+      // The same blocks as in the local BA (the pair in one block, one Cauchy loss on it), eqs. 24-27.
+      if (o > 0 && ob.has_right)
+        info->addResidualBlock(ResidualBlockInfo(new StereoPairFactor(pts_i, ob.left, ob.right, sqrt_info), &loss,
+                                                 {w.pose(0), w.pose(j), ext0, ext1, &lm.inv_depth}, {0, 4}));
+      else if (o > 0)
+        info->addResidualBlock(ResidualBlockInfo(new MonoReprojectionFactor(pts_i, ob.left, sqrt_info), &loss,
+                                                 {w.pose(0), w.pose(j), ext0, &lm.inv_depth}, {0, 3}));
+      else if (ob.has_right)
+        info->addResidualBlock(ResidualBlockInfo(new StereoSameFrameFactor(pts_i, ob.right, sqrt_info), &loss,
+                                                 {ext0, ext1, &lm.inv_depth}, {2}));
+    }
+  }
+  std::unordered_map<long, double*> shift;
+  for (int k = 1; k <= idx; ++k) {
+    shift[key(w.pose(k))] = w.pose(k - 1);
+    shift[key(w.speedBias(k))] = w.speedBias(k - 1);
+  }
+  for (int c = 0; c < 2; ++c) shift[key(w.extrinsic(c))] = w.extrinsic(c);
+  adopt(info, shift);
+}
+
+void WindowPrior::adopt(const std::shared_ptr<MarginalizationInfo>& info, std::unordered_map<long, double*>& shift) {
+  // An unusable Schur complement drops the prior rather than keep a wrong one.
+  if (!finishMarginalization(info.get())) {
+    clear();
+    return;
+  }
+  blocks_ = info->getParameterBlocks(shift);
+  prior_ = info;
+  prior_->factors.clear();  // only marginalize() reads them; keeps old priors from chaining in memory
+}
+
+// Dropping the second newest frame: its measurements are discarded (IMU merged), but if the prior holds its
+// states they are marginalized out of the prior so it stays consistent.
+void WindowPrior::marginalizeSecondNewest(SlidingWindow& w, int idx) {
+  const int drop_k = idx - 1;
+  if (!usable()) return;
+  std::vector<int> drop;
+  for (size_t b = 0; b < blocks_.size(); ++b) {
+    // The speed-bias block cannot stay: the merged IMU factor now links drop_k - 1 to the newest frame.
+    if (blocks_[b] == w.speedBias(drop_k)) drop.push_back(int(b));
+    if (blocks_[b] == w.pose(drop_k)) drop.push_back(int(b));
+  }
+  std::unordered_map<long, double*> shift;
+  for (int k = 0; k <= idx; ++k) {
+    if (k == drop_k) continue;
+    shift[key(w.pose(k))] = k == idx ? w.pose(drop_k) : w.pose(k);
+    shift[key(w.speedBias(k))] = k == idx ? w.speedBias(drop_k) : w.speedBias(k);
+  }
+  for (int c = 0; c < 2; ++c) shift[key(w.extrinsic(c))] = w.extrinsic(c);
+  if (drop.empty()) {
+    // Nothing of the dropped frame in the prior: only the newest frame's blocks move.
+    for (auto& b : blocks_) b = shift.at(key(b));
+    // MarginalizationInfo keeps the pre-shift addresses only for bookkeeping; the factor uses blocks().
+    return;
+  }
+  auto info = std::make_shared<MarginalizationInfo>();
+  info->addResidualBlock(ResidualBlockInfo(new MarginalizationFactor(prior_), nullptr, blocks_, drop));
+  adopt(info, shift);
+}
+
+}  // namespace vins_estimator
