@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The whole test suite: gtest of both C++ packages, pytest of tests/, rostest of tests/rostest.
+# The whole test suite: gtest of the C++ packages, pytest of tests/, rostest of tests/rostest.
 # Installs and builds what is missing first (scripts/setup.sh). Ends with one line "N passed, N failed"
 # and exits non-zero on any failure, including a suite that crashed before writing its results.
 set -uo pipefail
@@ -17,7 +17,7 @@ source "$ROOT/install/setup.bash"
 set -u
 
 echo "=== gtest"
-for bin in $(find "$ROOT/build/feature_tracker/gtest" "$ROOT/build/vins_estimator/gtest" -maxdepth 1 -type f -perm -u+x -name '*_gtest' 2>/dev/null | sort); do
+for bin in $(find "$ROOT/build/vins_core/gtest" "$ROOT/build/feature_tracker/gtest" "$ROOT/build/vins_estimator/gtest" -maxdepth 1 -type f -perm -u+x -name '*_gtest' 2>/dev/null | sort); do
   name="$(basename "$bin")"
   echo "--- $name"
   (cd "$ROOT" && "$bin" --gtest_output="xml:$RESULTS/gtest/$name.xml") > "$RESULTS/gtest/$name.log" 2>&1
@@ -25,12 +25,9 @@ for bin in $(find "$ROOT/build/feature_tracker/gtest" "$ROOT/build/vins_estimato
   EXPECTED+=("$RESULTS/gtest/$name.xml")
 done
 
-echo "=== pytest"
-"$ROOT/.venv/bin/python" -m pytest -q "$ROOT/tests" --junitxml="$RESULTS/pytest.xml" -p no:cacheprovider
-EXPECTED+=("$RESULTS/pytest.xml")
-
-echo "=== rostest"
-# Fixtures the rostests read: the real EuRoC excerpt converted to a bag.
+echo "=== fixtures"
+# Fixtures of the rostests and of tests/test_offline_checksum.py (rendered before pytest so that it finds them):
+# the real EuRoC excerpt converted to a bag.
 if [ -d "$VINS_SHARED_DATA/euroc_micro" ]; then
   "$ROOT/.venv/bin/vins-tools" euroc2bag "$VINS_SHARED_DATA/euroc_micro" "$RESULTS/fixtures/micro.bag" --quiet \
     > "$RESULTS/fixtures/micro.log" 2>&1 || echo "euroc2bag of the excerpt failed (see $RESULTS/fixtures/micro.log)"
@@ -62,6 +59,12 @@ if [ -d "$VINS_SHARED_DATA/euroc_groundtruth" ]; then
       --seed 3 --imu real --real-imu "$VINS_SHARED_DATA/euroc_micro/mav0/imu0/data.csv"
 fi
 export VINS_TEST_FIXTURES="$RESULTS/fixtures"
+
+echo "=== pytest"
+"$ROOT/.venv/bin/python" -m pytest -q "$ROOT/tests" --junitxml="$RESULTS/pytest.xml" -p no:cacheprovider
+EXPECTED+=("$RESULTS/pytest.xml")
+
+echo "=== rostest"
 for t in $(find "$ROOT/tests/rostest" -name '*.test' | sort); do
   name="$(basename "$t" .test)"
   out="$RESULTS/rostest/$name"

@@ -11,9 +11,10 @@
 
 #include <opencv2/core.hpp>
 
-#include "feature_tracker/camera_model.h"
+#include "vins_core/camera_model.h"
 #include "feature_tracker/detector.h"
-#include "feature_tracker/feature_frame.h"
+#include "vins_core/feature_frame.h"
+#include "vins_core/timing.h"
 #include "feature_tracker/klt_tracker.h"
 #include "feature_tracker/rotation_predictor.h"
 #include "feature_tracker/stereo_matcher.h"
@@ -26,15 +27,6 @@ namespace feature_tracker {
 class ImageError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
-};
-
-// Wall time of each module; the *_cpu_ms twins are this thread's CPU time (what the frame costs on a shared machine).
-struct FrontendTiming {
-  double prediction_ms = 0, tracking_ms = 0, stereo_ms = 0, detection_ms = 0, ransac_ms = 0, total_ms = 0;
-  double prediction_cpu_ms = 0, tracking_cpu_ms = 0, stereo_cpu_ms = 0, detection_cpu_ms = 0, ransac_cpu_ms = 0,
-         total_cpu_ms = 0;
-  bool detected = false;
-  int num_features = 0, num_stereo = 0;
 };
 
 // What happened to the features of one frame (for tests, ft_bench and the debug image).
@@ -64,19 +56,19 @@ class StereoTracker {
   void addImu(int64_t t_ns, const Eigen::Vector3d& gyro);  // raw gyro [rad/s], for eqs. 1-3
   void setGyroBias(const Eigen::Vector3d& b_g);             // from the estimator's bias output
   // mono8 images of the configured size; throws ImageError otherwise (state untouched).
-  FeatureFrame track(int64_t stamp_ns, const cv::Mat& left, const cv::Mat& right);
-  const FrontendTiming& lastTiming() const { return timing_; }
+  vins_core::FeatureFrame track(int64_t stamp_ns, const cv::Mat& left, const cv::Mat& right);
+  const vins_core::FrontendTiming& lastTiming() const { return timing_; }
   const TrackingStats& lastStats() const { return stats_; }
   cv::Mat drawDebug() const;  // only called when someone looks
 
   const TrackerConfig& config() const { return cfg_; }
-  const CameraModel& leftCamera() const { return *cam_l_; }
-  const CameraModel& rightCamera() const { return *cam_r_; }
+  const vins_core::CameraModel& leftCamera() const { return *cam_l_; }
+  const vins_core::CameraModel& rightCamera() const { return *cam_r_; }
   int droppedImuSamples() const { return predictor_.droppedSamples(); }
   int64_t imuMaxGapNs() const { return predictor_.max_gap_ns; }  // a longer IMU hole voids the prediction
 
   // Checks one image against the configuration; throws ImageError naming `stream` and the reason.
-  void checkImage(const cv::Mat& img, const std::string& stream, const CameraCalib& calib) const;
+  void checkImage(const cv::Mat& img, const std::string& stream, const vins_core::CameraCalib& calib) const;
 
  private:
   struct Track {
@@ -89,10 +81,34 @@ class StereoTracker {
     cv::Point2f right_uv;
     Eigen::Vector3d right_norm;
   };
+  // This frame's tracks and, for each of the first num_tracked (the temporal ones), its state in the previous frame.
+  struct FrameTracks {
+    std::vector<Track> next, prev_of;
+    size_t num_tracked = 0;
+  };
+
+  // The steps of track(), in order; each adds its time to its module of timing_ and its counts to stats_.
+  void prepareImages(const cv::Mat& left_in, const cv::Mat& right_in, cv::Mat* left, cv::Mat* right);  // CLAHE
+  // tracker_temporal.cpp: eqs. 1-5 guess, KLT with the reverse check, F-RANSAC between the last two left frames.
+  std::vector<cv::Point2f> predict(int64_t stamp_ns, const std::vector<cv::Point2f>& prev_uv);
+  FrameTracks trackTemporal(const std::vector<cv::Point2f>& prev_uv, const std::vector<cv::Point2f>& guess);
+  void rejectTemporalOutliers(FrameTracks* f);
+  void recordPredictions(const std::vector<cv::Point2f>& prev_uv, const std::vector<cv::Point2f>& guess,
+                         const std::vector<Track>& next);
+  // tracker_detection.cpp: Shi-Tomasi corners at detection_rate, away from the tracked ones.
   bool detectionDue(int64_t stamp_ns) const;
+  void detect(int64_t stamp_ns, const cv::Mat& left, std::vector<Track>* next);
+  // tracker_stereo.cpp: right-image gain, stereo KLT with eqs. 6-14, F-RANSAC of the pair and of the right frames.
+  cv::Mat gainCompensated(const cv::Mat& left, const cv::Mat& right);
+  void matchStereo(const cv::Mat& left, const cv::Mat& right, std::vector<Track>* next);
+  void rejectStereoOutliers(FrameTracks* f);
+  // tracker_output.cpp: stereo bookkeeping, the FeatureFrame, and what the next frame and drawDebug() keep.
+  void updateStereoBookkeeping(std::vector<Track>* next);
+  vins_core::FeatureFrame output(int64_t stamp_ns, const FrameTracks& f);
+  void finishFrame(int64_t stamp_ns, const cv::Mat& left_in, const cv::Mat& right_in);
 
   TrackerConfig cfg_;
-  std::shared_ptr<const CameraModel> cam_l_, cam_r_;
+  std::shared_ptr<const vins_core::CameraModel> cam_l_, cam_r_;
   KltOptions klt_;            // temporal tracking; its levels are those of the left pyramid
   KltOptions klt_predicted_;  // temporal tracking from an eq. 5 guess
   KltOptions stereo_klt_;  // left -> right matching
@@ -108,7 +124,7 @@ class StereoTracker {
   int64_t prev_stamp_ = -1, last_detection_ns_ = -1;
   int next_id_ = 0;
 
-  FrontendTiming timing_;
+  vins_core::FrontendTiming timing_;
   TrackingStats stats_;
   // For drawDebug(): this frame's images and the predictions of the tracked points.
   cv::Mat left_img_, right_img_;
