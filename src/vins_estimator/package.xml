@@ -17,8 +17,6 @@
   <depend>nav_msgs</depend>
   <depend>visualization_msgs</depend>
   <depend>tf</depend>
-  <depend>rosbag</depend>
-  <depend>cv_bridge</depend>
   <depend>eigen</depend>
   <depend>libceres-dev</depend>
   <test_depend>gtest</test_depend>

@@ -1,11 +1,5 @@
 cmake_minimum_required(VERSION 3.10)
 project(vins_offline)
-set(CMAKE_CXX_STANDARD 17)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
-if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE Release)
-endif()
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # The installed program finds the libraries of the other colcon prefixes through its link path: no LD_LIBRARY_PATH.
 set(CMAKE_INSTALL_RPATH_USE_LINK_PATH TRUE)
 
@@ -13,6 +7,7 @@ find_package(catkin REQUIRED COMPONENTS vins_core feature_tracker vins_estimator
 find_package(Ceres REQUIRED)   # the estimator's headers
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+vins_cxx_defaults()  # vins_core/cmake/vins_build.cmake
 catkin_package()
 
 add_executable(vins_offline src/vins_offline.cpp)

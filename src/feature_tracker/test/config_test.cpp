@@ -2,10 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-#include <regex>
-#include <sstream>
 
 #include "feature_tracker/tracker_config.h"
+#include "vins_core/testing/config_refusal.h"
 
 using vins_core::ConfigError;
 using feature_tracker::TrackerConfig;
@@ -14,33 +13,12 @@ namespace {
 
 const std::string kConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml";
 
-std::string readFile(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-// Write the real config with one regex substitution applied; return the temp path.
 std::string mutated(const std::string& pattern, const std::string& replacement) {
-  const std::string text = readFile(kConfig);
-  const std::string out = std::regex_replace(text, std::regex(pattern), replacement,
-                                             std::regex_constants::format_first_only);
-  EXPECT_NE(out, text) << "pattern did not match: " << pattern;
-  const std::string path = ::testing::TempDir() + "ft_config_mutated.yaml";
-  std::ofstream(path) << out;
-  return path;
+  return vins_core::testing::mutatedConfig(kConfig, pattern, replacement, "ft_config_mutated.yaml");
 }
 
-void expectRefusal(const std::string& path, const std::string& key_substring) {
-  try {
-    TrackerConfig::load(path);
-    FAIL() << "config was accepted, expected refusal naming " << key_substring;
-  } catch (const vins_core::ConfigError& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(path), std::string::npos) << msg;
-    EXPECT_NE(msg.find(key_substring), std::string::npos) << msg;
-  }
+void expectRefusal(const std::string& path, const std::string& key) {
+  vins_core::testing::expectRefusal([&] { TrackerConfig::load(path); }, path, key);
 }
 
 }  // namespace
@@ -73,33 +51,30 @@ TEST(TrackerConfig, RefusesWrongType) {
                 "cam0.intrinsics");
 }
 
-TEST(TrackerConfig, RefusesNonOrthonormalRotation) {
-  expectRefusal(mutated("0.0148655429818, -0.999880929698", "0.3148655429818, -0.999880929698"), "cam0.body_T_cam");
-}
+// One substitution each: the loader refuses the value naming its key.
+struct BadValue {
+  const char* pattern;
+  const char* replacement;
+  const char* key;
+};
+const BadValue kBadValues[] = {
+    {"0.0148655429818, -0.999880929698", "0.3148655429818, -0.999880929698", "cam0.body_T_cam"},  // not orthonormal
+    {"acc_n: 2.0e-3", "acc_n: -2.0e-3", "imu.acc_n"},                                            // negative noise
+    {"gyr_w: 1.9393e-5", "gyr_w: -1.0", "imu.gyr_w"},
+    {"image_width: 752", "image_width: 0", "cam0.image_width"},                                  // zero image size
+    {"image_height: 480\n  intrinsics: \\[457", "image_height: 0\n  intrinsics: [457", "cam1.image_height"},
+    {"  max_cnt: 200", "  max_cnt: 200\n  max_cnt_typo: 3", "feature_tracker.max_cnt_typo"},      // unknown key
+    {"imu_topic:", "imu_topics: x\nimu_topic:", "imu_topics"},
+    {"model: pinhole_radtan", "model: kannala", "cam0.model"},                                   // unknown model
+    {"klt_window: 11", "klt_window: 10", "feature_tracker.klt_window"},                          // bad ranges
+    {"epipolar_max_px: 1.5", "epipolar_max_px: 0", "feature_tracker.epipolar_max_px"},
+};
 
-TEST(TrackerConfig, RefusesNegativeNoise) {
-  expectRefusal(mutated("acc_n: 2.0e-3", "acc_n: -2.0e-3"), "imu.acc_n");
-  expectRefusal(mutated("gyr_w: 1.9393e-5", "gyr_w: -1.0"), "imu.gyr_w");
-}
-
-TEST(TrackerConfig, RefusesZeroImageSize) {
-  expectRefusal(mutated("image_width: 752", "image_width: 0"), "cam0.image_width");
-  expectRefusal(mutated("image_height: 480\n  intrinsics: \\[457", "image_height: 0\n  intrinsics: [457"),
-                "cam1.image_height");
-}
-
-TEST(TrackerConfig, RefusesUnknownKey) {
-  expectRefusal(mutated("  max_cnt: 200", "  max_cnt: 200\n  max_cnt_typo: 3"), "feature_tracker.max_cnt_typo");
-  expectRefusal(mutated("imu_topic:", "imu_topics: x\nimu_topic:"), "imu_topics");
-}
-
-TEST(TrackerConfig, RefusesUnknownCameraModel) {
-  expectRefusal(mutated("model: pinhole_radtan", "model: kannala"), "cam0.model");
-}
-
-TEST(TrackerConfig, RefusesBadRanges) {
-  expectRefusal(mutated("klt_window: 11", "klt_window: 10"), "feature_tracker.klt_window");
-  expectRefusal(mutated("epipolar_max_px: 1.5", "epipolar_max_px: 0"), "feature_tracker.epipolar_max_px");
+TEST(TrackerConfig, RefusesBadValuesNamingTheKey) {
+  for (const BadValue& b : kBadValues) {
+    SCOPED_TRACE(b.key);
+    expectRefusal(mutated(b.pattern, b.replacement), b.key);
+  }
 }
 
 TEST(TrackerConfig, LoadsAndChecksTheStereoPolicyKeys) {

@@ -8,13 +8,18 @@ using feature_tracker::FrameGate;
 
 namespace {
 constexpr int64_t kMs = 1000000;
-}
 
-TEST(FrameGate, WaitsForTheImuPastTheStampThenForThePreviousPairsBias) {
-  FrameGate<int> g(0.1, true);
-  int64_t t;
-  int item;
-  bool late;
+// One gate (max_wait 0.1 s, waiting for the bias) and what next() releases.
+class FrameGateTest : public ::testing::Test {
+ protected:
+  FrameGate<int> g{0.1, true};
+  int64_t t = 0;
+  int item = 0;
+  bool late = false;
+};
+}  // namespace
+
+TEST_F(FrameGateTest, WaitsForTheImuPastTheStampThenForThePreviousPairsBias) {
   g.push(50 * kMs, 1, 0.0);
   EXPECT_FALSE(g.next(0.0, &t, &item, &late));  // no IMU yet
   g.onImu(50 * kMs);
@@ -42,11 +47,7 @@ TEST(FrameGate, WaitsForTheImuPastTheStampThenForThePreviousPairsBias) {
   EXPECT_EQ(g.timeouts(), 0);
 }
 
-TEST(FrameGate, StalledInputsReleaseThePairsInOrderAfterMaxWaitAndCountThem) {
-  FrameGate<int> g(0.1, true);
-  int64_t t;
-  int item;
-  bool late;
+TEST_F(FrameGateTest, StalledInputsReleaseThePairsInOrderAfterMaxWaitAndCountThem) {
   g.push(50 * kMs, 1, 0.0);
   g.push(100 * kMs, 2, 0.05);
   EXPECT_FALSE(g.next(0.09, &t, &item, &late));  // no IMU at all, still within max_wait

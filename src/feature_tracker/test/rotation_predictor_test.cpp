@@ -11,16 +11,12 @@
 #include "feature_tracker/klt_tracker.h"
 #include "feature_tracker/rotation_predictor.h"
 #include "feature_tracker/tracker_config.h"
+#include "test_util.h"
 
 using namespace feature_tracker;
+using ft_test::eurocConfig;
 
 namespace {
-
-const TrackerConfig& eurocConfig() {
-  static const TrackerConfig c =
-      TrackerConfig::load(std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml");
-  return c;
-}
 
 Eigen::Matrix3d expSO3(const Eigen::Vector3d& phi) {
   const double a = phi.norm();
@@ -124,12 +120,7 @@ TEST(RotationPredictor, RefusesGapsAndDropsOutOfOrderSamples) {
 // Large pure rotation between two rendered images: the eq. 5 initial guess lets KLT converge where the previous
 // position does not. Images are rendered from one textured "sky" (rays -> texture) with the pinhole model.
 TEST(RotationPredictor, PredictionCutsKltFailuresOnALargeRotation) {
-  vins_core::CameraCalib c;
-  c.width = 752;
-  c.height = 480;
-  c.fx = c.fy = 460;
-  c.cx = 376;
-  c.cy = 240;
+  const vins_core::CameraCalib c = ft_test::pinhole752x480(460);
   const auto cam = vins_core::makeCameraModel(c);
   // Texture on a sphere parameterised by azimuth/elevation: smoothed noise at 0.1 deg resolution.
   cv::Mat tex(1800, 3600, CV_8UC1);

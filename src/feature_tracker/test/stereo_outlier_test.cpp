@@ -9,16 +9,12 @@
 #include "feature_tracker/outlier_rejector.h"
 #include "feature_tracker/stereo_matcher.h"
 #include "feature_tracker/tracker_config.h"
+#include "test_util.h"
 
 using namespace feature_tracker;
+using ft_test::eurocConfig;
 
 namespace {
-
-const TrackerConfig& eurocConfig() {
-  static const TrackerConfig c =
-      TrackerConfig::load(std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml");
-  return c;
-}
 
 struct StereoPoint {
   Eigen::Vector2d left_uv, right_uv;
@@ -120,12 +116,7 @@ TEST(StereoPrediction, OffsetOfEq7MovesAlongTheBaseline) {
 TEST(FundamentalRansac, RemovesAtLeast95PercentOfInjectedOutliers) {
   // Two views of a 3D scene with general motion, pixel noise 0.3 px, 25 % of the matches replaced by outliers
   // displaced 5-60 px in a random direction.
-  vins_core::CameraCalib c;
-  c.width = 752;
-  c.height = 480;
-  c.fx = c.fy = 458;
-  c.cx = 376;
-  c.cy = 240;
+  const vins_core::CameraCalib c = ft_test::pinhole752x480(458);
   const auto cam = vins_core::makeCameraModel(c);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> uni(-1.0, 1.0), depth(2.0, 10.0), mag(5.0, 60.0), ang(0, 2 * M_PI);

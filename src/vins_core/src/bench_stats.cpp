@@ -30,6 +30,21 @@ SeriesStats seriesStats(const std::vector<double>& v) {
   return s;
 }
 
+void SeriesTable::add(const std::string& name, double v) {
+  auto it = series_.find(name);
+  if (it == series_.end()) {
+    names_.push_back(name);
+    it = series_.emplace(name, std::vector<double>()).first;
+  }
+  it->second.push_back(v);
+}
+
+const std::vector<double>& SeriesTable::operator[](const std::string& name) const {
+  static const std::vector<double> kNone;
+  const auto it = series_.find(name);
+  return it == series_.end() ? kNone : it->second;
+}
+
 JsonLine& JsonLine::add(const std::string& key, double v, const char* fmt) {
   fields_.emplace_back(key, jsonNumber(v, fmt));
   return *this;

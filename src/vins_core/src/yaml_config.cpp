@@ -54,20 +54,22 @@ double YamlConfig::getDouble(const std::string& key) const {
   return v;
 }
 
-int YamlConfig::getInt(const std::string& key) const {
-  YAML::Node n = node(key);
-  int v;
-  if (!n.IsScalar() || !YAML::convert<int>::decode(n, v))
-    fail(key, "expected an integer, got '" + (n.IsScalar() ? n.Scalar() : std::string("a non-scalar")) + "'");
+namespace {
+// The scalar at `key` as a T, or ConfigError "expected <what>, got '...'".
+template <class T>
+T decodeScalar(const YamlConfig& cfg, const std::string& key, const YAML::Node& n, const char* what) {
+  T v;
+  if (!n.IsScalar() || !YAML::convert<T>::decode(n, v))
+    cfg.fail(key, std::string("expected ") + what + ", got '" + (n.IsScalar() ? n.Scalar() : std::string("a non-scalar")) +
+                      "'");
   return v;
 }
+}  // namespace
+
+int YamlConfig::getInt(const std::string& key) const { return decodeScalar<int>(*this, key, node(key), "an integer"); }
 
 bool YamlConfig::getBool(const std::string& key) const {
-  YAML::Node n = node(key);
-  bool v;
-  if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v))
-    fail(key, "expected true or false, got '" + (n.IsScalar() ? n.Scalar() : std::string("a non-scalar")) + "'");
-  return v;
+  return decodeScalar<bool>(*this, key, node(key), "true or false");
 }
 
 std::string YamlConfig::getString(const std::string& key) const {

@@ -28,3 +28,13 @@ TEST(BenchStats, JsonLineKeepsOrderAndWritesNullForNonFinite) {
   j.add("frames", 3).add("median_ms", 1.23456).add("ok", true).add("bad", std::numeric_limits<double>::quiet_NaN());
   EXPECT_EQ(j.str(), "{\"frames\": 3, \"median_ms\": 1.2346, \"ok\": true, \"bad\": null}");
 }
+
+TEST(BenchStats, SeriesTableKeepsFirstAddOrder) {
+  SeriesTable t;
+  t.add("b", 1.0);
+  t.add("a", 2.0);
+  t.add("b", 3.0);
+  ASSERT_EQ(t.names(), (std::vector<std::string>{"b", "a"}));
+  EXPECT_EQ(t["b"], (std::vector<double>{1.0, 3.0}));
+  EXPECT_TRUE(t["none"].empty());
+}

@@ -95,12 +95,17 @@ TEST(CameraModel, FactoryPicksTheConfiguredModel) {
   EXPECT_NE(dynamic_cast<const EquidistantCamera*>(makeCameraModel(tumviFisheye()).get()), nullptr);
 }
 
+// lift then project back over the whole image within 1e-6 px.
+void expectExactRoundTrip(const CameraModel& cam, const char* name) {
+  int n = 0;
+  const double worst = worstRoundTrip(cam, &n);
+  std::printf("[ measured ] %s: worst round trip %.3g px over %d pixels\n", name, worst, n);
+  EXPECT_LT(worst, 1e-6);
+}
+
 TEST(CameraModel, PinholeRadtanRoundTripOverTheWholeImage) {
   const auto cam = makeCameraModel(eurocCam0());
-  int n = 0;
-  const double worst = worstRoundTrip(*cam, &n);
-  std::printf("[ measured ] pinhole-radtan: worst round trip %.3g px over %d pixels\n", worst, n);
-  EXPECT_LT(worst, 1e-6);
+  expectExactRoundTrip(*cam, "pinhole-radtan");
   // The distortion is strong: the corner's undistorted point is far from its distorted one.
   Eigen::Vector3d xy1;
   ASSERT_TRUE(cam->liftNormalized(Eigen::Vector2d(0, 0), &xy1));
@@ -110,10 +115,7 @@ TEST(CameraModel, PinholeRadtanRoundTripOverTheWholeImage) {
 
 TEST(CameraModel, EquidistantRoundTripOverTheWholeImage) {
   const auto cam = makeCameraModel(tumviFisheye());
-  int n = 0;
-  const double worst = worstRoundTrip(*cam, &n);
-  std::printf("[ measured ] equidistant: worst round trip %.3g px over %d pixels\n", worst, n);
-  EXPECT_LT(worst, 1e-6);
+  expectExactRoundTrip(*cam, "equidistant");
   // Corners lie beyond 90 degrees: no normalized-plane point, but a valid ray.
   Eigen::Vector3d xy1;
   EXPECT_FALSE(cam->liftNormalized(Eigen::Vector2d(0, 0), &xy1));

@@ -2,9 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-#include <regex>
-#include <sstream>
 
+#include "vins_core/testing/config_refusal.h"
 #include "vins_estimator/estimator_config.h"
 #include "vins_estimator/solver_options.h"
 
@@ -16,25 +15,11 @@ namespace {
 const std::string kConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml";
 
 std::string mutated(const std::string& pattern, const std::string& replacement) {
-  std::ifstream f(kConfig);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  const std::string out =
-      std::regex_replace(ss.str(), std::regex(pattern), replacement, std::regex_constants::format_first_only);
-  EXPECT_NE(out, ss.str()) << "pattern did not match: " << pattern;
-  const std::string path = ::testing::TempDir() + "est_config_mutated.yaml";
-  std::ofstream(path) << out;
-  return path;
+  return vins_core::testing::mutatedConfig(kConfig, pattern, replacement, "est_config_mutated.yaml");
 }
 
 void expectRefusal(const std::string& path, const std::string& key) {
-  try {
-    EstimatorConfig::load(path);
-    FAIL() << "accepted; expected a refusal naming " << key;
-  } catch (const vins_core::ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
-  }
+  vins_core::testing::expectRefusal([&] { EstimatorConfig::load(path); }, path, key);
 }
 
 }  // namespace

@@ -15,12 +15,14 @@
 #include "vins_estimator/factors/pose_manifold.h"
 #include "vins_estimator/factors/reprojection_factor.h"
 #include "vins_estimator/math_utils.h"
+#include "jacobian_check.h"
 
 namespace vins_estimator {
 namespace {
 
 using Block = std::vector<double>;
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using vins_test::maxRelativeJacobianError;
 
 Block randomPose(std::mt19937& rng, double p_scale = 1.0) {
   std::normal_distribution<double> n(0.0, 1.0);
@@ -31,57 +33,6 @@ Block randomPose(std::mt19937& rng, double p_scale = 1.0) {
 
 Block pose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
   return {p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()};
-}
-
-// Largest relative error over the blocks between J_ambient * PlusJacobian and central differences of the
-// residual along the manifold (Plus) or the Euclidean coordinates.
-double maxRelativeJacobianError(const ceres::CostFunction& cost, std::vector<Block> blocks) {
-  const PoseManifold manifold;
-  const int nr = cost.num_residuals();
-  const auto& sizes = cost.parameter_block_sizes();
-  std::vector<double*> ptrs;
-  for (auto& b : blocks) ptrs.push_back(b.data());
-  std::vector<RowMat> J(sizes.size());
-  std::vector<double*> jptrs;
-  for (size_t i = 0; i < sizes.size(); ++i) {
-    J[i].resize(nr, sizes[i]);
-    jptrs.push_back(J[i].data());
-  }
-  Eigen::VectorXd r(nr);
-  EXPECT_TRUE(cost.Evaluate(ptrs.data(), r.data(), jptrs.data()));
-  double worst = 0.0;
-  const double h = 1e-6;
-  for (size_t i = 0; i < sizes.size(); ++i) {
-    const bool is_pose = sizes[i] == 7;
-    const int local = is_pose ? 6 : sizes[i];
-    Eigen::MatrixXd J_an = J[i];
-    if (is_pose) {
-      Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
-      manifold.PlusJacobian(blocks[i].data(), P.data());
-      J_an = J[i] * P;
-    }
-    Eigen::MatrixXd J_num(nr, local);
-    const Block x0 = blocks[i];
-    for (int k = 0; k < local; ++k) {
-      Eigen::VectorXd rp(nr), rm(nr);
-      for (int sgn : {1, -1}) {
-        Eigen::VectorXd d = Eigen::VectorXd::Zero(local);
-        d(k) = sgn * h;
-        if (is_pose) {
-          manifold.Plus(x0.data(), d.data(), blocks[i].data());
-        } else {
-          for (int c = 0; c < local; ++c) blocks[i][c] = x0[c] + d(c);
-        }
-        EXPECT_TRUE(cost.Evaluate(ptrs.data(), (sgn > 0 ? rp : rm).data(), nullptr));
-      }
-      blocks[i] = x0;
-      J_num.col(k) = (rp - rm) / (2.0 * h);
-    }
-    const double err = (J_an - J_num).norm() / std::max(J_num.norm(), 1e-9);
-    worst = std::max(worst, err);
-    EXPECT_LT(err, 1e-6) << "block " << i << "\nanalytic\n" << J_an << "\nnumeric\n" << J_num;
-  }
-  return worst;
 }
 
 // Ceres' own checker (tangent-space comparison through the manifolds).
@@ -270,14 +221,31 @@ std::tuple<Block, Eigen::Vector3d, Eigen::Vector3d> offTruth(const StereoScene& 
   return {lam, obs_l, obs_r};
 }
 
+struct OffTruthScene {
+  StereoScene s;
+  Block lam;
+  Eigen::Vector3d obs_l, obs_r;
+};
+// n random scenes with their off-truth observations, drawn in turn from one generator seeded with `seed`.
+std::vector<OffTruthScene> offTruthScenes(unsigned seed, int n) {
+  std::mt19937 rng(seed);
+  std::vector<OffTruthScene> out;
+  for (int k = 0; k < n; ++k) {
+    OffTruthScene o;
+    o.s = randomScene(rng);
+    std::tie(o.lam, o.obs_l, o.obs_r) = offTruth(o.s, rng);
+    out.push_back(o);
+  }
+  return out;
+}
+
 // The stacked pair (left_i -> left_j over left_i -> right_j) is the two factors in one block: same residuals,
 // same Jacobian rows (to rounding), zero T_b_c1 rows for the left residual, and central differences to 1e-6.
 TEST(ReprojectionFactors, StereoPairStacksMonoAndStereo) {
-  std::mt19937 rng(14);
   double worst = 0.0;
-  for (int trial = 0; trial < 10; ++trial) {
-    StereoScene s = randomScene(rng);
-    const auto [lam, obs_l, obs_r] = offTruth(s, rng);
+  const std::vector<OffTruthScene> scenes = offTruthScenes(14, 10);
+  for (size_t trial = 0; trial < scenes.size(); ++trial) {
+    const auto& [s, lam, obs_l, obs_r] = scenes[trial];
     StereoPairFactor pair(s.obs_i_left, obs_l, obs_r, kSqrtInfo);
     MonoReprojectionFactor mono(s.obs_i_left, obs_l, kSqrtInfo);
     StereoReprojectionFactor stereo(s.obs_i_left, obs_r, kSqrtInfo);
@@ -326,11 +294,10 @@ TEST(ReprojectionFactors, StereoPairStacksMonoAndStereo) {
 // The fixed-extrinsic factors (estimate_extrinsic: false) give the residuals and the pose / depth Jacobians of
 // the full factors, and their own Jacobians match central differences.
 TEST(ReprojectionFactors, FixedExtrinsicFactorsEqualTheFullOnes) {
-  std::mt19937 rng(21);
   double worst = 0.0;
-  for (int trial = 0; trial < 10; ++trial) {
-    StereoScene s = randomScene(rng);
-    const auto [lam, obs_l, obs_r] = offTruth(s, rng);
+  const std::vector<OffTruthScene> scenes = offTruthScenes(21, 10);
+  for (size_t trial = 0; trial < scenes.size(); ++trial) {
+    const auto& [s, lam, obs_l, obs_r] = scenes[trial];
     FixedExtrinsics ext;
     ext.set(0, s.ext0.data());
     ext.set(1, s.ext1.data());

@@ -31,12 +31,7 @@ WindowResult runWindow(bool moving, int first, int stride, bool noisy = true) {
   traj.moving = moving;
   const auto d = vins_sim::simulate(traj, so);
   const auto calib = vins_sim::simCalib();
-  vins_core::ImuNoise noise;
-  noise.acc_n = so.acc_n;
-  noise.gyr_n = so.gyr_n;
-  noise.acc_w = so.acc_w;
-  noise.gyr_w = so.gyr_w;
-  noise.g_norm = so.g;
+  const vins_core::ImuNoise noise = vins_sim::imuNoise(so);
 
   FeatureManagerOptions fo;
   FeatureManager fm(fo);

@@ -13,6 +13,7 @@
 #include "vins_estimator/factors/imu_factor.h"
 #include "vins_estimator/factors/pose_manifold.h"
 #include "vins_estimator/factors/reprojection_factor.h"
+#include "jacobian_check.h"
 #include "vins_estimator/marginalization.h"
 #include "vins_estimator/math_utils.h"
 
@@ -94,28 +95,56 @@ std::vector<size_t> addFactorsDroppingBlockA(const LinearProblem& lp, std::vecto
   return rest;
 }
 
-void solve(ceres::Problem& problem) {
+// Dense QR run to the tolerance floor: the tests compare solutions, not solver speed.
+ceres::Solver::Options exactOptions(int max_iterations) {
   ceres::Solver::Options opts;
   opts.linear_solver_type = ceres::DENSE_QR;
   opts.function_tolerance = opts.gradient_tolerance = opts.parameter_tolerance = 1e-16;
-  opts.max_num_iterations = 20;
+  opts.max_num_iterations = max_iterations;
+  return opts;
+}
+
+void solve(ceres::Problem& problem) {
+  const ceres::Solver::Options opts = exactOptions(20);
   ceres::Solver::Summary summary;
   ceres::Solve(opts, &problem, &summary);
   ASSERT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
 }
 
+using Blocks = std::vector<std::vector<double>>;
+
+// The full problem of lp solved from x.
+Blocks solveFull(const LinearProblem& lp, Blocks x) {
+  ceres::Problem problem;
+  for (size_t f = 0; f < lp.touches.size(); ++f) {
+    std::vector<double*> blocks;
+    for (int b : lp.touches[f]) blocks.push_back(x[b].data());
+    problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
+  }
+  solve(problem);
+  return x;
+}
+
+// The prior of info (linearized on the blocks of x) and the factors `rest` of lp, solved from x.
+Blocks solveWithPrior(const std::shared_ptr<MarginalizationInfo>& info, const LinearProblem& lp,
+                      const std::vector<size_t>& rest, const Blocks& x) {
+  Blocks y = x;
+  std::unordered_map<long, double*> to_y;
+  for (size_t b = 0; b < x.size(); ++b) to_y[reinterpret_cast<long>(x[b].data())] = y[b].data();
+  ceres::Problem problem;
+  problem.AddResidualBlock(new MarginalizationFactor(info), nullptr, info->getParameterBlocks(to_y));
+  for (size_t f : rest) {
+    std::vector<double*> blocks;
+    for (int b : lp.touches[f]) blocks.push_back(y[b].data());
+    problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
+  }
+  solve(problem);
+  return y;
+}
+
 TEST(Marginalization, LinearGaussianPriorReproducesTheFullSolution) {
   const LinearProblem lp(3);
-  std::vector<std::vector<double>> full = {{0, 0, 0}, {0, 0}, {0, 0, 0}, {0}};
-  {
-    ceres::Problem problem;
-    for (size_t f = 0; f < lp.touches.size(); ++f) {
-      std::vector<double*> blocks;
-      for (int b : lp.touches[f]) blocks.push_back(full[b].data());
-      problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
-    }
-    solve(problem);
-  }
+  const Blocks full = solveFull(lp, {{0, 0, 0}, {0, 0}, {0, 0, 0}, {0}});
 
   // Linearize at an arbitrary point (the prior is exact for a linear problem), drop block a.
   std::vector<std::vector<double>> x = {{0.3, -1.0, 2.0}, {0.5, 0.1}, {-0.2, 0.7, 1.1}, {0.9}};
@@ -160,32 +189,8 @@ TEST(Marginalization, LinearGaussianPriorReproducesTheFullSolution) {
   const std::vector<double*> kept2 = info2->getParameterBlocks(shift);
 
   // Solve with the first prior, and with the chained prior.
-  std::vector<std::vector<double>> x1 = x;
-  {
-    std::unordered_map<long, double*> to_x1;
-    for (size_t b = 0; b < x.size(); ++b) to_x1[reinterpret_cast<long>(x[b].data())] = x1[b].data();
-    ceres::Problem problem;
-    problem.AddResidualBlock(new MarginalizationFactor(info), nullptr, info->getParameterBlocks(to_x1));
-    for (size_t f : rest) {
-      std::vector<double*> blocks;
-      for (int b : lp.touches[f]) blocks.push_back(x1[b].data());
-      problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
-    }
-    solve(problem);
-  }
-  std::vector<std::vector<double>> x2 = x;
-  {
-    std::unordered_map<long, double*> to_x2;
-    for (size_t b = 0; b < x.size(); ++b) to_x2[reinterpret_cast<long>(x[b].data())] = x2[b].data();
-    ceres::Problem problem;
-    problem.AddResidualBlock(new MarginalizationFactor(info2), nullptr, info2->getParameterBlocks(to_x2));
-    for (size_t f : rest2) {
-      std::vector<double*> blocks;
-      for (int b : lp.touches[f]) blocks.push_back(x2[b].data());
-      problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
-    }
-    solve(problem);
-  }
+  const Blocks x1 = solveWithPrior(info, lp, rest, x);
+  const Blocks x2 = solveWithPrior(info2, lp, rest2, x);
   double worst1 = 0.0, worst2 = 0.0;
   for (int b = 1; b < 4; ++b)
     for (size_t i = 0; i < full[b].size(); ++i) {
@@ -205,20 +210,12 @@ TEST(Marginalization, LinearGaussianWithDroppedScalarBlocks) {
   const LinearProblem lp(9, {3, 1, 1, 1, 1, 2, 3, 1},
                          {{0}, {0, 1, 5}, {0, 2, 6}, {0, 3, 5}, {0, 4, 7}, {1, 6}, {2, 7}, {5, 6}, {6}, {7, 5}, {3}});
   const std::vector<bool> dropped = {true, true, true, true, true, false, false, false};
-  std::vector<std::vector<double>> full, x;
+  Blocks zero, x;
   for (int sz : lp.sizes) {
-    full.emplace_back(sz, 0.0);
+    zero.emplace_back(sz, 0.0);
     x.emplace_back(sz, 0.5);
   }
-  {
-    ceres::Problem problem;
-    for (size_t f = 0; f < lp.touches.size(); ++f) {
-      std::vector<double*> blocks;
-      for (int b : lp.touches[f]) blocks.push_back(full[b].data());
-      problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
-    }
-    solve(problem);
-  }
+  const Blocks full = solveFull(lp, zero);
   auto info = std::make_shared<MarginalizationInfo>();
   std::vector<size_t> rest;
   for (size_t f = 0; f < lp.touches.size(); ++f) {
@@ -239,17 +236,7 @@ TEST(Marginalization, LinearGaussianWithDroppedScalarBlocks) {
   ASSERT_TRUE(info->valid);
   EXPECT_EQ(info->m, 7);
   EXPECT_EQ(info->n, 6);
-  std::vector<std::vector<double>> y = x;
-  std::unordered_map<long, double*> to_y;
-  for (size_t b = 0; b < x.size(); ++b) to_y[reinterpret_cast<long>(x[b].data())] = y[b].data();
-  ceres::Problem problem;
-  problem.AddResidualBlock(new MarginalizationFactor(info), nullptr, info->getParameterBlocks(to_y));
-  for (size_t f : rest) {
-    std::vector<double*> blocks;
-    for (int b : lp.touches[f]) blocks.push_back(y[b].data());
-    problem.AddResidualBlock(lp.cost(f), nullptr, blocks);
-  }
-  solve(problem);
+  const Blocks y = solveWithPrior(info, lp, rest, x);
   double worst = 0.0;
   for (int b = 5; b < 8; ++b)
     for (size_t i = 0; i < y[b].size(); ++i) worst = std::max(worst, std::abs(y[b][i] - full[b][i]));
@@ -306,35 +293,7 @@ TEST(Marginalization, PriorFactorJacobiansOnPoseBlocks) {
     double* jp[3] = {J[0].data(), J[1].data(), J[2].data()};
     Eigen::VectorXd r(21);
     ASSERT_TRUE(prior.Evaluate(ptrs.data(), r.data(), jp));
-    const double h = 1e-6;
-    for (int b = 0; b < 3; ++b) {
-      const bool pose = b != 1;
-      const int local = pose ? 6 : 9;
-      Eigen::MatrixXd J_an = J[b];
-      if (pose) {
-        Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
-        manifold.PlusJacobian(x[b].data(), P.data());
-        J_an = J[b] * P;
-      }
-      Eigen::MatrixXd J_num(21, local);
-      const std::vector<double> keep = x[b];
-      for (int k = 0; k < local; ++k) {
-        Eigen::VectorXd rp(21), rm(21);
-        for (int s : {1, -1}) {
-          Eigen::VectorXd e = Eigen::VectorXd::Zero(local);
-          e(k) = s * h;
-          if (pose) {
-            manifold.Plus(keep.data(), e.data(), x[b].data());
-          } else {
-            for (int c = 0; c < local; ++c) x[b][c] = keep[c] + e(c);
-          }
-          ASSERT_TRUE(prior.Evaluate(ptrs.data(), (s > 0 ? rp : rm).data(), nullptr));
-        }
-        x[b] = keep;
-        J_num.col(k) = (rp - rm) / (2 * h);
-      }
-      EXPECT_LT((J_an - J_num).norm() / J_num.norm(), 1e-6) << "block " << b << " flip " << flip;
-    }
+    EXPECT_LT(vins_test::maxRelativeJacobianError(prior, x), 1e-6) << "flip " << flip;
     if (flip) {  // the residual does not see the sign
       for (int k = 3; k < 7; ++k) x[2][k] = -x[2][k];
       Eigen::VectorXd r2(21);
@@ -411,11 +370,8 @@ TEST(Marginalization, PriorMatchesEliminatedCostToSecondOrder) {
     problem.SetManifold(q0.data(), makePoseManifold());
     problem.SetParameterBlockConstant(q1.data());
     problem.SetParameterBlockConstant(e.data());
-    ceres::Solver::Options opts;
-    opts.linear_solver_type = ceres::DENSE_QR;
-    opts.function_tolerance = opts.gradient_tolerance = opts.parameter_tolerance = 1e-16;
-    opts.max_num_iterations = 50;
     ceres::Solver::Summary summary;
+    const ceres::Solver::Options opts = exactOptions(50);
     ceres::Solve(opts, &problem, &summary);
     return summary.final_cost;
   };

@@ -113,15 +113,14 @@ int main(int argc, char** argv) {
            "num_stereo\n";
   }
 
-  std::vector<double> pred, trk, ster, det, ran, tot, cpu, guess_err, epi;
-  std::vector<double> pred_c, trk_c, ster_c, det_c, ran_c;  // per-module thread CPU time
+  SeriesTable rows;  // per frame: wall ms per module, then thread CPU ms per module, the frame's and the process's
+  std::vector<double> guess_err, epi;
   // Thread CPU: the calling thread only. Process CPU: every thread, so OpenCV workers (--threads > 1) show up.
   auto cpuMs = [](clockid_t clock) {
     timespec ts;
     clock_gettime(clock, &ts);
     return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
   };
-  std::vector<double> proc;
   double cpu_ms = 0, proc_ms = 0;
   long klt_attempted = 0, klt_failed = 0, prev_sum = 0, tracked_sum = 0, feat_sum = 0, stereo_sum = 0;
   int frames = 0, bad_frames = 0, pred_frames = 0;
@@ -165,19 +164,13 @@ int main(int argc, char** argv) {
                   s.ransac_left_rejected + s.ransac_right_rejected + s.ransac_stereo_rejected, s.mean_guess_error_px,
                   t.total_ms);
     ++frames;
-    pred.push_back(t.prediction_ms);
-    trk.push_back(t.tracking_ms);
-    ster.push_back(t.stereo_ms);
-    det.push_back(t.detection_ms);
-    ran.push_back(t.ransac_ms);
-    tot.push_back(t.total_ms);
-    cpu.push_back(cpu_ms);
-    proc.push_back(proc_ms);
-    pred_c.push_back(t.prediction_cpu_ms);
-    trk_c.push_back(t.tracking_cpu_ms);
-    ster_c.push_back(t.stereo_cpu_ms);
-    det_c.push_back(t.detection_cpu_ms);
-    ran_c.push_back(t.ransac_cpu_ms);
+    const std::pair<const char*, double> row_values[] = {
+        {"prediction", t.prediction_ms},      {"tracking", t.tracking_ms},   {"stereo", t.stereo_ms},
+        {"detection", t.detection_ms},        {"ransac", t.ransac_ms},       {"total", t.total_ms},
+        {"predict_cpu", t.prediction_cpu_ms}, {"track_cpu", t.tracking_cpu_ms}, {"stereo_cpu", t.stereo_cpu_ms},
+        {"detect_cpu", t.detection_cpu_ms},   {"ransac_cpu", t.ransac_cpu_ms}, {"total_cpu", cpu_ms},
+        {"process_cpu", proc_ms}};
+    for (const auto& [name, v] : row_values) rows.add(name, v);
     if (frames > 1) {
       klt_attempted += s.klt_attempted;
       klt_failed += s.klt_lost + s.flow_back_rejected;
@@ -204,20 +197,9 @@ int main(int argc, char** argv) {
     const SeriesStats st = seriesStats(v);
     std::printf("%-12s %9.3f %9.3f %9.3f\n", name, st.mean, st.median, st.p95);
   };
-  row("prediction", pred);
-  row("tracking", trk);
-  row("stereo", ster);
-  row("detection", det);
-  row("ransac", ran);
-  row("total", tot);
-  // Thread CPU time: what the frame costs when the machine is shared (wall time above includes waiting for a core).
-  row("predict_cpu", pred_c);
-  row("track_cpu", trk_c);
-  row("stereo_cpu", ster_c);
-  row("detect_cpu", det_c);
-  row("ransac_cpu", ran_c);
-  row("total_cpu", cpu);
-  row("process_cpu", proc);
+  // Thread CPU rows after the wall rows: what the frame costs when the machine is shared (wall time includes
+  // waiting for a core).
+  for (const std::string& name : rows.names()) row(name.c_str(), rows[name]);
   const double klt_fail_rate = klt_attempted ? static_cast<double>(klt_failed) / klt_attempted : 0.0;
   const double ge = mean(guess_err);
   const double features_per_frame = static_cast<double>(feat_sum) / n;
@@ -229,16 +211,19 @@ int main(int argc, char** argv) {
   // One machine-readable line for vins-tools bench frontend.
   JsonLine j;
   j.add("frames", frames).add("skipped", bad_frames).add("prediction", cfg.use_imu_prediction);
-  j.add("max_cnt", cfg.max_cnt).add("median_total_ms", quantile(tot, 0.5)).add("p95_total_ms", quantile(tot, 0.95));
-  j.add("median_cpu_ms", quantile(cpu, 0.5)).add("p95_cpu_ms", quantile(cpu, 0.95));
-  j.add("median_process_cpu_ms", quantile(proc, 0.5)).add("p95_process_cpu_ms", quantile(proc, 0.95));
-  j.add("mean_total_ms", mean(tot));
-  const std::pair<const char*, const std::vector<double>*> medians[] = {
-      {"median_prediction_ms", &pred},    {"median_tracking_ms", &trk},     {"median_stereo_ms", &ster},
-      {"median_detection_ms", &det},      {"median_ransac_ms", &ran},       {"median_prediction_cpu_ms", &pred_c},
-      {"median_tracking_cpu_ms", &trk_c}, {"median_stereo_cpu_ms", &ster_c}, {"median_detection_cpu_ms", &det_c}};
-  for (const auto& [key, series] : medians) j.add(key, quantile(*series, 0.5));
-  j.add("p95_detection_cpu_ms", quantile(det_c, 0.95)).add("median_ransac_cpu_ms", quantile(ran_c, 0.5));
+  auto median = [&rows](const char* name) { return quantile(rows[name], 0.5); };
+  auto p95 = [&rows](const char* name) { return quantile(rows[name], 0.95); };
+  j.add("max_cnt", cfg.max_cnt).add("median_total_ms", median("total")).add("p95_total_ms", p95("total"));
+  j.add("median_cpu_ms", median("total_cpu")).add("p95_cpu_ms", p95("total_cpu"));
+  j.add("median_process_cpu_ms", median("process_cpu")).add("p95_process_cpu_ms", p95("process_cpu"));
+  j.add("mean_total_ms", mean(rows["total"]));
+  for (const char* m : {"prediction", "tracking", "stereo", "detection", "ransac"})
+    j.add(std::string("median_") + m + "_ms", median(m));
+  const std::pair<const char*, const char*> cpu_medians[] = {{"median_prediction_cpu_ms", "predict_cpu"},
+      {"median_tracking_cpu_ms", "track_cpu"}, {"median_stereo_cpu_ms", "stereo_cpu"},
+      {"median_detection_cpu_ms", "detect_cpu"}};
+  for (const auto& [key, name] : cpu_medians) j.add(key, median(name));
+  j.add("p95_detection_cpu_ms", p95("detect_cpu")).add("median_ransac_cpu_ms", median("ransac_cpu"));
   j.add("features_per_frame", features_per_frame, "%.2f").add("stereo_ratio", stereo_ratio).add("survival", survival);
   j.add("klt_failure_rate", klt_fail_rate, "%.5f").add("guess_error_px", ge);
   j.add("median_epipolar_px", quantile(epi, 0.5)).add("prediction_frames", pred_frames).add("retain_memory", retained);

@@ -72,8 +72,7 @@ void Estimator::clearWindow() {
   window_.clear();
   fm_.reset();
   prior_.clear();
-  tracking_ = false;
-  have_prev_newest_ = false;
+  tracking_ = have_prev_newest_ = false;
   init_first_stamp_ = INT64_MIN;
 }
 

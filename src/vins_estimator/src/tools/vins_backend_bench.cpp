@@ -81,10 +81,9 @@ int main(int argc, char** argv) {
   cfg.imu = vins_sim::imuNoise(so);
   const vins_sim::SimData d = vins_sim::simulate(vins_sim::Trajectory(), so);
   vins_estimator::Estimator est(cfg);
-  std::vector<double> tri, ba, marg, total, cpu, landmarks, tri_cpu, ba_cpu, marg_cpu, iters, blocks;
-  // Split of the local BA: Problem build and ceres::Solve (thread CPU), Ceres' Summary times (wall).
-  std::vector<double> build_cpu, solve_cpu, c_pre, c_min, c_post, c_lin, c_res, c_jac;
-  std::vector<double> jac_evals, total_kf, total_nonkf;
+  // Per update: the table's rows (wall, then thread CPU, then the local BA's split) and the other counts.
+  vins_core::SeriesTable rows;
+  std::vector<double> landmarks, iters, blocks, jac_evals, total_kf, total_nonkf;
   int64_t prev = std::numeric_limits<int64_t>::min();
   int tracked = 0, capped = 0;
   std::vector<Eigen::Vector3d> est_p, gt_p;
@@ -103,27 +102,21 @@ int main(int argc, char** argv) {
     if (!was_tracking || s != vins_estimator::EstimatorStatus::kTracking) continue;  // updates only
     ++tracked;
     const auto& t = est.lastTiming();
-    tri.push_back(t.triangulation_ms);
-    ba.push_back(t.local_ba_ms);
-    marg.push_back(t.marginalization_ms);
-    total.push_back(t.total_ms);
-    cpu.push_back(c1 - c0);
-    tri_cpu.push_back(t.triangulation_cpu_ms);
-    ba_cpu.push_back(t.local_ba_cpu_ms);
-    marg_cpu.push_back(t.marginalization_cpu_ms);
+    const std::pair<const char*, double> row_values[] = {
+        {"triangulation", t.triangulation_ms},           {"local_ba", t.local_ba_ms},
+        {"marginalization", t.marginalization_ms},       {"total", t.total_ms},
+        {"triangulation_cpu", t.triangulation_cpu_ms},   {"local_ba_cpu", t.local_ba_cpu_ms},
+        {"marginalization_cpu", t.marginalization_cpu_ms}, {"total_cpu", c1 - c0},
+        {"ba_build_cpu", t.ba_build_cpu_ms},             {"ba_solve_cpu", t.ba_solve_cpu_ms},
+        {"ceres_preprocessor", t.ceres_preprocessor_ms}, {"ceres_minimizer", t.ceres_minimizer_ms},
+        {"ceres_linear_solver", t.ceres_linear_solver_ms}, {"ceres_residual_eval", t.ceres_residual_ms},
+        {"ceres_jacobian_eval", t.ceres_jacobian_ms},    {"ceres_postprocessor", t.ceres_postprocessor_ms}};
+    for (const auto& [name, v] : row_values) rows.add(name, v);
     landmarks.push_back(t.num_landmarks);
     iters.push_back(t.ba_iterations);
     jac_evals.push_back(t.ba_jacobian_evals);
     (t.keyframe ? total_kf : total_nonkf).push_back(c1 - c0);
     blocks.push_back(t.num_residual_blocks);
-    build_cpu.push_back(t.ba_build_cpu_ms);
-    solve_cpu.push_back(t.ba_solve_cpu_ms);
-    c_pre.push_back(t.ceres_preprocessor_ms);
-    c_min.push_back(t.ceres_minimizer_ms);
-    c_post.push_back(t.ceres_postprocessor_ms);
-    c_lin.push_back(t.ceres_linear_solver_ms);
-    c_res.push_back(t.ceres_residual_ms);
-    c_jac.push_back(t.ceres_jacobian_ms);
     capped += t.ba_time_capped;
   }
   std::printf("backend bench: %.0f s synthetic flight at %.0f Hz, window %d, max %d features, %d updates, %d resets, "
@@ -133,23 +126,8 @@ int main(int argc, char** argv) {
     const vins_core::SeriesStats s = seriesStats(v);
     std::printf("%-20s %10.2f %10.2f %10.2f\n", name, s.median, s.p95, s.mean);
   };
-  row("triangulation", tri);
-  row("local_ba", ba);
-  row("marginalization", marg);
-  row("total", total);
-  // Thread CPU time of the same updates: what the load of a shared machine inflates least.
-  row("triangulation_cpu", tri_cpu);
-  row("local_ba_cpu", ba_cpu);
-  row("marginalization_cpu", marg_cpu);
-  row("total_cpu", cpu);
-  row("ba_build_cpu", build_cpu);
-  row("ba_solve_cpu", solve_cpu);
-  row("ceres_preprocessor", c_pre);
-  row("ceres_minimizer", c_min);
-  row("ceres_linear_solver", c_lin);
-  row("ceres_residual_eval", c_res);
-  row("ceres_jacobian_eval", c_jac);
-  row("ceres_postprocessor", c_post);
+  // Thread CPU rows after the wall rows: what the load of a shared machine inflates least.
+  for (const std::string& name : rows.names()) row(name.c_str(), rows[name]);
   const vins_core::SeriesStats l = seriesStats(landmarks);
   std::printf("landmarks_in_ba median %.0f\n", l.median);
   std::printf("residual_blocks_in_ba median %.0f\n", seriesStats(blocks).median);

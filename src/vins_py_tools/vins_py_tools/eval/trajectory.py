@@ -99,14 +99,18 @@ def _check_increasing(path: Path, stamps: np.ndarray, rows: list[tuple[int, str]
         raise ToolError(f"{path}:{rows[k][0]}: {what} timestamp")
 
 
-def write_tum(path: str | Path, stamps_s: np.ndarray, positions: np.ndarray, quats_xyzw: np.ndarray) -> None:
-    """TUM text: 't tx ty tz qx qy qz qw', stamps with 9 decimals (ns resolution)."""
+def _write_tum_rows(path: str | Path, stamp_texts, positions: np.ndarray, quats_xyzw: np.ndarray) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w") as out:
         out.write("# timestamp(s) tx ty tz qx qy qz qw\n")
-        for t, p, q in zip(stamps_s, positions, quats_xyzw):
-            out.write(f"{t:.9f} {p[0]:.9f} {p[1]:.9f} {p[2]:.9f} {q[0]:.9f} {q[1]:.9f} {q[2]:.9f} {q[3]:.9f}\n")
+        for t, p, q in zip(stamp_texts, positions, quats_xyzw):
+            out.write(f"{t} {p[0]:.9f} {p[1]:.9f} {p[2]:.9f} {q[0]:.9f} {q[1]:.9f} {q[2]:.9f} {q[3]:.9f}\n")
+
+
+def write_tum(path: str | Path, stamps_s: np.ndarray, positions: np.ndarray, quats_xyzw: np.ndarray) -> None:
+    """TUM text: 't tx ty tz qx qy qz qw', stamps with 9 decimals (ns resolution)."""
+    _write_tum_rows(path, (f"{t:.9f}" for t in stamps_s), positions, quats_xyzw)
 
 
 def ns_to_tum_stamp(stamp_ns: int) -> str:
@@ -116,10 +120,4 @@ def ns_to_tum_stamp(stamp_ns: int) -> str:
 
 def write_tum_ns(path: str | Path, stamps_ns: np.ndarray, positions: np.ndarray, quats_xyzw: np.ndarray) -> None:
     """TUM text from nanosecond stamps, written exactly."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w") as out:
-        out.write("# timestamp(s) tx ty tz qx qy qz qw\n")
-        for t, p, q in zip(stamps_ns, positions, quats_xyzw):
-            out.write(f"{ns_to_tum_stamp(int(t))} {p[0]:.9f} {p[1]:.9f} {p[2]:.9f} "
-                      f"{q[0]:.9f} {q[1]:.9f} {q[2]:.9f} {q[3]:.9f}\n")
+    _write_tum_rows(path, (ns_to_tum_stamp(int(t)) for t in stamps_ns), positions, quats_xyzw)
