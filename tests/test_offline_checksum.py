@@ -7,7 +7,10 @@ checked to the bit: the sha256 of trajectory.tum on two fixtures the suite rende
   run from its bag.
 
 A deliberate behaviour change (estimator, tracker, readers, configuration) must update the checksum below in the same
-commit, and its commit message must say so and why. Checksums recorded on commit 2a18b80 (before issue 10).
+commit, and its commit message must say so and why. Recorded on commit 2a18b80 (before issue 10): hover_then_fly
+39b5b934..., v1_01_real_imu 284cb277...; the refactor kept both. Changed with the gauge anchor (full_pose), the
+keyframe parallax of 20 px and the feature-gap bridge (issue 11): posyaw ATE hover_then_fly 2.26 -> 1.02 cm,
+v1_01_real_imu 2.16 -> 4.13 cm (docs/benchmarks.md "Real data").
 """
 from __future__ import annotations
 
@@ -24,8 +27,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "39b5b9342b2e67aa9dc0739795cf845dc765413b67a4798005c8b3a0a418af96",
-    "v1_01_real_imu": "284cb2773e92036a07d41af73c566bca4dacb20cca478f625b9c2dd790aa7698",
+    "hover_then_fly": "e504522c1772dbf567c7de7728072adce3f21e50d1de2ba4cf12b026af3d1d4c",
+    "v1_01_real_imu": "3a3c37adee0130dd7dbb2712ed02bd64a593a94151c380111862b2d44f261960",
 }
 
 

@@ -62,7 +62,7 @@ feature_tracker:
 estimator:
   window_size: 10              # N of eq. 16
   estimate_extrinsic: false
-  keyframe_parallax: 10.0      # [px]
+  keyframe_parallax: 20.0      # [px] mean parallax that makes a keyframe (20: real imu_april and rendered tests, docs/benchmarks.md)
   min_tracked_for_keyframe: 20
   max_num_iterations: 5        # Ceres Dogleg iterations (paper 3.1)
   max_solver_time: 0.04        # [s]
@@ -78,3 +78,5 @@ estimator:
   max_position_jump: 5.0       # [m] between updates
   max_rotation_jump_deg: 50.0
   min_tracked_features: 10
+  max_feature_gap: 2.0         # [s] bridged by IMU propagation while tracking (no features / no frames); longer: reset
+  gauge_anchor: full_pose      # full_pose | yaw_position | none: window moved back onto the oldest frame after a solve

@@ -13,7 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include "vins_core/asl_reader.h"
-include "vins_core/calibration.h"
+#include "vins_core/calibration.h"
 #include "vins_core/feature_frame.h"
 
 namespace vins_core {

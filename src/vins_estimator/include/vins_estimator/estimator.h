@@ -15,6 +15,7 @@
 #include "vins_core/timing.h"
 #include "vins_estimator/estimator_config.h"
 #include "vins_estimator/estimator_events.h"
+#include "vins_estimator/feature_gap.h"
 #include "vins_estimator/feature_manager.h"
 #include "vins_estimator/imu_interval.h"
 #include "vins_estimator/init_log.h"
@@ -40,7 +41,8 @@ class Estimator {
   // sample past the stamp, used to interpolate to it). Returns kReset for the frame that triggered a reset.
   EstimatorStatus processFrame(const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu);
   EstimatorStatus status() const { return status_; }
-  NavState latestState() const;                    // newest frame of the window (valid when kTracking)
+  // Newest frame of the window (valid when kTracking); while a feature gap is bridged, its IMU dead reckoning.
+  NavState latestState() const;
   std::vector<Eigen::Vector3d> landmarks() const;  // world points of the window
   const vins_core::BackendTiming& lastTiming() const { return timing_; }
   const std::vector<InitAttempt>& initLog() const { return init_log_; }
@@ -53,6 +55,8 @@ class Estimator {
   int imuGaps() const { return imu_.gaps(); }
   int repropagations() const { return repropagations_; }  // preintegrations re-run after a large bias change
   int keyframes() const { return keyframes_; }
+  bool bridgingGap() const { return gap_.active(); }  // features lost, state carried by the IMU (feature_gap.h)
+  int featureGaps() const { return feature_gaps_; }   // gaps bridged without a reset
   Eigen::Matrix4d extrinsic(int cam) const { return window_.extrinsicMatrix(cam); }  // T_b_c (estimated or not)
   bool hasPrior() const { return prior_.exists(); }
   int windowFrames() const { return window_.frames(); }
@@ -60,6 +64,9 @@ class Estimator {
 
  private:
   bool acceptStamp(int64_t stamp_ns);  // false (counted) for a duplicate or out-of-order frame
+  // While tracking: a frame without enough usable features is bridged by the IMU (true: nothing more to do with
+  // it) or, past max_feature_gap, resets. The first usable frame after a gap gets the gap's IMU in `imu`.
+  bool handleFeatureGap(const vins_core::FeatureFrame& frame, std::vector<vins_core::ImuSample>* imu);
   // The frame's IMU interval into the window (eqs. 21-23); false when the frame cannot open or extend a window.
   bool takeImu(const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu);
   bool integrateImu(const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu,
@@ -87,6 +94,7 @@ class Estimator {
   LocalBa local_ba_;
   ImuIntervalBuffer imu_;
   ResetAnchor anchor_;
+  FeatureGapBridge gap_;
   // Last: its blocks are allocated after the parts' own buffers, as they were before the parts existed (the local
   // BA orders the blocks of a group by address).
   SlidingWindow window_;
@@ -94,6 +102,7 @@ class Estimator {
 
   int64_t last_stamp_ = INT64_MIN;
   bool newest_keyframe_ = false;
+  bool gap_just_closed_ = false;  // this frame ended a bridged gap (its long interval has its event already)
   EstimatorStatus status_ = EstimatorStatus::kInitializing;
   bool tracking_ = false;
   int64_t init_first_stamp_ = INT64_MIN;
@@ -102,7 +111,7 @@ class Estimator {
 
   vins_core::BackendTiming timing_;
   std::vector<InitAttempt> init_log_;
-  int resets_ = 0, dropped_frames_ = 0, keyframes_ = 0, repropagations_ = 0;
+  int resets_ = 0, dropped_frames_ = 0, keyframes_ = 0, repropagations_ = 0, feature_gaps_ = 0;
   std::string last_reset_reason_;
 };
 

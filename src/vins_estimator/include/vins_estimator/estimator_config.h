@@ -18,7 +18,7 @@ struct EstimatorConfig {
 
   int window_size = 10;               // N of eq. 16: the window holds N + 1 frames
   bool estimate_extrinsic = false;
-  double keyframe_parallax = 10.0;    // [px]
+  double keyframe_parallax = 20.0;    // [px]
   int min_tracked_for_keyframe = 20;
   int max_num_iterations = 5;         // paper 3.1
   double max_solver_time = 0.04;      // [s]
@@ -35,6 +35,14 @@ struct EstimatorConfig {
   double max_position_jump = 5.0;            // [m]
   double max_rotation_jump_deg = 50.0;
   int min_tracked_features = 10;
+  // Longest stretch without enough features (or without frames) that IMU propagation bridges while tracking;
+  // the window resumes when features return, a longer loss resets [s].
+  double max_feature_gap = 2.0;
+  // Gauge of the window after each solve: the position and yaw of the oldest frame are unobservable (4 DOF), so
+  // the solved window is moved back rigidly onto the oldest frame's pose before the solve (VINS-Fusion does
+  // this for yaw and position): kYawPosition, kFullPose (its attitude too), or kNone.
+  enum class GaugeAnchor { kNone, kYawPosition, kFullPose };
+  GaugeAnchor gauge_anchor = GaugeAnchor::kFullPose;
 
   // Focal length used to express the pixel sigma on the normalized plane.
   double focal() const { return calib.cam0.meanFocal(); }

@@ -76,6 +76,9 @@ class FeatureManager {
   void reset() { landmarks_.clear(); }
 
   Eigen::Vector3d worldPoint(const Landmark& lm, const WindowPoses& poses) const;
+  // Features of a new frame that would keep the window tracked: a right observation (triangulable in the frame)
+  // or the continuation of a triangulated landmark seen in window frame `newest`.
+  int usableIn(const vins_core::FeatureFrame& f, int newest) const;
   // Landmarks observed in `frame_index` that have a depth.
   int trackedIn(int frame_index) const;
 

@@ -28,10 +28,13 @@ class ImuIntervalBuffer {
   bool open(int64_t stamp_ns, const std::vector<vins_core::ImuSample>& imu, std::string* invalid_reason);
   // Preintegration of (start, stamp] at the biases of the previous frame; null with the reason when the interval
   // cannot be integrated (the start then moves to the stamp when a finite sample gives it). Samples ending before
-  // the stamp and gaps over 50 ms are integrated and reported in `events`.
+  // the stamp and gaps over 50 ms are integrated and reported in `events`. max_interval_s: the longest interval
+  // taken (kMaxIntervalSeconds; longer while tracking, when a feature gap is bridged).
   std::unique_ptr<ImuPreintegration> integrate(int64_t stamp_ns, const std::vector<vins_core::ImuSample>& imu,
                                                const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_g,
-                                               EventLog* events, std::string* invalid_reason);
+                                               EventLog* events, std::string* invalid_reason,
+                                               double max_interval_s = kMaxIntervalSeconds);
+  int64_t startStamp() const { return start_.t_ns; }
 
   bool hasStart() const { return have_start_; }
   void dropStart() { have_start_ = false; }

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "vins_estimator/failure_detector.h"
+#include "vins_estimator/gauge_anchor.h"
 
 namespace vins_estimator {
 
@@ -50,13 +51,17 @@ Estimator::Estimator(const EstimatorConfig& cfg)
       local_ba_(cfg),
       imu_(cfg.imu),
       anchor_(cfg.imu.g_norm),
+      gap_(cfg.imu.g_norm, cfg.max_feature_gap),
       window_(cfg.window_size, cfg.calib) {
   clearWindow();
 }
 
 Estimator::~Estimator() = default;
 
-NavState Estimator::latestState() const { return window_.state(std::max(0, window_.frames() - 1)); }
+NavState Estimator::latestState() const {
+  if (gap_.active()) return gap_.state();
+  return window_.state(std::max(0, window_.frames() - 1));
+}
 
 std::vector<Eigen::Vector3d> Estimator::landmarks() const {
   std::vector<Eigen::Vector3d> pts;
@@ -72,6 +77,7 @@ void Estimator::clearWindow() {
   window_.clear();
   fm_.reset();
   prior_.clear();
+  gap_.clear();
   tracking_ = have_prev_newest_ = false;
   init_first_stamp_ = INT64_MIN;
 }
@@ -98,13 +104,19 @@ EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& frame, co
   if (!acceptStamp(frame.stamp_ns)) return status_;
   if (status_ == EstimatorStatus::kReset) status_ = EstimatorStatus::kInitializing;
   if (!tracking_) anchor_.feed(imu, frame.stamp_ns);
-  if (!takeImu(frame, imu)) return status_;
+  std::vector<ImuSample> interval = imu;
+  gap_just_closed_ = false;
+  if (tracking_ && handleFeatureGap(frame, &interval)) {
+    finishTiming(sw_total);
+    return status_;
+  }
+  if (!takeImu(frame, interval)) return status_;
   if (!tracking_ && tooFewToInitialize(frame)) return status_;
 
   const int idx = addToWindow(frame);
   if (!tracking_) {
     initializeWindow(idx, frame);
-  } else if (!update(idx, frame, imu)) {
+  } else if (!update(idx, frame, interval)) {
     finishTiming(sw_total);
     return status_;
   }
@@ -132,6 +144,38 @@ bool Estimator::acceptStamp(int64_t stamp_ns) {
   return true;
 }
 
+bool Estimator::handleFeatureGap(const vins_core::FeatureFrame& frame, std::vector<ImuSample>* imu) {
+  const int newest = window_.frames() - 1;
+  const int usable = fm_.usableIn(frame, newest);
+  if (usable >= cfg_.min_tracked_features) {
+    if (!gap_.active()) return false;
+    std::ostringstream s;
+    s << "features back after " << (frame.stamp_ns - window_.stamp(newest)) * 1e-9 << " s (" << gap_.frames()
+      << " frames bridged by the IMU)";
+    events_.add(frame.stamp_ns, "feature_gap_end", s.str());
+    ++feature_gaps_;
+    *imu = gap_.close(*imu);
+    gap_just_closed_ = true;
+    return false;
+  }
+  bool started = false;
+  if (gap_.bridge(window_.state(newest), frame.stamp_ns, *imu, &started)) {
+    if (started) {
+      std::ostringstream s;
+      s << "too few usable features (" << usable << " < " << cfg_.min_tracked_features
+        << "); state carried by the IMU for up to " << cfg_.max_feature_gap << " s";
+      events_.add(frame.stamp_ns, "feature_gap", s.str());
+    }
+    return true;
+  }
+  std::ostringstream s;
+  s << "no usable features for " << (frame.stamp_ns - window_.stamp(newest)) * 1e-9 << " s (> max_feature_gap "
+    << cfg_.max_feature_gap << " s)";
+  const std::vector<ImuSample> since_newest = gap_.close(*imu);  // reset() clears the bridge
+  reset(frame.stamp_ns, s.str(), since_newest);
+  return true;
+}
+
 bool Estimator::takeImu(const vins_core::FeatureFrame& frame, const std::vector<ImuSample>& imu) {
   std::string imu_problem;
   if (integrateImu(frame, imu, &imu_problem)) return true;
@@ -155,8 +199,20 @@ bool Estimator::integrateImu(const vins_core::FeatureFrame& frame, const std::ve
   if (n == 0 || !imu_.hasStart()) return imu_.open(frame.stamp_ns, imu, invalid_reason);
   const double* sb = window_.speedBias(n - 1);
   const Eigen::Map<const Eigen::Vector3d> ba(sb + 3), bg(sb + 6);
-  auto pre = imu_.integrate(frame.stamp_ns, imu, ba, bg, &events_, invalid_reason);
+  // While tracking, a frame interval up to the feature-gap limit is bridged (frames missing: camera outage).
+  const double max_interval =
+      tracking_ ? std::max(ImuIntervalBuffer::kMaxIntervalSeconds, cfg_.max_feature_gap) : ImuIntervalBuffer::kMaxIntervalSeconds;
+  const double interval = (frame.stamp_ns - imu_.startStamp()) * 1e-9;
+  auto pre = imu_.integrate(frame.stamp_ns, imu, ba, bg, &events_, invalid_reason, max_interval);
   if (!pre) return false;
+  if (interval > ImuIntervalBuffer::kMaxIntervalSeconds && window_.frames() > 0 &&
+      frame.stamp_ns - window_.stamp(n - 1) > static_cast<int64_t>(1e9 * ImuIntervalBuffer::kMaxIntervalSeconds) &&
+      !gap_just_closed_) {
+    std::ostringstream s;
+    s << "frame interval of " << interval << " s bridged by the IMU";
+    events_.add(frame.stamp_ns, "feature_gap_end", s.str());
+    ++feature_gaps_;
+  }
   window_.pre(n) = std::move(pre);
   return true;
 }
@@ -286,7 +342,11 @@ void Estimator::triangulate(int idx) {
 void Estimator::optimize(int idx) {
   const Stopwatch sw;
   repropagations_ += window_.repropagateIfBiasMoved(idx);
+  const Eigen::Vector3d p0_before = Eigen::Map<const Eigen::Vector3d>(window_.pose(0));
+  const Eigen::Quaterniond q0_before = Eigen::Map<const Eigen::Quaterniond>(window_.pose(0) + 3);
+  const bool free_gauge = prior_.usable();  // without a prior the local BA holds the oldest pose constant
   local_ba_.solve(window_, idx, fm_, prior_, newest_keyframe_, g_w_, &timing_);
+  if (free_gauge) anchorGauge(window_, idx, p0_before, q0_before, cfg_.gauge_anchor);
   // Outliers by reprojection error after each solve (part of the module's time, as is the Problem's teardown).
   fm_.removeInvalidDepths();
   fm_.removeOutliers(window_.poses(idx));

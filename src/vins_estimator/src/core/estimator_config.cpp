@@ -12,7 +12,7 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
                          "max_num_iterations", "max_solver_time", "trust_region", "cauchy_scale",
                          "reprojection_sigma_px", "min_depth", "max_depth", "init_min_features",
                          "init_max_gravity_error", "max_bias_acc", "max_bias_gyr", "max_position_jump",
-                         "max_rotation_jump_deg", "min_tracked_features"});
+                         "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor"});
   EstimatorConfig c;
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");
@@ -47,6 +47,18 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   c.max_position_jump = cfg.getPositive(s + "max_position_jump");
   c.max_rotation_jump_deg = cfg.getPositive(s + "max_rotation_jump_deg");
   c.min_tracked_features = cfg.getPositiveInt(s + "min_tracked_features");
+  c.max_feature_gap = cfg.getNonNegative(s + "max_feature_gap");
+  if (c.max_feature_gap > 10.0) cfg.fail(s + "max_feature_gap", "must be at most 10 s (IMU-only drift)");
+  const std::string ga = cfg.getString(s + "gauge_anchor");
+  if (ga == "full_pose") {
+    c.gauge_anchor = EstimatorConfig::GaugeAnchor::kFullPose;
+  } else if (ga == "yaw_position") {
+    c.gauge_anchor = EstimatorConfig::GaugeAnchor::kYawPosition;
+  } else if (ga == "none") {
+    c.gauge_anchor = EstimatorConfig::GaugeAnchor::kNone;
+  } else {
+    cfg.fail(s + "gauge_anchor", "unknown anchor '" + ga + "' (full_pose | yaw_position | none)");
+  }
   return c;
 }
 

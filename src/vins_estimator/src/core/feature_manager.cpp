@@ -184,6 +184,19 @@ void FeatureManager::removeFrame(int frame_index) {
   }
 }
 
+int FeatureManager::usableIn(const vins_core::FeatureFrame& f, int newest) const {
+  int n = 0;
+  for (const auto& fp : f.features) {
+    if (fp.has_right) {
+      ++n;
+      continue;
+    }
+    const auto it = landmarks_.find(fp.id);
+    if (it != landmarks_.end() && it->second.triangulated && it->second.endFrame() == newest) ++n;
+  }
+  return n;
+}
+
 int FeatureManager::trackedIn(int frame_index) const {
   int n = 0;
   for (const auto& kv : landmarks_)

@@ -60,10 +60,10 @@ bool ImuIntervalBuffer::open(int64_t stamp_ns, const std::vector<ImuSample>& imu
 std::unique_ptr<ImuPreintegration> ImuIntervalBuffer::integrate(int64_t t1, const std::vector<ImuSample>& imu,
                                                                 const Eigen::Vector3d& b_a,
                                                                 const Eigen::Vector3d& b_g, EventLog* events,
-                                                                std::string* invalid_reason) {
+                                                                std::string* invalid_reason, double max_interval_s) {
   const double interval = (t1 - start_.t_ns) * 1e-9;
   const bool non_finite = anyNonFinite(imu);
-  if (non_finite || interval > kMaxIntervalSeconds) {
+  if (non_finite || interval > max_interval_s) {
     ImuSample s;
     if (sampleAtStamp(imu, t1, &s)) start_ = s;
     if (non_finite) {

@@ -13,6 +13,7 @@ KINDS = {
     "backend": "back-end time per update and per module",
     "accuracy": "ATE/RPE over the simulated EuRoC-trajectory suite",
     "timing": "Table 2 layout per module and CPU seconds per second of data",
+    "real": "the estimator on real EuRoC measurements (imu_april AprilGrid features + real IMU) against PnP",
 }
 
 

@@ -162,14 +162,16 @@ class RunResult:
     log: Path
 
 
-def run_offline(runner: Path, config: Path, asl: Path, run_dir: Path, extra: list[str] | None = None) -> RunResult:
-    """Run vins_offline on an ASL folder; CPU seconds from the child's rusage (all its threads)."""
+def run_offline(runner: Path, config: Path, asl: Path, run_dir: Path, extra: list[str] | None = None,
+                source_flag: str = "--asl") -> RunResult:
+    """Run vins_offline on an ASL folder (or, with source_flag="--features", a features folder); CPU seconds from
+    the child's rusage (all its threads)."""
     if not runner.is_file():
         raise ToolError(f"the offline runner {runner} is not built yet (scripts/setup.sh builds it)")
     if run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
-    cmd = [str(runner), "--config", str(config), "--asl", str(asl), "--output", str(run_dir)] + (extra or [])
+    cmd = [str(runner), "--config", str(config), source_flag, str(asl), "--output", str(run_dir)] + (extra or [])
     log = run_dir / "runner.log"
     t0 = time.monotonic()
     with open(log, "wb") as fh:

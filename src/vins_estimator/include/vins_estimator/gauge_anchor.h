@@ -1,0 +1,24 @@
+// Gauge of the window after a solve. With gravity, position and yaw (4 DOF) are unobservable: only the prior's
+// linearization holds them, and left free they drift from solve to solve (on the real imu_april recording by
+// 2.2 deg of yaw over 36 s). The solved window is moved rigidly back onto the oldest frame's pose before the solve:
+// its yaw and position (kYawPosition, as VINS-Fusion does), or its whole pose (kFullPose). Relative poses,
+// velocities in the body frames, biases and inverse depths are unchanged by the move.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "vins_estimator/estimator_config.h"
+#include "vins_estimator/sliding_window.h"
+
+namespace vins_estimator {
+
+// The rigid rotation that takes the oldest frame's solved attitude R0 back to R0_before under `mode`.
+Eigen::Matrix3d gaugeRotation(const Eigen::Matrix3d& R0_before, const Eigen::Matrix3d& R0,
+                              EstimatorConfig::GaugeAnchor mode);
+
+// Applies it to frames 0..idx: p -> dR (p - p0) + p0_before, q -> dR q, v -> dR v.
+void anchorGauge(SlidingWindow& w, int idx, const Eigen::Vector3d& p0_before, const Eigen::Quaterniond& q0_before,
+                 EstimatorConfig::GaugeAnchor mode);
+
+}  // namespace vins_estimator

@@ -1,0 +1,101 @@
+// The gauge anchor after a solve (gauge_anchor.h): the oldest frame goes back to its pose before the solve (all of
+// it, or its yaw and position), and the window moves rigidly: relative poses and body-frame velocities unchanged.
+#include <gtest/gtest.h>
+
+#include "vins_core/calibration.h"
+#include "vins_estimator/gauge_anchor.h"
+#include "vins_estimator/math_utils.h"
+
+using vins_estimator::EstimatorConfig;
+using vins_estimator::SlidingWindow;
+
+namespace {
+
+Eigen::Quaterniond ypr(double y, double p, double r) {
+  return Eigen::Quaterniond(vins_estimator::rotationFromYawPitchRoll(Eigen::Vector3d(y, p, r)));
+}
+
+void set(SlidingWindow& w, int k, const Eigen::Vector3d& p, const Eigen::Quaterniond& q, const Eigen::Vector3d& v) {
+  Eigen::Map<Eigen::Vector3d>(w.pose(k)) = p;
+  Eigen::Map<Eigen::Quaterniond>(w.pose(k) + 3) = q;
+  Eigen::Map<Eigen::Vector3d>(w.speedBias(k)) = v;
+}
+
+struct Frame {
+  Eigen::Vector3d p, v;
+  Eigen::Quaterniond q;
+};
+Frame get(SlidingWindow& w, int k) {
+  return {Eigen::Map<Eigen::Vector3d>(w.pose(k)), Eigen::Map<Eigen::Vector3d>(w.speedBias(k)),
+          Eigen::Quaterniond(Eigen::Map<Eigen::Quaterniond>(w.pose(k) + 3))};
+}
+
+// A window whose oldest frame the "solve" moved by a yaw of 0.1, a roll of 0.02 and 0.3 m.
+SlidingWindow movedWindow(Eigen::Vector3d* p0_before, Eigen::Quaterniond* q0_before) {
+  SlidingWindow w(3, vins_core::StereoCalib());
+  *p0_before = Eigen::Vector3d(1, 2, 3);
+  *q0_before = ypr(0.5, 0.1, -0.2);
+  const Eigen::Quaterniond move = ypr(0.1, 0.0, 0.02);
+  const Eigen::Vector3d shift(0.3, -0.1, 0.05);
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d p = *p0_before + Eigen::Vector3d(k, 0.5 * k, 0.1 * k);
+    const Eigen::Quaterniond q = ypr(0.5 + 0.2 * k, 0.1, -0.2 + 0.1 * k);
+    set(w, k, move * (p - *p0_before) + *p0_before + shift, move * q, move * Eigen::Vector3d(1.0, k, 0.5));
+  }
+  w.setFrames(3);
+  return w;
+}
+
+void expectRigid(SlidingWindow& before, SlidingWindow& after) {
+  const Frame a0 = get(before, 0), b0 = get(after, 0);
+  for (int k = 1; k < 3; ++k) {
+    const Frame a = get(before, k), b = get(after, k);
+    EXPECT_LT((a0.q.inverse() * (a.p - a0.p) - b0.q.inverse() * (b.p - b0.p)).norm(), 1e-12);
+    EXPECT_LT((a0.q.inverse() * a.q).angularDistance(b0.q.inverse() * b.q), 1e-12);
+    EXPECT_LT((a.q.inverse() * a.v - b.q.inverse() * b.v).norm(), 1e-12);  // body-frame velocity
+  }
+}
+
+}  // namespace
+
+TEST(GaugeAnchor, FullPoseRestoresTheOldestFrame) {
+  Eigen::Vector3d p0;
+  Eigen::Quaterniond q0;
+  SlidingWindow w = movedWindow(&p0, &q0), solved = movedWindow(&p0, &q0);
+  vins_estimator::anchorGauge(w, 2, p0, q0, EstimatorConfig::GaugeAnchor::kFullPose);
+  const Frame f = get(w, 0);
+  EXPECT_LT((f.p - p0).norm(), 1e-12);
+  EXPECT_LT(f.q.angularDistance(q0), 1e-12);
+  expectRigid(solved, w);
+}
+
+TEST(GaugeAnchor, YawPositionKeepsTheSolvedTilt) {
+  Eigen::Vector3d p0;
+  Eigen::Quaterniond q0;
+  SlidingWindow w = movedWindow(&p0, &q0), solved = movedWindow(&p0, &q0);
+  const Eigen::Vector3d tilt_solved = vins_estimator::yawPitchRoll(get(solved, 0).q.toRotationMatrix());
+  vins_estimator::anchorGauge(w, 2, p0, q0, EstimatorConfig::GaugeAnchor::kYawPosition);
+  const Frame f = get(w, 0);
+  const Eigen::Vector3d ypr_after = vins_estimator::yawPitchRoll(f.q.toRotationMatrix());
+  EXPECT_LT((f.p - p0).norm(), 1e-12);
+  EXPECT_NEAR(ypr_after.x(), 0.5, 1e-12);                 // yaw as before the solve
+  EXPECT_NEAR(ypr_after.y(), tilt_solved.y(), 1e-12);     // pitch and roll as solved
+  EXPECT_NEAR(ypr_after.z(), tilt_solved.z(), 1e-12);
+  EXPECT_GT(f.q.angularDistance(q0), 0.01);
+  expectRigid(solved, w);
+}
+
+TEST(GaugeAnchor, NoneLeavesTheWindowAlone) {
+  Eigen::Vector3d p0;
+  Eigen::Quaterniond q0;
+  SlidingWindow w = movedWindow(&p0, &q0), solved = movedWindow(&p0, &q0);
+  vins_estimator::anchorGauge(w, 2, p0, q0, EstimatorConfig::GaugeAnchor::kNone);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ((get(w, k).p - get(solved, k).p).norm(), 0.0);
+}
+
+TEST(GaugeAnchor, YawNearVerticalPitchRestoresTheWholeRotation) {
+  const Eigen::Matrix3d before = ypr(0.3, M_PI / 2 - 0.05, 0.1).toRotationMatrix();
+  const Eigen::Matrix3d solved = ypr(0.35, M_PI / 2 - 0.06, 0.12).toRotationMatrix();
+  const Eigen::Matrix3d dR = vins_estimator::gaugeRotation(before, solved, EstimatorConfig::GaugeAnchor::kYawPosition);
+  EXPECT_LT((dR * solved - before).norm(), 1e-12);
+}
