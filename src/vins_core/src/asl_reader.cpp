@@ -11,9 +11,6 @@
 
 namespace vins_core {
 
-namespace {
-namespace fs = std::filesystem;
-
 std::vector<std::string> splitCsv(const std::string& line) {
   std::vector<std::string> out;
   std::stringstream ss(line);
@@ -25,6 +22,9 @@ std::vector<std::string> splitCsv(const std::string& line) {
   }
   return out;
 }
+
+namespace {
+namespace fs = std::filesystem;
 
 // Calls row(cells) for each data line of an ASL csv; a row that throws is reported with the file, line and `layout`.
 template <class Row>

@@ -23,18 +23,6 @@ struct Row {
   double u, v;
 };
 
-std::vector<std::string> splitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) {
-    cell.erase(0, cell.find_first_not_of(" \t\r"));
-    cell.erase(cell.find_last_not_of(" \t\r") + 1);
-    out.push_back(cell);
-  }
-  return out;
-}
-
 bool blankOrComment(const std::string& line) {
   const size_t k = line.find_first_not_of(" \t\r");
   return k == std::string::npos || line[k] == '#';

@@ -39,6 +39,9 @@ struct AslSequence {
 // `dir` may be the dataset folder (containing mav0/) or mav0 itself. Throws DatasetError naming the file and line.
 AslSequence loadAslSequence(const std::string& dir, int64_t pair_tolerance_ns = 3'000'000);
 
+// The comma-separated cells of one csv line, blanks around each cell removed.
+std::vector<std::string> splitCsv(const std::string& line);
+
 // An ASL imu0/data.csv (`timestamp_ns,wx,wy,wz,ax,ay,az`, gyro first as in EuRoC) in stamp order; throws
 // DatasetError naming the file and line.
 std::vector<ImuSample> loadAslImu(const std::string& csv);

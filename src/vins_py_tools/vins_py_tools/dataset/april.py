@@ -28,6 +28,7 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import ToolError
 from ..eval.trajectory import write_tum_ns
+from .asl import parse_floats
 from .asl import PAIR_TOLERANCE_NS
 
 DETECTION_HEADER = "#ts,tag_rows,tag_cols,tag_size,tag_spacing,kp_x,kp_y,p_x,p_y,p_z,tag_id,corner_idx"
@@ -96,16 +97,6 @@ def _int(path: Path, number: int, name: str, text: str) -> int:
         raise ToolError(f"{path}:{number}: {name} {text!r} is not an integer") from None
 
 
-def _finite(path: Path, number: int, fields: list[str]) -> list[float]:
-    try:
-        values = [float(f) for f in fields]
-    except ValueError:
-        raise ToolError(f"{path}:{number}: not a number in {','.join(fields)!r}") from None
-    if not all(math.isfinite(v) for v in values):
-        raise ToolError(f"{path}:{number}: NaN or infinite value in {','.join(fields)!r}")
-    return values
-
-
 def _stamp_of_name(path: Path) -> int:
     if not path.stem.isdigit():
         raise ToolError(f"{path}: file name is not <timestamp_ns>.csv")
@@ -125,7 +116,7 @@ def read_grid_frame(path: Path) -> GridFrame:
             raise ToolError(f"{path}:{number}: expected {ncol} comma-separated columns, got {len(fields)}")
         if _int(path, number, "ts", fields[0]) != stamp:
             raise ToolError(f"{path}:{number}: ts {fields[0]} differs from the file name's stamp {stamp}")
-        values = _finite(path, number, fields[1:10])[4:]  # tag_rows .. tag_spacing checked, not kept
+        values = parse_floats(path, number, fields[1:10])[4:]  # tag_rows .. tag_spacing checked, not kept
         tag_id = _int(path, number, "tag_id", fields[10])
         corner = _int(path, number, "corner_idx", fields[11])
         if tag_id < 0 or not 0 <= corner < CORNERS_PER_TAG:
@@ -178,7 +169,7 @@ def read_april_imu(path: Path) -> ImuRows:
         if stamps and stamp <= stamps[-1]:
             what = "duplicate" if stamp == stamps[-1] else "unsorted"
             raise ToolError(f"{path}:{number}: {what} timestamp {stamp} (previous row {stamps[-1]})")
-        _finite(path, number, row[1:])
+        parse_floats(path, number, row[1:])
         stamps.append(stamp)
         fields.append(row[1:])
     if not stamps:

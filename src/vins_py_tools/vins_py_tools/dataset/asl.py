@@ -117,13 +117,14 @@ def _check_order(path: Path, stamps: list[int], lines: list[int]) -> None:
             raise ToolError(f"{path}:{lines[k]}: unsorted timestamp {stamps[k]} (previous row {stamps[k - 1]})")
 
 
-def _floats(path: Path, number: int, fields: list[str]) -> list[float]:
+def parse_floats(path: Path, number: int, fields: list[str]) -> list[float]:
+    """Finite floats of one csv row's fields; ToolError naming the file and line otherwise."""
     try:
         values = [float(f) for f in fields]
     except ValueError:
         raise ToolError(f"{path}:{number}: not a number in {','.join(fields)!r}") from None
     if not all(math.isfinite(v) for v in values):
-        raise ToolError(f"{path}:{number}: NaN or infinite value")
+        raise ToolError(f"{path}:{number}: NaN or infinite value in {','.join(fields)!r}")
     return values
 
 
@@ -150,7 +151,7 @@ def read_imu(imu_dir: Path) -> ImuData:
         raise ToolError(f"{csv}: no IMU rows")
     stamps = [_stamp(csv, n, f[0]) for n, f in rows]
     _check_order(csv, stamps, [n for n, _ in rows])
-    values = np.array([_floats(csv, n, f[1:7]) for n, f in rows])
+    values = np.array([parse_floats(csv, n, f[1:7]) for n, f in rows])
     return ImuData(np.array(stamps, dtype=np.int64), values[:, 0:3], values[:, 3:6])
 
 
@@ -163,7 +164,7 @@ def read_groundtruth(gt_dir: Path) -> GroundTruth | None:
         return None
     stamps = [_stamp(csv, n, f[0]) for n, f in rows]
     _check_order(csv, stamps, [n for n, _ in rows])
-    values = np.array([_floats(csv, n, f[1:8]) for n, f in rows])
+    values = np.array([parse_floats(csv, n, f[1:8]) for n, f in rows])
     norms = np.linalg.norm(values[:, 3:7], axis=1)
     bad = np.flatnonzero(np.abs(norms - 1.0) > 1e-2)
     if bad.size:
