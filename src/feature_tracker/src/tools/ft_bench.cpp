@@ -31,13 +31,15 @@ void usage() {
                "                [--no-retain-memory]\n";
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+struct Options {
   std::string asl, config, csv;
   bool no_pred = false, quiet = false, retain = true;
   int max_cnt = -1, threads = 1, max_frames = -1;
   Eigen::Vector3d bias = Eigen::Vector3d::Zero();
+};
+
+// -1 to go on, else the exit code (help, or a bad argument).
+int parseArgs(int argc, char** argv, Options* o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&](const char* what) -> std::string {
@@ -48,18 +50,18 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     try {
-      if (a == "--asl") asl = next("a folder");
-      else if (a == "--config") config = next("a YAML file");
-      else if (a == "--csv") csv = next("a file");
-      else if (a == "--no-imu-prediction") no_pred = true;
-      else if (a == "--quiet") quiet = true;
-      else if (a == "--no-retain-memory") retain = false;
-      else if (a == "--max-cnt") max_cnt = std::stoi(next("a number"));
-      else if (a == "--threads") threads = std::stoi(next("a number"));
-      else if (a == "--max-frames") max_frames = std::stoi(next("a number"));
+      if (a == "--asl") o->asl = next("a folder");
+      else if (a == "--config") o->config = next("a YAML file");
+      else if (a == "--csv") o->csv = next("a file");
+      else if (a == "--no-imu-prediction") o->no_pred = true;
+      else if (a == "--quiet") o->quiet = true;
+      else if (a == "--no-retain-memory") o->retain = false;
+      else if (a == "--max-cnt") o->max_cnt = std::stoi(next("a number"));
+      else if (a == "--threads") o->threads = std::stoi(next("a number"));
+      else if (a == "--max-frames") o->max_frames = std::stoi(next("a number"));
       else if (a == "--gyro-bias") {
         const std::string s = next("BX,BY,BZ");
-        if (std::sscanf(s.c_str(), "%lf,%lf,%lf", &bias.x(), &bias.y(), &bias.z()) != 3)
+        if (std::sscanf(s.c_str(), "%lf,%lf,%lf", &o->bias.x(), &o->bias.y(), &o->bias.z()) != 3)
           throw std::invalid_argument(s);
       } else if (a == "-h" || a == "--help") {
         usage();
@@ -74,62 +76,58 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (asl.empty() || config.empty()) {
+  if (o->asl.empty() || o->config.empty()) {
     usage();
     return 2;
   }
-  cv::setNumThreads(threads);
-  const bool retained = retain && retainFreedMemory();  // as the node and the nodelet do
+  return -1;
+}
 
-  TrackerConfig cfg;
-  AslSequence seq;
-  try {
-    cfg = TrackerConfig::load(config);
-    seq = loadAslSequence(asl, static_cast<int64_t>(cfg.stereo_sync_tolerance_ms * 1e6));
-  } catch (const std::exception& e) {
-    std::cerr << "ft_bench: " << e.what() << "\n";
-    return 1;
-  }
-  if (no_pred) cfg.use_imu_prediction = false;
-  if (max_cnt > 0) cfg.max_cnt = max_cnt;
-  if (seq.frames.empty()) {
-    std::cerr << "ft_bench: " << asl << ": no stereo pairs\n";
-    return 1;
-  }
-  if (max_frames > 0 && static_cast<size_t>(max_frames) < seq.frames.size()) seq.frames.resize(max_frames);
-  if (seq.imu.empty() && cfg.use_imu_prediction)
-    std::cerr << "ft_bench: warning: " << seq.root << " has no imu0/data.csv, tracking without prediction\n";
-
-  StereoTracker tracker(cfg);
-  tracker.setGyroBias(bias);
-  std::ofstream out;
-  if (!csv.empty()) {
-    out.open(csv);
-    if (!out) {
-      std::cerr << "ft_bench: cannot write " << csv << "\n";
-      return 1;
-    }
-    out << "stamp_ns,prediction_ms,tracking_ms,stereo_ms,detection_ms,ransac_ms,total_ms,detected,num_features,"
-           "num_stereo\n";
-  }
-
+// What the run over the frames collects. The counts skip the first frame (it has nothing to track).
+struct Run {
   SeriesTable rows;  // per frame: wall ms per module, then thread CPU ms per module, the frame's and the process's
   std::vector<double> guess_err, epi;
-  // Thread CPU: the calling thread only. Process CPU: every thread, so OpenCV workers (--threads > 1) show up.
-  auto cpuMs = [](clockid_t clock) {
-    timespec ts;
-    clock_gettime(clock, &ts);
-    return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
-  };
-  double cpu_ms = 0, proc_ms = 0;
   long klt_attempted = 0, klt_failed = 0, prev_sum = 0, tracked_sum = 0, feat_sum = 0, stereo_sum = 0;
   int frames = 0, bad_frames = 0, pred_frames = 0;
+};
+
+// Thread CPU: the calling thread only. Process CPU: every thread, so OpenCV workers (--threads > 1) show up.
+double cpuMs(clockid_t clock) {
+  timespec ts;
+  clock_gettime(clock, &ts);
+  return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
+}
+
+void addFrame(const FrontendTiming& t, const TrackingStats& s, double cpu_ms, double proc_ms, Run* run) {
+  ++run->frames;
+  const std::pair<const char*, double> row_values[] = {
+      {"prediction", t.prediction_ms},      {"tracking", t.tracking_ms},   {"stereo", t.stereo_ms},
+      {"detection", t.detection_ms},        {"ransac", t.ransac_ms},       {"total", t.total_ms},
+      {"predict_cpu", t.prediction_cpu_ms}, {"track_cpu", t.tracking_cpu_ms}, {"stereo_cpu", t.stereo_cpu_ms},
+      {"detect_cpu", t.detection_cpu_ms},   {"ransac_cpu", t.ransac_cpu_ms}, {"total_cpu", cpu_ms},
+      {"process_cpu", proc_ms}};
+  for (const auto& [name, v] : row_values) run->rows.add(name, v);
+  if (run->frames > 1) {
+    run->klt_attempted += s.klt_attempted;
+    run->klt_failed += s.klt_lost + s.flow_back_rejected;
+    run->prev_sum += s.prev_features;
+    run->tracked_sum += s.tracked;
+    run->feat_sum += t.num_features;
+    run->stereo_sum += t.num_stereo;
+    if (s.klt_attempted > s.klt_lost) run->guess_err.push_back(s.mean_guess_error_px);
+    run->pred_frames += s.prediction_used ? 1 : 0;
+  }
+  run->epi.insert(run->epi.end(), s.epipolar_px.begin(), s.epipolar_px.end());
+}
+
+// Tracks every pair, handing over the IMU up to one sample past it (the predictor interpolates the last interval).
+Run trackAll(StereoTracker& tracker, const AslSequence& seq, bool quiet, std::ofstream& out) {
+  Run run;
   size_t imu_i = 0;
   if (!quiet)
     std::printf("%-20s %5s %5s %4s %5s %5s %5s %6s %7s %7s\n", "stamp_ns", "feat", "trkd", "new", "stereo", "lost",
                 "fback", "ransac", "guess", "total_ms");
   for (const AslStereoFrame& fr : seq.frames) {
-    // Hand over the IMU up to one sample past the frame (the predictor interpolates the last interval).
     while (imu_i < seq.imu.size() && seq.imu[imu_i].t_ns <= fr.stamp_ns) {
       tracker.addImu(seq.imu[imu_i].t_ns, seq.imu[imu_i].gyr);
       ++imu_i;
@@ -138,21 +136,19 @@ int main(int argc, char** argv) {
       tracker.addImu(seq.imu[imu_i].t_ns, seq.imu[imu_i].gyr);
       ++imu_i;
     }
-    cv::Mat l, r;
-    vins_core::FeatureFrame f;
+    double cpu_ms = 0, proc_ms = 0;
     try {
-      l = loadGray(fr.left_path);
-      r = loadGray(fr.right_path);
+      const cv::Mat l = loadGray(fr.left_path), r = loadGray(fr.right_path);
       const double c0 = cpuMs(CLOCK_THREAD_CPUTIME_ID), p0 = cpuMs(CLOCK_PROCESS_CPUTIME_ID);
-      f = tracker.track(fr.stamp_ns, l, r);
+      tracker.track(fr.stamp_ns, l, r);
       cpu_ms = cpuMs(CLOCK_THREAD_CPUTIME_ID) - c0;
       proc_ms = cpuMs(CLOCK_PROCESS_CPUTIME_ID) - p0;
     } catch (const std::exception& e) {
       std::cerr << "ft_bench: skipped frame " << fr.stamp_ns << ": " << e.what() << "\n";
-      ++bad_frames;
+      ++run.bad_frames;
       continue;
     }
-    const vins_core::FrontendTiming& t = tracker.lastTiming();
+    const FrontendTiming& t = tracker.lastTiming();
     const TrackingStats& s = tracker.lastStats();
     if (out)
       out << fr.stamp_ns << "," << t.prediction_ms << "," << t.tracking_ms << "," << t.stereo_ms << ","
@@ -163,56 +159,38 @@ int main(int argc, char** argv) {
                   t.num_features, s.tracked, s.detected, t.num_stereo, s.klt_lost, s.flow_back_rejected,
                   s.ransac_left_rejected + s.ransac_right_rejected + s.ransac_stereo_rejected, s.mean_guess_error_px,
                   t.total_ms);
-    ++frames;
-    const std::pair<const char*, double> row_values[] = {
-        {"prediction", t.prediction_ms},      {"tracking", t.tracking_ms},   {"stereo", t.stereo_ms},
-        {"detection", t.detection_ms},        {"ransac", t.ransac_ms},       {"total", t.total_ms},
-        {"predict_cpu", t.prediction_cpu_ms}, {"track_cpu", t.tracking_cpu_ms}, {"stereo_cpu", t.stereo_cpu_ms},
-        {"detect_cpu", t.detection_cpu_ms},   {"ransac_cpu", t.ransac_cpu_ms}, {"total_cpu", cpu_ms},
-        {"process_cpu", proc_ms}};
-    for (const auto& [name, v] : row_values) rows.add(name, v);
-    if (frames > 1) {
-      klt_attempted += s.klt_attempted;
-      klt_failed += s.klt_lost + s.flow_back_rejected;
-      prev_sum += s.prev_features;
-      tracked_sum += s.tracked;
-      feat_sum += t.num_features;
-      stereo_sum += t.num_stereo;
-      if (s.klt_attempted > s.klt_lost) guess_err.push_back(s.mean_guess_error_px);
-      pred_frames += s.prediction_used ? 1 : 0;
-    }
-    epi.insert(epi.end(), s.epipolar_px.begin(), s.epipolar_px.end());
+    addFrame(t, s, cpu_ms, proc_ms, &run);
   }
-  if (frames == 0) {
-    std::cerr << "ft_bench: no frame could be processed\n";
-    return 1;
-  }
-  const int n = std::max(1, frames - 1);
+  return run;
+}
+
+// The table of every module, the ratios, and the SUMMARY line vins-tools bench frontend reads.
+void printReport(const Run& run, const TrackerConfig& cfg, const AslSequence& seq, int threads, bool retained) {
+  const int n = std::max(1, run.frames - 1);
   std::printf("\nft_bench: %d frames (%d skipped, %d unpaired rows), max_cnt %d, prediction %s (used on %d frames), "
               "OpenCV threads %d, freed memory %s\n",
-              frames, bad_frames, seq.unpaired_rows, cfg.max_cnt, cfg.use_imu_prediction ? "on" : "off", pred_frames,
-              threads, retained ? "retained" : "returned to the kernel");
+              run.frames, run.bad_frames, seq.unpaired_rows, cfg.max_cnt, cfg.use_imu_prediction ? "on" : "off",
+              run.pred_frames, threads, retained ? "retained" : "returned to the kernel");
   std::printf("%-12s %9s %9s %9s\n", "module", "mean_ms", "median_ms", "p95_ms");
-  auto row = [](const char* name, const std::vector<double>& v) {
-    const SeriesStats st = seriesStats(v);
-    std::printf("%-12s %9.3f %9.3f %9.3f\n", name, st.mean, st.median, st.p95);
-  };
   // Thread CPU rows after the wall rows: what the frame costs when the machine is shared (wall time includes
   // waiting for a core).
-  for (const std::string& name : rows.names()) row(name.c_str(), rows[name]);
-  const double klt_fail_rate = klt_attempted ? static_cast<double>(klt_failed) / klt_attempted : 0.0;
-  const double ge = mean(guess_err);
-  const double features_per_frame = static_cast<double>(feat_sum) / n;
-  const double stereo_ratio = feat_sum ? static_cast<double>(stereo_sum) / feat_sum : 0.0;
-  const double survival = prev_sum ? static_cast<double>(tracked_sum) / prev_sum : 0.0;
+  for (const std::string& name : run.rows.names()) {
+    const SeriesStats st = seriesStats(run.rows[name]);
+    std::printf("%-12s %9.3f %9.3f %9.3f\n", name.c_str(), st.mean, st.median, st.p95);
+  }
+  const double klt_fail_rate = run.klt_attempted ? static_cast<double>(run.klt_failed) / run.klt_attempted : 0.0;
+  const double ge = mean(run.guess_err);
+  const double features_per_frame = static_cast<double>(run.feat_sum) / n;
+  const double stereo_ratio = run.feat_sum ? static_cast<double>(run.stereo_sum) / run.feat_sum : 0.0;
+  const double survival = run.prev_sum ? static_cast<double>(run.tracked_sum) / run.prev_sum : 0.0;
   std::printf("features/frame %.1f, stereo ratio %.3f, survival %.3f, KLT failure rate %.4f, "
               "initial-guess error %.3f px, median epipolar %.3f px\n",
-              features_per_frame, stereo_ratio, survival, klt_fail_rate, ge, quantile(epi, 0.5));
-  // One machine-readable line for vins-tools bench frontend.
+              features_per_frame, stereo_ratio, survival, klt_fail_rate, ge, quantile(run.epi, 0.5));
   JsonLine j;
-  j.add("frames", frames).add("skipped", bad_frames).add("prediction", cfg.use_imu_prediction);
+  const SeriesTable& rows = run.rows;
   auto median = [&rows](const char* name) { return quantile(rows[name], 0.5); };
   auto p95 = [&rows](const char* name) { return quantile(rows[name], 0.95); };
+  j.add("frames", run.frames).add("skipped", run.bad_frames).add("prediction", cfg.use_imu_prediction);
   j.add("max_cnt", cfg.max_cnt).add("median_total_ms", median("total")).add("p95_total_ms", p95("total"));
   j.add("median_cpu_ms", median("total_cpu")).add("p95_cpu_ms", p95("total_cpu"));
   j.add("median_process_cpu_ms", median("process_cpu")).add("p95_process_cpu_ms", p95("process_cpu"));
@@ -226,7 +204,56 @@ int main(int argc, char** argv) {
   j.add("p95_detection_cpu_ms", p95("detect_cpu")).add("median_ransac_cpu_ms", median("ransac_cpu"));
   j.add("features_per_frame", features_per_frame, "%.2f").add("stereo_ratio", stereo_ratio).add("survival", survival);
   j.add("klt_failure_rate", klt_fail_rate, "%.5f").add("guess_error_px", ge);
-  j.add("median_epipolar_px", quantile(epi, 0.5)).add("prediction_frames", pred_frames).add("retain_memory", retained);
+  j.add("median_epipolar_px", quantile(run.epi, 0.5)).add("prediction_frames", run.pred_frames);
+  j.add("retain_memory", retained);
   std::printf("SUMMARY %s\n", j.str().c_str());
-  return bad_frames == frames ? 1 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  const int rc = parseArgs(argc, argv, &o);
+  if (rc >= 0) return rc;
+  cv::setNumThreads(o.threads);
+  const bool retained = o.retain && retainFreedMemory();  // as the node and the nodelet do
+
+  TrackerConfig cfg;
+  AslSequence seq;
+  try {
+    cfg = TrackerConfig::load(o.config);
+    seq = loadAslSequence(o.asl, static_cast<int64_t>(cfg.stereo_sync_tolerance_ms * 1e6));
+  } catch (const std::exception& e) {
+    std::cerr << "ft_bench: " << e.what() << "\n";
+    return 1;
+  }
+  if (o.no_pred) cfg.use_imu_prediction = false;
+  if (o.max_cnt > 0) cfg.max_cnt = o.max_cnt;
+  if (seq.frames.empty()) {
+    std::cerr << "ft_bench: " << o.asl << ": no stereo pairs\n";
+    return 1;
+  }
+  if (o.max_frames > 0 && static_cast<size_t>(o.max_frames) < seq.frames.size()) seq.frames.resize(o.max_frames);
+  if (seq.imu.empty() && cfg.use_imu_prediction)
+    std::cerr << "ft_bench: warning: " << seq.root << " has no imu0/data.csv, tracking without prediction\n";
+
+  StereoTracker tracker(cfg);
+  tracker.setGyroBias(o.bias);
+  std::ofstream out;
+  if (!o.csv.empty()) {
+    out.open(o.csv);
+    if (!out) {
+      std::cerr << "ft_bench: cannot write " << o.csv << "\n";
+      return 1;
+    }
+    out << "stamp_ns,prediction_ms,tracking_ms,stereo_ms,detection_ms,ransac_ms,total_ms,detected,num_features,"
+           "num_stereo\n";
+  }
+  const Run run = trackAll(tracker, seq, o.quiet, out);
+  if (run.frames == 0) {
+    std::cerr << "ft_bench: no frame could be processed\n";
+    return 1;
+  }
+  printReport(run, cfg, seq, o.threads, retained);
+  return run.bad_frames == run.frames ? 1 : 0;
 }

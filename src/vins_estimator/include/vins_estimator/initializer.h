@@ -58,6 +58,11 @@ class Initializer {
                                      Eigen::Vector3d* g_c0, const Eigen::Vector3d* fixed_gravity = nullptr);
 
  private:
+  // Eqs. 28-36 from the left camera poses in C0; empty on success, else the reason.
+  std::string alignInertial(const std::vector<Eigen::Matrix3d>& R_c0_c, const std::vector<Eigen::Vector3d>& p_c0_c,
+                            std::vector<ImuPreintegration*>& pre, const Eigen::Matrix3d R_b_c[2],
+                            const Eigen::Vector3d p_b_c[2], InitSolution* out, InitAttempt* attempt) const;
+
   InitializerOptions opt_;
 };
 

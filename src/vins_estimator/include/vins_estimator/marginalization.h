@@ -76,6 +76,13 @@ class MarginalizationInfo {
   bool valid = false;  // marginalize() produced a finite prior
 
  private:
+  // The steps of marginalize().
+  int layoutTangent();
+  void buildSystem(int pos, Eigen::MatrixXd* H, Eigen::VectorXd* g);
+  void schurComplement(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, Eigen::MatrixXd* Hrr,
+                       Eigen::VectorXd* gr) const;
+  void factorPrior(const Eigen::MatrixXd& Hrr, const Eigen::VectorXd& gr);  // linearized_jacobians, _residuals
+
   std::unordered_map<double*, int> block_size_;   // every block seen
   std::unordered_map<double*, int> block_index_;  // tangent offset, dropped blocks first
   std::unordered_map<double*, Eigen::VectorXd> block_data_;

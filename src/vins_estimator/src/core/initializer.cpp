@@ -143,6 +143,180 @@ double Initializer::solveVelocityGravity(const std::vector<Eigen::Matrix3d>& R_c
   return frames > 1 ? std::sqrt(sq / (6.0 * (frames - 1))) : 0.0;
 }
 
+namespace {
+
+// The stereo rig in the left camera's frame: T_c1_c0 from the extrinsics and the two projection matrices of a pair.
+struct StereoRig {
+  Eigen::Matrix3d R_c1_c0;
+  Eigen::Vector3d t_c1_c0;
+  Eigen::Matrix<double, 3, 4> P_left, P_right;
+};
+
+StereoRig stereoRig(const Eigen::Matrix3d R_b_c[2], const Eigen::Vector3d p_b_c[2]) {
+  StereoRig rig;
+  rig.R_c1_c0 = R_b_c[1].transpose() * R_b_c[0];
+  rig.t_c1_c0 = R_b_c[1].transpose() * (p_b_c[0] - p_b_c[1]);
+  rig.P_left = Eigen::Matrix<double, 3, 4>::Zero();
+  rig.P_left.leftCols<3>().setIdentity();
+  rig.P_right << rig.R_c1_c0, rig.t_c1_c0;
+  return rig;
+}
+
+// The landmarks seen by both cameras of frame k and not mapped yet, triangulated from that pair (eq. 15: metric
+// scale from the stereo baseline) into C0 through the pose of frame k.
+void addStereoPoints(const FeatureManager& fm, int k, const StereoRig& rig, const InitializerOptions& opt,
+                     const std::vector<CamPose>& cams, std::map<int, Eigen::Vector3d>* points) {
+  for (const auto& kv : fm.landmarks()) {
+    const Landmark& lm = kv.second;
+    if (lm.start_frame > k || lm.endFrame() < k || points->count(lm.id)) continue;
+    const FeatureObservation& o = lm.obs[k - lm.start_frame];
+    if (!o.has_right) continue;
+    Eigen::Vector3d X_ck;
+    if (triangulateChecked({{rig.P_left, o.left.head<2>()}, {rig.P_right, o.right.head<2>()}}, opt.checks, &X_ck) !=
+        TriangulationStatus::kOk)
+      continue;
+    (*points)[lm.id] = cams[k].R * X_ck + cams[k].t;
+  }
+}
+
+// Left camera poses in C0 frame by frame: PnP against the stereo map, which grows with each frame's new pairs (they
+// carry the chain through a moving window). Empty on success, else the reason.
+std::string chainPnp(const FeatureManager& fm, int frames, const StereoRig& rig, const InitializerOptions& opt,
+                     std::map<int, Eigen::Vector3d>* points, std::vector<CamPose>* cams, InitAttempt* attempt) {
+  addStereoPoints(fm, 0, rig, opt, *cams, points);
+  std::ostringstream s;
+  if (static_cast<int>(points->size()) < opt.min_features) {
+    s << "too few stereo points in the first frame (" << points->size() << " < " << opt.min_features << ")";
+    return s.str();
+  }
+  int min_inliers = 1 << 30;
+  for (int k = 1; k < frames; ++k) {
+    std::vector<Eigen::Vector3d> X;
+    std::vector<Eigen::Vector2d> xy;
+    for (const auto& kv : fm.landmarks()) {
+      const Landmark& lm = kv.second;
+      if (lm.start_frame > k || lm.endFrame() < k) continue;
+      auto it = points->find(lm.id);
+      if (it == points->end()) continue;
+      X.push_back(it->second);
+      xy.push_back(lm.obs[k - lm.start_frame].left.head<2>());
+    }
+    const int inl = solvePnp(X, xy, opt.pnp_reproj_px / opt.focal, (*cams)[k - 1], &(*cams)[k]);
+    min_inliers = std::min(min_inliers, inl);
+    attempt->pnp_inliers = min_inliers;
+    if (inl < opt.min_pnp_inliers) {
+      s << "PnP failed in window frame " << k << " (" << inl << " inliers of " << X.size() << ")";
+      return s.str();
+    }
+    addStereoPoints(fm, k, rig, opt, *cams, points);
+  }
+  return "";
+}
+
+// Refinement: re-triangulate every map point over all its left and right observations with these poses
+// (eq. 15, multi-view), then re-solve every pose against that map, frame 0 included. A stereo-pair map is
+// noisy and centred on the baseline rather than on the left camera; holding frame 0 at identity while the
+// others are solved against it biases the relative positions by centimetres.
+std::string refineMapAndPoses(const FeatureManager& fm, int frames, const StereoRig& rig,
+                              const InitializerOptions& opt, std::map<int, Eigen::Vector3d>* points,
+                              std::vector<CamPose>* cams, InitAttempt* attempt) {
+  for (auto& kv : *points) {
+    const Landmark& lm = fm.landmarks().at(kv.first);
+    std::vector<TriangulationView> views;
+    for (size_t o = 0; o < lm.obs.size(); ++o) {
+      const int k = lm.start_frame + static_cast<int>(o);
+      if (k >= frames) break;
+      const CamPose& c = (*cams)[k];
+      const Eigen::Matrix3d R_c0_c1 = c.R * rig.R_c1_c0.transpose();
+      views.push_back({projectionMatrix(c.R, c.t), lm.obs[o].left.head<2>()});
+      if (lm.obs[o].has_right)
+        views.push_back({projectionMatrix(R_c0_c1, c.t - R_c0_c1 * rig.t_c1_c0), lm.obs[o].right.head<2>()});
+    }
+    Eigen::Vector3d X;
+    if (triangulateChecked(views, opt.checks, &X) == TriangulationStatus::kOk) kv.second = X;
+  }
+  int min_inliers = 1 << 30;
+  for (int k = 0; k < frames; ++k) {
+    std::vector<Eigen::Vector3d> X;
+    std::vector<Eigen::Vector2d> xy;
+    for (const auto& kv : *points) {
+      const Landmark& lm = fm.landmarks().at(kv.first);
+      if (lm.start_frame > k || lm.endFrame() < k) continue;
+      X.push_back(kv.second);
+      xy.push_back(lm.obs[k - lm.start_frame].left.head<2>());
+    }
+    CamPose refined;
+    const int inl = solvePnp(X, xy, opt.pnp_reproj_px / opt.focal, (*cams)[k], &refined);
+    if (inl < opt.min_pnp_inliers) {
+      std::ostringstream s;
+      s << "PnP refinement failed in window frame " << k << " (" << inl << " inliers of " << X.size() << ")";
+      return s.str();
+    }
+    (*cams)[k] = refined;
+    min_inliers = std::min(min_inliers, inl);
+  }
+  attempt->pnp_inliers = min_inliers;
+  return "";
+}
+
+// World: z along W g (opposite to gravity), yaw of the first body frame zero, first body at the origin.
+void gravityAlignedWorld(int frames, const Eigen::Vector3d& g_c0, InitSolution* out) {
+  const Eigen::Matrix3d R1 =
+      Eigen::Quaterniond::FromTwoVectors(g_c0.normalized(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const double yaw = yawPitchRoll(R1 * out->R_c0_b[0]).x();
+  out->R_w_c0 = rotationFromYawPitchRoll(Eigen::Vector3d(-yaw, 0, 0)) * R1;
+  out->R_w_b.resize(frames);
+  out->p_w_b.resize(frames);
+  out->v_w_b.resize(frames);
+  for (int k = 0; k < frames; ++k) {
+    out->R_w_b[k] = out->R_w_c0 * out->R_c0_b[k];
+    out->p_w_b[k] = out->R_w_c0 * (out->p_c0_b[k] - out->p_c0_b[0]);
+    out->v_w_b[k] = out->R_w_b[k] * out->v_b[k];
+  }
+}
+
+}  // namespace
+
+// Eqs. 28-36 on the visual poses: body poses in C0, gyro bias, velocities and gravity, the accelerometer bias
+// along gravity. Empty on success, else the reason.
+std::string Initializer::alignInertial(const std::vector<Eigen::Matrix3d>& R_c0_c,
+                                       const std::vector<Eigen::Vector3d>& p_c0_c, std::vector<ImuPreintegration*>& pre,
+                                       const Eigen::Matrix3d R_b_c[2], const Eigen::Vector3d p_b_c[2],
+                                       InitSolution* out, InitAttempt* attempt) const {
+  const int frames = static_cast<int>(R_c0_c.size());
+  // Eqs. 28-29: body poses in C0 from the left camera poses.
+  out->R_c0_b.resize(frames);
+  out->p_c0_b.resize(frames);
+  for (int k = 0; k < frames; ++k) {
+    out->R_c0_b[k] = R_c0_c[k] * R_b_c[0].transpose();
+    out->p_c0_b[k] = p_c0_c[k] - out->R_c0_b[k] * p_b_c[0];
+  }
+  // Gyro bias, then repropagate so eq. 33 uses alpha and beta at the new bias.
+  const Eigen::Vector3d dbg = solveGyroBias(out->R_c0_b, pre);
+  out->b_g = pre[1]->linearized_bg + dbg;
+  if (!out->b_g.allFinite()) return "gyro bias least squares is singular";
+  for (int k = 1; k < frames; ++k) pre[k]->repropagate(pre[k]->linearized_ba, out->b_g);
+
+  Eigen::Vector3d g_c0;
+  double residual = solveVelocityGravity(out->R_c0_b, out->p_c0_b, pre, &out->v_b, &g_c0);
+  attempt->residual = residual;
+  attempt->gravity_error = std::abs(g_c0.norm() - opt_.g_norm);
+  if (!g_c0.allFinite()) return "velocity-gravity least squares is singular";
+  if (attempt->gravity_error > opt_.max_gravity_error) {
+    std::ostringstream s;
+    s << "gravity magnitude " << g_c0.norm() << " m/s^2 off by " << attempt->gravity_error << " > "
+      << opt_.max_gravity_error;
+    return s.str();
+  }
+  // The estimated gravity also absorbs the unestimated accelerometer bias (R_c0_b b_a): its magnitude error is the
+  // bias component along gravity, taken as the initial b_a. Velocities stay from the free solve: forcing |g| to
+  // g_norm here would push that bias into them.
+  out->g_c0 = g_c0;
+  out->b_a = out->R_c0_b[0].transpose() * g_c0.normalized() * (g_c0.norm() - opt_.g_norm);
+  for (int k = 1; k < frames; ++k) pre[k]->repropagate(out->b_a, out->b_g);
+  return "";
+}
+
 bool Initializer::initialize(const FeatureManager& fm, int newest, std::vector<ImuPreintegration*>& pre,
                              const Eigen::Matrix3d R_b_c[2], const Eigen::Vector3d p_b_c[2], InitSolution* out,
                              InitAttempt* attempt) const {
@@ -162,141 +336,21 @@ bool Initializer::initialize(const FeatureManager& fm, int newest, std::vector<I
     s << "too few features in the newest frame (" << in_newest << " < " << opt_.min_features << ")";
     return fail(s.str());
   }
-  // Left -> right camera: T_c1_c0 from the extrinsics.
-  const Eigen::Matrix3d R_c1_c0 = R_b_c[1].transpose() * R_b_c[0];
-  const Eigen::Vector3d t_c1_c0 = R_b_c[1].transpose() * (p_b_c[0] - p_b_c[1]);
-  Eigen::Matrix<double, 3, 4> P_left = Eigen::Matrix<double, 3, 4>::Zero(), P_right;
-  P_left.leftCols<3>().setIdentity();
-  P_right << R_c1_c0, t_c1_c0;
-
+  const StereoRig rig = stereoRig(R_b_c, p_b_c);
   std::map<int, Eigen::Vector3d> points;  // landmark id -> point in C0
   std::vector<CamPose> cams(frames);
-  auto addStereoPoints = [&](int k) {
-    for (const auto& kv : fm.landmarks()) {
-      const Landmark& lm = kv.second;
-      if (lm.start_frame > k || lm.endFrame() < k || points.count(lm.id)) continue;
-      const FeatureObservation& o = lm.obs[k - lm.start_frame];
-      if (!o.has_right) continue;
-      Eigen::Vector3d X_ck;
-      // Eq. 15 with the left-right pair of frame k: metric scale from the stereo baseline.
-      if (triangulateChecked({{P_left, o.left.head<2>()}, {P_right, o.right.head<2>()}}, opt_.checks, &X_ck) !=
-          TriangulationStatus::kOk)
-        continue;
-      points[lm.id] = cams[k].R * X_ck + cams[k].t;
-    }
-  };
-  addStereoPoints(0);
-  if (static_cast<int>(points.size()) < opt_.min_features) {
-    std::ostringstream s;
-    s << "too few stereo points in the first frame (" << points.size() << " < " << opt_.min_features << ")";
-    return fail(s.str());
-  }
-  int min_inliers = 1 << 30;
-  for (int k = 1; k < frames; ++k) {
-    std::vector<Eigen::Vector3d> X;
-    std::vector<Eigen::Vector2d> xy;
-    for (const auto& kv : fm.landmarks()) {
-      const Landmark& lm = kv.second;
-      if (lm.start_frame > k || lm.endFrame() < k) continue;
-      auto it = points.find(lm.id);
-      if (it == points.end()) continue;
-      X.push_back(it->second);
-      xy.push_back(lm.obs[k - lm.start_frame].left.head<2>());
-    }
-    const int inl = solvePnp(X, xy, opt_.pnp_reproj_px / opt_.focal, cams[k - 1], &cams[k]);
-    min_inliers = std::min(min_inliers, inl);
-    attempt->pnp_inliers = min_inliers;
-    if (inl < opt_.min_pnp_inliers) {
-      std::ostringstream s;
-      s << "PnP failed in window frame " << k << " (" << inl << " inliers of " << X.size() << ")";
-      return fail(s.str());
-    }
-    addStereoPoints(k);  // points that entered after frame 0 carry the chain through a moving window
-  }
-  // Refinement: re-triangulate every map point over all its left and right observations with these poses
-  // (eq. 15, multi-view), then re-solve every pose against that map, frame 0 included. A stereo-pair map is
-  // noisy and centred on the baseline rather than on the left camera; holding frame 0 at identity while the
-  // others are solved against it biases the relative positions by centimetres.
-  for (auto& kv : points) {
-    const Landmark& lm = fm.landmarks().at(kv.first);
-    std::vector<TriangulationView> views;
-    for (size_t o = 0; o < lm.obs.size(); ++o) {
-      const int k = lm.start_frame + static_cast<int>(o);
-      if (k >= frames) break;
-      const Eigen::Matrix3d R_c0_c1 = cams[k].R * R_c1_c0.transpose();
-      views.push_back({projectionMatrix(cams[k].R, cams[k].t), lm.obs[o].left.head<2>()});
-      if (lm.obs[o].has_right)
-        views.push_back({projectionMatrix(R_c0_c1, cams[k].t - R_c0_c1 * t_c1_c0), lm.obs[o].right.head<2>()});
-    }
-    Eigen::Vector3d X;
-    if (triangulateChecked(views, opt_.checks, &X) == TriangulationStatus::kOk) kv.second = X;
-  }
-  min_inliers = 1 << 30;
+  std::string why = chainPnp(fm, frames, rig, opt_, &points, &cams, attempt);
+  if (why.empty()) why = refineMapAndPoses(fm, frames, rig, opt_, &points, &cams, attempt);
+  if (!why.empty()) return fail(why);
+  std::vector<Eigen::Matrix3d> R_c0_c(frames);
+  std::vector<Eigen::Vector3d> p_c0_c(frames);
   for (int k = 0; k < frames; ++k) {
-    std::vector<Eigen::Vector3d> X;
-    std::vector<Eigen::Vector2d> xy;
-    for (const auto& kv : points) {
-      const Landmark& lm = fm.landmarks().at(kv.first);
-      if (lm.start_frame > k || lm.endFrame() < k) continue;
-      X.push_back(kv.second);
-      xy.push_back(lm.obs[k - lm.start_frame].left.head<2>());
-    }
-    CamPose refined;
-    const int inl = solvePnp(X, xy, opt_.pnp_reproj_px / opt_.focal, cams[k], &refined);
-    if (inl < opt_.min_pnp_inliers) {
-      std::ostringstream s;
-      s << "PnP refinement failed in window frame " << k << " (" << inl << " inliers of " << X.size() << ")";
-      return fail(s.str());
-    }
-    cams[k] = refined;
-    min_inliers = std::min(min_inliers, inl);
+    R_c0_c[k] = cams[k].R;
+    p_c0_c[k] = cams[k].t;
   }
-  attempt->pnp_inliers = min_inliers;
-
-  // Eqs. 28-29: body poses in C0 from the left camera poses.
-  out->R_c0_b.resize(frames);
-  out->p_c0_b.resize(frames);
-  for (int k = 0; k < frames; ++k) {
-    out->R_c0_b[k] = cams[k].R * R_b_c[0].transpose();
-    out->p_c0_b[k] = cams[k].t - out->R_c0_b[k] * p_b_c[0];
-  }
-  // Gyro bias, then repropagate so eq. 33 uses alpha and beta at the new bias.
-  const Eigen::Vector3d dbg = solveGyroBias(out->R_c0_b, pre);
-  out->b_g = pre[1]->linearized_bg + dbg;
-  if (!out->b_g.allFinite()) return fail("gyro bias least squares is singular");
-  for (int k = 1; k < frames; ++k) pre[k]->repropagate(pre[k]->linearized_ba, out->b_g);
-
-  Eigen::Vector3d g_c0;
-  double residual = solveVelocityGravity(out->R_c0_b, out->p_c0_b, pre, &out->v_b, &g_c0);
-  attempt->residual = residual;
-  attempt->gravity_error = std::abs(g_c0.norm() - opt_.g_norm);
-  if (!g_c0.allFinite()) return fail("velocity-gravity least squares is singular");
-  if (attempt->gravity_error > opt_.max_gravity_error) {
-    std::ostringstream s;
-    s << "gravity magnitude " << g_c0.norm() << " m/s^2 off by " << attempt->gravity_error << " > "
-      << opt_.max_gravity_error;
-    return fail(s.str());
-  }
-  // The estimated gravity also absorbs the unestimated accelerometer bias (R_c0_b b_a): its magnitude error is the
-  // bias component along gravity, taken as the initial b_a. Velocities stay from the free solve: forcing |g| to
-  // g_norm here would push that bias into them.
-  out->g_c0 = g_c0;
-  out->b_a = out->R_c0_b[0].transpose() * g_c0.normalized() * (g_c0.norm() - opt_.g_norm);
-  for (int k = 1; k < frames; ++k) pre[k]->repropagate(out->b_a, out->b_g);
-
-  // World: z along W g (opposite to gravity), yaw of the first body frame zero, first body at the origin.
-  const Eigen::Matrix3d R1 =
-      Eigen::Quaterniond::FromTwoVectors(g_c0.normalized(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  const double yaw = yawPitchRoll(R1 * out->R_c0_b[0]).x();
-  out->R_w_c0 = rotationFromYawPitchRoll(Eigen::Vector3d(-yaw, 0, 0)) * R1;
-  out->R_w_b.resize(frames);
-  out->p_w_b.resize(frames);
-  out->v_w_b.resize(frames);
-  for (int k = 0; k < frames; ++k) {
-    out->R_w_b[k] = out->R_w_c0 * out->R_c0_b[k];
-    out->p_w_b[k] = out->R_w_c0 * (out->p_c0_b[k] - out->p_c0_b[0]);
-    out->v_w_b[k] = out->R_w_b[k] * out->v_b[k];
-  }
+  why = alignInertial(R_c0_c, p_c0_c, pre, R_b_c, p_b_c, out, attempt);
+  if (!why.empty()) return fail(why);
+  gravityAlignedWorld(frames, out->g_c0, out);
   for (int k = 0; k < frames; ++k)
     if (!out->R_w_b[k].allFinite() || !out->p_w_b[k].allFinite() || !out->v_w_b[k].allFinite())
       return fail("non-finite initial state");

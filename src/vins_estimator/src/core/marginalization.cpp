@@ -115,6 +115,19 @@ void MarginalizationInfo::preMarginalize() {
 }
 
 void MarginalizationInfo::marginalize() {
+  const int pos = layoutTangent();
+  Eigen::MatrixXd H;
+  Eigen::VectorXd g;
+  buildSystem(pos, &H, &g);
+  Eigen::MatrixXd Hrr;
+  Eigen::VectorXd gr;
+  schurComplement(H, g, &Hrr, &gr);
+  factorPrior(Hrr, gr);
+}
+
+// Tangent offsets of every block (dropped first, then kept) and the kept blocks' bookkeeping; returns the
+// total tangent dimension m + n.
+int MarginalizationInfo::layoutTangent() {
   if (!pre_marginalized_) throw std::runtime_error("MarginalizationInfo::marginalize: call preMarginalize() first");
   // Tangent layout: [point blocks | other dropped blocks | kept blocks], each in order of first appearance.
   // Point blocks are dropped 1-dim blocks (inverse depths) that never share a residual with another point:
@@ -153,10 +166,16 @@ void MarginalizationInfo::marginalize() {
     pos += localSize(block_size_[addr]);
   }
   n = pos - m;
+  return pos;
+}
 
+// The Gauss-Newton system of every factor at the linearization point.
+void MarginalizationInfo::buildSystem(int pos, Eigen::MatrixXd* H_out, Eigen::VectorXd* g_out) {
   // Gauss-Newton system of all collected blocks at the linearization point: H = J^T J, g = J^T r.
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(pos, pos);
-  Eigen::VectorXd g = Eigen::VectorXd::Zero(pos);
+  Eigen::MatrixXd& H = *H_out;
+  Eigen::VectorXd& g = *g_out;
+  H = Eigen::MatrixXd::Zero(pos, pos);
+  g = Eigen::VectorXd::Zero(pos);
   // Per block with columns in H (constant blocks have none), once: tangent offset and size, PlusJacobian.
   struct Column {
     int index = -1, size = 0;
@@ -211,7 +230,12 @@ void MarginalizationInfo::marginalize() {
     }
   }
   H.triangularView<Eigen::StrictlyLower>() = H.transpose();
+}
 
+// Eq. 18: the dropped blocks Schur-complemented out of (H, g), points first, into the kept system (Hrr, gr).
+void MarginalizationInfo::schurComplement(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, Eigen::MatrixXd* Hrr_out,
+                                          Eigen::VectorXd* gr_out) const {
+  const int pos = static_cast<int>(H.rows());
   // Stage 1: points (diagonal H_pp, pseudo-inverse of each entry).
   const int L = num_points_, rest = pos - L;
   Eigen::MatrixXd Hs = H.bottomRightCorner(rest, rest);
@@ -229,8 +253,8 @@ void MarginalizationInfo::marginalize() {
 
   // Stage 2: the other dropped blocks; their H_mm inverted through its eigen decomposition (pseudo-inverse).
   const int mb = m - L;
-  Eigen::MatrixXd Hrr;
-  Eigen::VectorXd gr;
+  Eigen::MatrixXd& Hrr = *Hrr_out;
+  Eigen::VectorXd& gr = *gr_out;
   if (mb > 0) {
     const Eigen::MatrixXd Hmm = 0.5 * (Hs.topLeftCorner(mb, mb) + Hs.topLeftCorner(mb, mb).transpose());
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es_m(Hmm);
@@ -245,7 +269,9 @@ void MarginalizationInfo::marginalize() {
     Hrr = Hs;
     gr = gs;
   }
+}
 
+void MarginalizationInfo::factorPrior(const Eigen::MatrixXd& Hrr, const Eigen::VectorXd& gr) {
   // Prior as a least-squares term: J^T J = Hrr, J^T r = gr. Hrr is positive semi-definite (its gauge directions
   // may be unconstrained), so it is factored by Cholesky with symmetric pivoting, P Hrr P^T = L D L^T:
   // J = sqrt(D) L^T P and r = sqrt(D)^-1 L^-1 P gr, with the rows of pivots at or below kEigenEps left at zero
