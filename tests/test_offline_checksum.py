@@ -8,9 +8,9 @@ checked to the bit: the sha256 of trajectory.tum on two fixtures the suite rende
 
 A deliberate behaviour change (estimator, tracker, readers, configuration) must update the checksum below in the same
 commit, and its commit message must say so and why. Recorded on commit 2a18b80 (before issue 10): hover_then_fly
-39b5b934..., v1_01_real_imu 284cb277...; the refactor kept both. Changed with the gauge anchor (full_pose), the
-keyframe parallax of 20 px and the feature-gap bridge (issue 11): posyaw ATE hover_then_fly 2.26 -> 1.02 cm,
-v1_01_real_imu 2.16 -> 4.13 cm (docs/benchmarks.md "Real data").
+39b5b934..., v1_01_real_imu 284cb277...; the refactor kept both. Changed with the gauge anchor (yaw_position), the
+keyframe parallax of 20 px and the feature-gap bridge (issue 11): posyaw ATE hover_then_fly 2.26 -> 1.21 cm,
+v1_01_real_imu 2.16 -> 1.12 cm (docs/benchmarks.md "Real data").
 """
 from __future__ import annotations
 
@@ -27,8 +27,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "e504522c1772dbf567c7de7728072adce3f21e50d1de2ba4cf12b026af3d1d4c",
-    "v1_01_real_imu": "3a3c37adee0130dd7dbb2712ed02bd64a593a94151c380111862b2d44f261960",
+    "hover_then_fly": "1c7e57bace52d34c67446b2db2dfe9db399dfb67a1ae276e7c8a9a853e9f234f",
+    "v1_01_real_imu": "4f8054161ca08cc923c27934be55d4ae58b38991e458db9a3416d54b43458ef1",
 }
 
 

@@ -73,7 +73,8 @@ def cut_frames(features: Path, out: Path, start_s: float, length_s: float) -> in
 # --- real data -----------------------------------------------------------------------------------------------
 
 def test_real_imu_april_within_limits(runner, april_features, tmp_path):
-    """Issue 11: initialized within 1 s, no reset, position ATE (SE3) <= 1.5 cm, rotation RMSE <= 0.7 deg."""
+    """Issue 11: initialized within 1 s, no reset, position ATE (SE3) <= 1.5 cm, rotation RMSE <= 0.7 deg
+    (VINS-Fusion on the same features: 1.6 cm / 1.0 deg)."""
     r: RealResult = run_real(april_features, april_features / "groundtruth.tum", CONFIG, tmp_path / "run", runner)
     print(f"imu_april 36 s: ATE SE3 {100 * r.ate_se3_m:.2f} cm, rotation RMSE {r.rot_rmse_deg:.2f} deg, final "
           f"{r.rot_final_deg:.2f} deg, init {r.init_time_s:.2f} s, resets {r.resets}")

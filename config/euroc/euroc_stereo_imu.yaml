@@ -79,4 +79,4 @@ estimator:
   max_rotation_jump_deg: 50.0
   min_tracked_features: 10
   max_feature_gap: 2.0         # [s] bridged by IMU propagation while tracking (no features / no frames); longer: reset
-  gauge_anchor: full_pose      # full_pose | yaw_position | none: window moved back onto the oldest frame after a solve
+  gauge_anchor: yaw_position   # yaw_position | full_pose | none: window moved back onto the oldest frame after a solve

@@ -162,7 +162,8 @@ TEST(Estimator, NanImuBurstResetsAndReinitializes) {
   std::printf("resets %d (%s)\n", e.resetCount(), e.lastResetReason().c_str());
 }
 
-TEST(Estimator, FeatureBlackoutResetsAndReinitializes) {
+// A blackout longer than max_feature_gap: reset, re-initialization, and the output kept on the truth.
+TEST(Estimator, FeatureBlackoutBeyondTheGapLimitResetsAndReinitializes) {
   vins_sim::SimOptions so;
   so.duration_s = 12.0;
   so.cam_rate_hz = 10.0;
@@ -170,10 +171,12 @@ TEST(Estimator, FeatureBlackoutResetsAndReinitializes) {
   auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
   for (auto& f : d.frames)
     if (f.stamp_ns >= vins_sim::secToNs(5.0) && f.stamp_ns < vins_sim::secToNs(7.0)) f.features.clear();
-  Estimator e(simConfig(so));
+  EstimatorConfig c = simConfig(so);
+  c.max_feature_gap = 1.0;
+  Estimator e(c);
   const RunResult r = run(e, d, d.imu);
   EXPECT_EQ(e.resetCount(), 1);
-  EXPECT_NE(e.lastResetReason().find("too few tracked features"), std::string::npos) << e.lastResetReason();
+  EXPECT_NE(e.lastResetReason().find("> max_feature_gap 1 s"), std::string::npos) << e.lastResetReason();
   for (size_t i = static_cast<size_t>(8.3 / dt); i < r.status.size(); ++i)
     ASSERT_EQ(r.status[i], EstimatorStatus::kTracking) << "frame " << i;
   bool logged_wait = false;
@@ -181,12 +184,49 @@ TEST(Estimator, FeatureBlackoutResetsAndReinitializes) {
     if (a.result == InitResult::kWaiting && a.reason.find("too few features") != std::string::npos) logged_wait = true;
   EXPECT_TRUE(logged_wait);
   const auto events = e.takeEvents();
-  int resets = 0;
-  for (const auto& ev : events) resets += ev.event == "reset";
+  int resets = 0, gaps = 0;
+  for (const auto& ev : events) {
+    resets += ev.event == "reset";
+    gaps += ev.event == "feature_gap";
+  }
   EXPECT_EQ(resets, 1);
+  EXPECT_EQ(gaps, 1);  // bridged first, then given up at the limit
   // No teleport and no freeze: the truth moves about 3 m between the last frame before the blackout and the first
   // frame after re-initialization; the IMU-carried anchor keeps the output on it.
   EXPECT_LT(worstStepMismatchAcrossGaps(r, dt, "feature blackout"), 0.05);
+}
+
+// A blackout within max_feature_gap (issue 11): no reset, the state carried by the IMU through it (the output goes
+// on at every frame), the window resumes with the features, and the error after it stays small.
+TEST(Estimator, ShortFeatureBlackoutIsBridgedByTheImu) {
+  vins_sim::SimOptions so;
+  so.duration_s = 12.0;
+  so.cam_rate_hz = 10.0;
+  auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  for (auto& f : d.frames)
+    if (f.stamp_ns >= vins_sim::secToNs(5.0) && f.stamp_ns < vins_sim::secToNs(6.5)) f.features.clear();
+  Estimator e(simConfig(so));
+  const RunResult r = run(e, d, d.imu);
+  EXPECT_EQ(e.resetCount(), 0) << e.lastResetReason();
+  EXPECT_EQ(e.featureGaps(), 1);
+  std::vector<std::string> kinds;
+  for (const auto& ev : e.takeEvents())
+    if (ev.event == "feature_gap" || ev.event == "feature_gap_end" || ev.event == "reset") kinds.push_back(ev.event);
+  EXPECT_EQ(kinds, (std::vector<std::string>{"feature_gap", "feature_gap_end"}));
+  // Tracking (IMU-only inside the gap) from initialization to the end; errors after posyaw alignment.
+  const vins_sim::PosYaw al = vins_sim::alignPosYaw(r.est, r.gt);
+  double worst_in_gap = 0, worst_after = 0;
+  for (size_t i = 0; i < r.stamps.size(); ++i) {
+    const double t = r.stamps[i] * 1e-9 - d.frames.front().stamp_ns * 1e-9;
+    const double err = (al.R * r.est[i] + al.t - r.gt[i]).norm();
+    if (t >= 5.0 && t < 6.5) worst_in_gap = std::max(worst_in_gap, err);
+    if (t >= 6.5 && t < 8.5) worst_after = std::max(worst_after, err);
+  }
+  std::printf("position error (posyaw ATE %.3f m): %.3f m at worst in the 1.5 s gap, %.3f m in the 2 s after it\n",
+              al.rmse, worst_in_gap, worst_after);
+  EXPECT_GT(r.stamps.size(), d.frames.size() - 15);  // every frame from initialization on has an output
+  EXPECT_LT(worst_in_gap, 0.10);
+  EXPECT_LT(worst_after, 0.05);
 }
 
 TEST(Estimator, DuplicatedOutOfOrderAndEmptyFrames) {
@@ -206,11 +246,18 @@ TEST(Estimator, DuplicatedOutOfOrderAndEmptyFrames) {
   }
   EXPECT_EQ(e.droppedFrames(), 2);
   EXPECT_EQ(e.status(), EstimatorStatus::kTracking);
-  // An empty frame with no IMU: no crash, the window restarts.
+  // An empty frame with no IMU: no crash; the gap is bridged (no reset) until max_feature_gap.
   vins_core::FeatureFrame empty;
   empty.stamp_ns = d.frames.back().stamp_ns + 50000000;
   EXPECT_NO_THROW(e.processFrame(empty, {}));
+  EXPECT_EQ(e.status(), EstimatorStatus::kTracking);
+  EXPECT_TRUE(e.bridgingGap());
+  EXPECT_EQ(e.resetCount(), 0);
+  // Still empty past the limit: reset.
+  empty.stamp_ns += static_cast<int64_t>(1e9 * (e.bridgingGap() ? 2.1 : 0.0));
+  EXPECT_NO_THROW(e.processFrame(empty, {}));
   EXPECT_NE(e.status(), EstimatorStatus::kTracking);
+  EXPECT_EQ(e.resetCount(), 1);
 }
 
 // The solver time cap (max_solver_time) ends the solve: with a cap far below one iteration no step is taken.

@@ -69,19 +69,19 @@ TEST(GaugeAnchor, FullPoseRestoresTheOldestFrame) {
   expectRigid(solved, w);
 }
 
-TEST(GaugeAnchor, YawPositionKeepsTheSolvedTilt) {
+TEST(GaugeAnchor, YawPositionUndoesOnlyTheRotationAboutGravity) {
   Eigen::Vector3d p0;
   Eigen::Quaterniond q0;
   SlidingWindow w = movedWindow(&p0, &q0), solved = movedWindow(&p0, &q0);
-  const Eigen::Vector3d tilt_solved = vins_estimator::yawPitchRoll(get(solved, 0).q.toRotationMatrix());
   vins_estimator::anchorGauge(w, 2, p0, q0, EstimatorConfig::GaugeAnchor::kYawPosition);
   const Frame f = get(w, 0);
-  const Eigen::Vector3d ypr_after = vins_estimator::yawPitchRoll(f.q.toRotationMatrix());
   EXPECT_LT((f.p - p0).norm(), 1e-12);
-  EXPECT_NEAR(ypr_after.x(), 0.5, 1e-12);                 // yaw as before the solve
-  EXPECT_NEAR(ypr_after.y(), tilt_solved.y(), 1e-12);     // pitch and roll as solved
-  EXPECT_NEAR(ypr_after.z(), tilt_solved.z(), 1e-12);
-  EXPECT_GT(f.q.angularDistance(q0), 0.01);
+  // What is left between the attitude before the solve and the anchored one has no rotation about world z ...
+  const Eigen::Matrix3d rest = q0.toRotationMatrix() * f.q.toRotationMatrix().transpose();
+  EXPECT_NEAR(rest(1, 0) - rest(0, 1), 0.0, 1e-12);
+  // ... but keeps the solved tilt change (the 0.02 rad roll of the move).
+  EXPECT_GT(f.q.angularDistance(q0), 0.015);
+  EXPECT_LT(f.q.angularDistance(q0), 0.025);
   expectRigid(solved, w);
 }
 
@@ -93,9 +93,12 @@ TEST(GaugeAnchor, NoneLeavesTheWindowAlone) {
   for (int k = 0; k < 3; ++k) EXPECT_EQ((get(w, k).p - get(solved, k).p).norm(), 0.0);
 }
 
-TEST(GaugeAnchor, YawNearVerticalPitchRestoresTheWholeRotation) {
-  const Eigen::Matrix3d before = ypr(0.3, M_PI / 2 - 0.05, 0.1).toRotationMatrix();
-  const Eigen::Matrix3d solved = ypr(0.35, M_PI / 2 - 0.06, 0.12).toRotationMatrix();
-  const Eigen::Matrix3d dR = vins_estimator::gaugeRotation(before, solved, EstimatorConfig::GaugeAnchor::kYawPosition);
-  EXPECT_LT((dR * solved - before).norm(), 1e-12);
+// EuRoC's IMU has its x axis up (90 deg "pitch", where Euler yaw is undefined): a pure rotation about gravity is
+// still undone exactly.
+TEST(GaugeAnchor, YawPositionWorksWithTheXAxisUp) {
+  const Eigen::Matrix3d before = ypr(0.3, M_PI / 2 - 1e-4, 0.1).toRotationMatrix();
+  const Eigen::Matrix3d yaw = Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d dR =
+      vins_estimator::gaugeRotation(before, yaw * before, EstimatorConfig::GaugeAnchor::kYawPosition);
+  EXPECT_LT((dR * yaw * before - before).norm(), 1e-12);
 }

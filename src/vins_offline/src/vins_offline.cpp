@@ -200,6 +200,74 @@ class OfflinePipeline {
 
 }  // namespace
 
+namespace {
+
+vins_core::InputSpec inputSpec(const feature_tracker::TrackerConfig& tcfg, const std::string& config) {
+  vins_core::InputSpec spec;
+  spec.imu_topic = tcfg.imu_topic;
+  spec.image0_topic = tcfg.image0_topic;
+  spec.image1_topic = tcfg.image1_topic;
+  spec.pair_tolerance_ns = static_cast<int64_t>(tcfg.stereo_sync_tolerance_ms * 1e6);
+  spec.cam0 = tcfg.calib.cam0;
+  spec.cam1 = tcfg.calib.cam1;
+  spec.config_file = config;
+  return spec;
+}
+
+// Every input check happens here, before any output is written (throws naming the file, topic or line).
+std::unique_ptr<vins_core::Source> openSource(const Args& args, const vins_core::InputSpec& spec,
+                                              const vins_core::StereoCalib& calib) {
+  if (!args.asl.empty()) return std::make_unique<vins_core::AslSource>(args.asl, spec);
+  if (!args.features.empty()) return std::make_unique<vins_offline::FeatureSource>(args.features, spec, calib);
+  return std::make_unique<vins_core::BagSource>(args.bag, spec);
+}
+
+void printSummary(const vins_estimator::RunSummary& summary) {
+  std::fprintf(stderr,
+               "vins_offline: %lld frames, %lld keyframes, %lld resets, init %s, %.1f s of data in %.1f s wall "
+               "(%.1f s CPU)\n",
+               static_cast<long long>(summary.frames), static_cast<long long>(summary.keyframes),
+               static_cast<long long>(summary.resets),
+               summary.init_time_s >= 0 ? (std::to_string(summary.init_time_s) + " s after the first frame").c_str()
+                                        : "never",
+               summary.data_s, summary.wall_s, summary.cpu_s);
+}
+
+// Streams the source through the pipeline into the run outputs; 3 on a read error mid-run.
+int runPipeline(const Args& args, vins_core::Source* source, const feature_tracker::TrackerConfig& tcfg,
+                const vins_estimator::EstimatorConfig& ecfg, const std::map<std::string, std::string>& overrides,
+                std::chrono::steady_clock::time_point wall0, double cpu0) {
+  vins_estimator::RunOutputs out(args.output);
+  out.writeConfigUsed(args.config, overrides);
+  vins_estimator::RunSummary summary;
+  summary.runner = "vins_offline";
+  summary.source = !args.asl.empty() ? args.asl : !args.bag.empty() ? args.bag : args.features;
+  summary.imu_prediction = tcfg.use_imu_prediction;
+
+  OfflinePipeline pipe(tcfg, ecfg, &out, &summary, args.quiet);
+  vins_core::Sink sink;
+  sink.imu = [&](int64_t t, const Eigen::Vector3d& a, const Eigen::Vector3d& g) { pipe.imu(t, a, g); };
+  sink.stereo = [&](int64_t t, const cv::Mat& l, const cv::Mat& r) { pipe.stereo(t, l, r); };
+  sink.features = [&](const vins_core::FeatureFrame& f) { pipe.features(f); };
+  sink.skipped = [&](const std::string& w, const std::string& r) { pipe.skipped(w, r); };
+  int rc = 0;
+  try {
+    source->run(sink);
+  } catch (const vins_core::DatasetError& e) {
+    std::cerr << "vins_offline: error: " << e.what() << "\n";
+    rc = 3;
+  }
+  pipe.finish();
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  summary.cpu_s = vins_estimator::processCpuSeconds() - cpu0;
+  out.writeSummary(summary);
+  out.flush();
+  if (!args.quiet) printSummary(summary);
+  return rc;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   Args args;
   std::string err;
@@ -231,24 +299,9 @@ int main(int argc, char** argv) {
     overrides["estimator.max_solver_time"] = "1.0e6";
   }
 
-  vins_core::InputSpec spec;
-  spec.imu_topic = tcfg.imu_topic;
-  spec.image0_topic = tcfg.image0_topic;
-  spec.image1_topic = tcfg.image1_topic;
-  spec.pair_tolerance_ns = static_cast<int64_t>(tcfg.stereo_sync_tolerance_ms * 1e6);
-  spec.cam0 = tcfg.calib.cam0;
-  spec.cam1 = tcfg.calib.cam1;
-  spec.config_file = args.config;
-
-  // Every input check happens here, before any output is written.
   std::unique_ptr<vins_core::Source> source;
   try {
-    if (!args.asl.empty())
-      source = std::make_unique<vins_core::AslSource>(args.asl, spec);
-    else if (!args.features.empty())
-      source = std::make_unique<vins_offline::FeatureSource>(args.features, spec, tcfg.calib);
-    else
-      source = std::make_unique<vins_core::BagSource>(args.bag, spec);
+    source = openSource(args, inputSpec(tcfg, args.config), tcfg.calib);
   } catch (const std::exception& e) {
     std::cerr << "vins_offline: error: " << e.what() << "\n";
     return 3;
@@ -258,44 +311,8 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (!args.quiet) std::cerr << "vins_offline: " << source->describe() << " -> " << args.output << "\n";
-
   try {
-    vins_estimator::RunOutputs out(args.output);
-    out.writeConfigUsed(args.config, overrides);
-    vins_estimator::RunSummary summary;
-    summary.runner = "vins_offline";
-    summary.source = !args.asl.empty() ? args.asl : !args.bag.empty() ? args.bag : args.features;
-    summary.imu_prediction = tcfg.use_imu_prediction;
-
-    OfflinePipeline pipe(tcfg, ecfg, &out, &summary, args.quiet);
-    vins_core::Sink sink;
-    sink.imu = [&](int64_t t, const Eigen::Vector3d& a, const Eigen::Vector3d& g) { pipe.imu(t, a, g); };
-    sink.stereo = [&](int64_t t, const cv::Mat& l, const cv::Mat& r) { pipe.stereo(t, l, r); };
-    sink.features = [&](const vins_core::FeatureFrame& f) { pipe.features(f); };
-    sink.skipped = [&](const std::string& w, const std::string& r) { pipe.skipped(w, r); };
-    int rc = 0;
-    try {
-      source->run(sink);
-    } catch (const vins_core::DatasetError& e) {
-      std::cerr << "vins_offline: error: " << e.what() << "\n";
-      rc = 3;
-    }
-    pipe.finish();
-    summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    summary.cpu_s = vins_estimator::processCpuSeconds() - cpu0;
-    out.writeSummary(summary);
-    out.flush();
-    if (!args.quiet) {
-      std::fprintf(stderr,
-                   "vins_offline: %lld frames, %lld keyframes, %lld resets, init %s, %.1f s of data in %.1f s wall "
-                   "(%.1f s CPU)\n",
-                   static_cast<long long>(summary.frames), static_cast<long long>(summary.keyframes),
-                   static_cast<long long>(summary.resets),
-                   summary.init_time_s >= 0 ? (std::to_string(summary.init_time_s) + " s after the first frame").c_str()
-                                            : "never",
-                   summary.data_s, summary.wall_s, summary.cpu_s);
-    }
-    return rc;
+    return runPipeline(args, source.get(), tcfg, ecfg, overrides, wall0, cpu0);
   } catch (const std::exception& e) {
     std::cerr << "vins_offline: error: " << e.what() << "\n";
     return 4;

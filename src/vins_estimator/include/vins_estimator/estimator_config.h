@@ -42,7 +42,7 @@ struct EstimatorConfig {
   // the solved window is moved back rigidly onto the oldest frame's pose before the solve (VINS-Fusion does
   // this for yaw and position): kYawPosition, kFullPose (its attitude too), or kNone.
   enum class GaugeAnchor { kNone, kYawPosition, kFullPose };
-  GaugeAnchor gauge_anchor = GaugeAnchor::kFullPose;
+  GaugeAnchor gauge_anchor = GaugeAnchor::kYawPosition;
 
   // Focal length used to express the pixel sigma on the normalized plane.
   double focal() const { return calib.cam0.meanFocal(); }

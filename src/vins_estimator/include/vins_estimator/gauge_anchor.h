@@ -1,7 +1,8 @@
 // Gauge of the window after a solve. With gravity, position and yaw (4 DOF) are unobservable: only the prior's
 // linearization holds them, and left free they drift from solve to solve (on the real imu_april recording by
 // 2.2 deg of yaw over 36 s). The solved window is moved rigidly back onto the oldest frame's pose before the solve:
-// its yaw and position (kYawPosition, as VINS-Fusion does), or its whole pose (kFullPose). Relative poses,
+// its yaw and position (kYawPosition, as VINS-Fusion does; the yaw is the rotation about gravity of the correction,
+// well defined at any attitude), or its whole pose (kFullPose). Relative poses,
 // velocities in the body frames, biases and inverse depths are unchanged by the move.
 #pragma once
 

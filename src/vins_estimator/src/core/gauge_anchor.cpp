@@ -10,11 +10,14 @@ Eigen::Matrix3d gaugeRotation(const Eigen::Matrix3d& R0_before, const Eigen::Mat
                               EstimatorConfig::GaugeAnchor mode) {
   using GA = EstimatorConfig::GaugeAnchor;
   if (mode == GA::kNone) return Eigen::Matrix3d::Identity();
-  const Eigen::Vector3d ypr_before = yawPitchRoll(R0_before);
-  // Yaw alone is undefined near +-90 deg pitch: there the whole rotation is restored (VINS-Fusion does the same).
-  if (mode == GA::kYawPosition && std::abs(std::abs(ypr_before.y()) - M_PI / 2) > 0.2)
-    return rotationFromYawPitchRoll(Eigen::Vector3d(ypr_before.x() - yawPitchRoll(R0).x(), 0.0, 0.0));
-  return R0_before * R0.transpose();
+  const Eigen::Matrix3d full = R0_before * R0.transpose();
+  if (mode == GA::kFullPose) return full;
+  // The rotation about the world z axis (gravity) that takes the solved oldest frame back towards its attitude
+  // before the solve: the yaw of the small correction itself, not a difference of the frame's Euler yaws (those
+  // are ill-conditioned away from level: EuRoC's IMU has its x axis up, at 90 deg "pitch").
+  const Eigen::Vector3d x = full.col(0);
+  return Eigen::AngleAxisd(std::atan2(x.y() - full(0, 1), x.x() + full(1, 1)), Eigen::Vector3d::UnitZ())
+      .toRotationMatrix();
 }
 
 void anchorGauge(SlidingWindow& w, int idx, const Eigen::Vector3d& p0_before, const Eigen::Quaterniond& q0_before,
