@@ -56,41 +56,43 @@ void expectRigid(SlidingWindow& before, SlidingWindow& after) {
   }
 }
 
+// The moved window before (solved) and after (anchored) the anchor of `mode`.
+struct Anchored {
+  Eigen::Vector3d p0;
+  Eigen::Quaterniond q0;
+  SlidingWindow solved, anchored;
+  explicit Anchored(EstimatorConfig::GaugeAnchor mode)
+      : solved(movedWindow(&p0, &q0)), anchored(movedWindow(&p0, &q0)) {
+    vins_estimator::anchorGauge(anchored, 2, p0, q0, mode);
+  }
+};
+
 }  // namespace
 
 TEST(GaugeAnchor, FullPoseRestoresTheOldestFrame) {
-  Eigen::Vector3d p0;
-  Eigen::Quaterniond q0;
-  SlidingWindow w = movedWindow(&p0, &q0), solved = movedWindow(&p0, &q0);
-  vins_estimator::anchorGauge(w, 2, p0, q0, EstimatorConfig::GaugeAnchor::kFullPose);
-  const Frame f = get(w, 0);
-  EXPECT_LT((f.p - p0).norm(), 1e-12);
-  EXPECT_LT(f.q.angularDistance(q0), 1e-12);
-  expectRigid(solved, w);
+  Anchored t(EstimatorConfig::GaugeAnchor::kFullPose);
+  const Frame f = get(t.anchored, 0);
+  EXPECT_LT((f.p - t.p0).norm(), 1e-12);
+  EXPECT_LT(f.q.angularDistance(t.q0), 1e-12);
+  expectRigid(t.solved, t.anchored);
 }
 
 TEST(GaugeAnchor, YawPositionUndoesOnlyTheRotationAboutGravity) {
-  Eigen::Vector3d p0;
-  Eigen::Quaterniond q0;
-  SlidingWindow w = movedWindow(&p0, &q0), solved = movedWindow(&p0, &q0);
-  vins_estimator::anchorGauge(w, 2, p0, q0, EstimatorConfig::GaugeAnchor::kYawPosition);
-  const Frame f = get(w, 0);
-  EXPECT_LT((f.p - p0).norm(), 1e-12);
+  Anchored t(EstimatorConfig::GaugeAnchor::kYawPosition);
+  const Frame f = get(t.anchored, 0);
+  EXPECT_LT((f.p - t.p0).norm(), 1e-12);
   // What is left between the attitude before the solve and the anchored one has no rotation about world z ...
-  const Eigen::Matrix3d rest = q0.toRotationMatrix() * f.q.toRotationMatrix().transpose();
+  const Eigen::Matrix3d rest = t.q0.toRotationMatrix() * f.q.toRotationMatrix().transpose();
   EXPECT_NEAR(rest(1, 0) - rest(0, 1), 0.0, 1e-12);
   // ... but keeps the solved tilt change (the 0.02 rad roll of the move).
-  EXPECT_GT(f.q.angularDistance(q0), 0.015);
-  EXPECT_LT(f.q.angularDistance(q0), 0.025);
-  expectRigid(solved, w);
+  EXPECT_GT(f.q.angularDistance(t.q0), 0.015);
+  EXPECT_LT(f.q.angularDistance(t.q0), 0.025);
+  expectRigid(t.solved, t.anchored);
 }
 
 TEST(GaugeAnchor, NoneLeavesTheWindowAlone) {
-  Eigen::Vector3d p0;
-  Eigen::Quaterniond q0;
-  SlidingWindow w = movedWindow(&p0, &q0), solved = movedWindow(&p0, &q0);
-  vins_estimator::anchorGauge(w, 2, p0, q0, EstimatorConfig::GaugeAnchor::kNone);
-  for (int k = 0; k < 3; ++k) EXPECT_EQ((get(w, k).p - get(solved, k).p).norm(), 0.0);
+  Anchored t(EstimatorConfig::GaugeAnchor::kNone);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ((get(t.anchored, k).p - get(t.solved, k).p).norm(), 0.0);
 }
 
 // EuRoC's IMU has its x axis up (90 deg "pitch", where Euler yaw is undefined): a pure rotation about gravity is
