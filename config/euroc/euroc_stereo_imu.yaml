@@ -28,6 +28,9 @@ cam1:
                -0.0253898008918, 0.0179005838253, 0.999517347078, 0.00786212447038,
                0.0, 0.0, 0.0, 1.0]
 
+# IMU noise: continuous-time densities and random walks (Kalibr's convention, the EuRoC sensor.yaml values), not
+# VINS-Fusion's per-sample values: from a VINS-Fusion config divide acc_n, gyr_n by sqrt(2 rate_hz) (20 at 200 Hz)
+# and acc_w, gyr_w by sqrt(rate_hz) (14.1 at 200 Hz); README "Configuration" says why.
 imu:
   rate_hz: 200
   acc_n: 2.0e-3        # accelerometer noise density [m/s^2/sqrt(Hz)]

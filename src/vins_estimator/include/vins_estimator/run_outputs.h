@@ -52,6 +52,9 @@ class RunOutputs {
 
   void addTrajectory(const NavState& s);     // trajectory.tum (window rate)
   void addImuPropagate(const NavState& s);   // imu_propagate.tum (IMU rate)
+  // extrinsics.csv: T_b_c of both cameras after the update (window rate, while tracking), the online estimate when
+  // estimate_extrinsic is true, the configured constant otherwise.
+  void addExtrinsics(int64_t stamp_ns, const Eigen::Matrix4d& T_b_c0, const Eigen::Matrix4d& T_b_c1);
   void addFrontendTiming(int64_t stamp_ns, const vins_core::FrontendTiming& t);
   void addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t);
   void addInitAttempt(const InitAttempt& a);
@@ -70,7 +73,7 @@ class RunOutputs {
  private:
   struct File;
   std::string dir_;
-  std::unique_ptr<File> traj_, imu_, fe_, be_, init_, events_;
+  std::unique_ptr<File> traj_, imu_, fe_, be_, init_, events_, ext_;
   int64_t imu_lines_ = 0;
   size_t init_written_ = 0;  // entries of Estimator::initLog() already written
 };

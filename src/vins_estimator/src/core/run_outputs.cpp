@@ -61,6 +61,7 @@ RunOutputs::RunOutputs(const std::string& dir) : dir_(dir) {
                                "num_landmarks\n");
   init_ = std::make_unique<File>(p("init_log.jsonl"), nullptr);
   events_ = std::make_unique<File>(p("events.jsonl"), nullptr);
+  ext_ = std::make_unique<File>(p("extrinsics.csv"), "stamp_ns,camera,px,py,pz,qx,qy,qz,qw\n");
 }
 
 RunOutputs::~RunOutputs() = default;
@@ -80,6 +81,17 @@ void RunOutputs::addTrajectory(const NavState& s) { traj_->line(tumLine(s)); }
 void RunOutputs::addImuPropagate(const NavState& s) {
   // IMU rate: flush in batches (an interrupted run loses at most 0.25 s of it).
   imu_->line(tumLine(s), ++imu_lines_ % 50 == 0);
+}
+
+void RunOutputs::addExtrinsics(int64_t stamp_ns, const Eigen::Matrix4d& T_b_c0, const Eigen::Matrix4d& T_b_c1) {
+  int cam = 0;
+  for (const Eigen::Matrix4d* T : {&T_b_c0, &T_b_c1}) {
+    const Eigen::Quaterniond q(Eigen::Matrix3d(T->topLeftCorner<3, 3>()));
+    char buf[256];
+    std::snprintf(buf, sizeof(buf), "%lld,%d,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f", static_cast<long long>(stamp_ns),
+                  cam++, (*T)(0, 3), (*T)(1, 3), (*T)(2, 3), q.x(), q.y(), q.z(), q.w());
+    ext_->line(buf, false);
+  }
 }
 
 void RunOutputs::addFrontendTiming(int64_t stamp_ns, const vins_core::FrontendTiming& t) {
@@ -165,7 +177,10 @@ void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorSta
   if (summary->first_frame_s < 0) summary->first_frame_s = 1e-9 * static_cast<double>(frame.stamp_ns);
   summary->data_s = 1e-9 * static_cast<double>(frame.stamp_ns) - summary->first_frame_s;
   addBackendTiming(frame.stamp_ns, est.lastTiming());
-  if (status == EstimatorStatus::kTracking) addTrajectory(est.latestState());
+  if (status == EstimatorStatus::kTracking) {
+    addTrajectory(est.latestState());
+    addExtrinsics(frame.stamp_ns, est.extrinsic(0), est.extrinsic(1));
+  }
   const auto& log = est.initLog();
   if (log.size() < init_written_) init_written_ = 0;  // the estimator started a new log
   for (; init_written_ < log.size(); ++init_written_) {
@@ -180,7 +195,7 @@ void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorSta
 }
 
 void RunOutputs::flush() {
-  for (File* f : {traj_.get(), imu_.get(), fe_.get(), be_.get(), init_.get(), events_.get()}) std::fflush(f->fp);
+  for (File* f : {traj_.get(), imu_.get(), fe_.get(), be_.get(), init_.get(), events_.get(), ext_.get()}) std::fflush(f->fp);
 }
 
 }  // namespace vins_estimator
