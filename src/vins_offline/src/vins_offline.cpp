@@ -99,7 +99,9 @@ class OfflinePipeline {
   OfflinePipeline(const feature_tracker::TrackerConfig& tcfg, const vins_estimator::EstimatorConfig& ecfg,
                   vins_estimator::RunOutputs* out, vins_estimator::RunSummary* summary, bool quiet)
       : tracker_(tcfg), estimator_(ecfg), propagator_(Eigen::Vector3d(0, 0, ecfg.imu.g_norm)), out_(out),
-        summary_(summary), quiet_(quiet) {}
+        summary_(summary), quiet_(quiet) {
+    propagator_.setNoise(ecfg.imu);
+  }
 
   void imu(int64_t t, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr) {
     if (!acc.allFinite() || !gyr.allFinite() || t <= last_imu_ns_) {
@@ -178,7 +180,7 @@ class OfflinePipeline {
       out_->recordUpdate(m.frame, st, estimator_, summary_);
       if (st == vins_estimator::EstimatorStatus::kTracking) {
         const vins_estimator::NavState s = estimator_.latestState();
-        propagator_.reset(s);
+        propagator_.reset(s, estimator_.latestCovariance());
         tracker_.setGyroBias(s.b_g);  // the bias feedback of /vins_estimator/bias
       } else if (st == vins_estimator::EstimatorStatus::kReset) {
         propagator_.clear();

@@ -27,6 +27,7 @@ TIMING_BACKEND = "timing_backend.csv"
 INIT_LOG = "init_log.jsonl"
 EVENTS = "events.jsonl"
 SUMMARY = "summary.json"
+COVARIANCE = "covariance.csv"  # optional: absent in runs before issue 12 or with estimator.pose_covariance off
 CPU_USAGE = "cpu_usage.csv"   # written by cpu_monitor, not by the estimator
 
 
@@ -88,6 +89,45 @@ def read_csv(path: str | Path, required: tuple[str, ...]) -> Table:
             raise ToolError(f"{path}:{numbered[k + 1][0]}: stamp_ns goes backwards ({st[k]} after {st[k - 1]})")
         cols["stamp_ns"] = st
     return Table(path, cols)
+
+
+# covariance.csv (run_outputs.h): the gauge frame, then the upper triangle of the 9x9 covariance of the newest
+# state's [p r v] (world frame; r: rotation about the world axes, R_est = Exp(r) R_true).
+COVARIANCE_AXES = ("px", "py", "pz", "rx", "ry", "rz", "vx", "vy", "vz")
+COVARIANCE_ANCHOR = ("anchor_stamp_ns", "anchor_px", "anchor_py", "anchor_pz", "anchor_qx", "anchor_qy",
+                     "anchor_qz", "anchor_qw")
+COVARIANCE_COLUMNS = ("stamp_ns",) + COVARIANCE_ANCHOR + tuple(
+    f"cov_{a}_{b}" for i, a in enumerate(COVARIANCE_AXES) for b in COVARIANCE_AXES[i:])
+
+
+@dataclass
+class Covariance:
+    """Rows of covariance.csv: stamps (N,) int64, the gauge frame's stamp (N,) and pose, P (N, 9, 9)."""
+    stamp_ns: np.ndarray
+    anchor_stamp_ns: np.ndarray
+    anchor_p: np.ndarray      # (N, 3)
+    anchor_q_xyzw: np.ndarray  # (N, 4)
+    P: np.ndarray             # (N, 9, 9) over COVARIANCE_AXES
+
+
+def read_covariance(run_dir: str | Path) -> Covariance | None:
+    """The covariance column set of a run, or None when the run has none (older runs, pose_covariance off)."""
+    path = Path(run_dir) / COVARIANCE
+    if not path.is_file():
+        return None
+    table = read_csv(path, COVARIANCE_COLUMNS)
+    n = len(table)
+    P = np.zeros((n, 9, 9))
+    for i, a in enumerate(COVARIANCE_AXES):
+        for j in range(i, 9):
+            P[:, i, j] = P[:, j, i] = table[f"cov_{a}_{COVARIANCE_AXES[j]}"]
+    lines = _data_line_numbers(path)
+    bad = np.flatnonzero(np.any(np.diagonal(P, axis1=1, axis2=2) <= 0.0, axis=1))
+    if bad.size:
+        raise ToolError(f"{path}:{lines[int(bad[0])]}: a variance is not positive")
+    return Covariance(table["stamp_ns"], table["anchor_stamp_ns"].astype(np.int64),
+                      np.stack([table[f"anchor_p{c}"] for c in "xyz"], axis=1),
+                      np.stack([table[f"anchor_q{c}"] for c in "xyzw"], axis=1), P)
 
 
 def csv_kind(path: str | Path) -> str:

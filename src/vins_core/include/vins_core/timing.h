@@ -28,6 +28,7 @@ struct BackendTiming {
   double ceres_preprocessor_ms = 0, ceres_minimizer_ms = 0, ceres_postprocessor_ms = 0;
   double ceres_linear_solver_ms = 0, ceres_residual_ms = 0, ceres_jacobian_ms = 0;
   int num_residual_blocks = 0;  // in the local BA
+  double covariance_cpu_ms = 0;  // newest state's marginal covariance after the solve (part of local_ba_ms)
 };
 
 }  // namespace vins_core

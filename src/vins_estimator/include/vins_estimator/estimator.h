@@ -22,6 +22,7 @@
 #include "vins_estimator/initializer.h"
 #include "vins_estimator/local_ba.h"
 #include "vins_estimator/nav_state.h"
+#include "vins_estimator/pose_covariance.h"
 #include "vins_estimator/reset_anchor.h"
 #include "vins_estimator/sliding_window.h"
 #include "vins_estimator/window_prior.h"
@@ -43,6 +44,9 @@ class Estimator {
   EstimatorStatus status() const { return status_; }
   // Newest frame of the window (valid when kTracking); while a feature gap is bridged, its IMU dead reckoning.
   NavState latestState() const;
+  // Its marginal covariance (pose_covariance.h; valid = false while not tracking, bridging a gap or when the
+  // pose_covariance key is off).
+  StateCovariance latestCovariance() const;
   std::vector<Eigen::Vector3d> landmarks() const;  // world points of the window
   const vins_core::BackendTiming& lastTiming() const { return timing_; }
   const std::vector<InitAttempt>& initLog() const { return init_log_; }
@@ -107,7 +111,8 @@ class Estimator {
   bool tracking_ = false;
   int64_t init_first_stamp_ = INT64_MIN;
   bool have_prev_newest_ = false;
-  NavState prev_state_;  // newest state after the last good update (jump check, reset anchor)
+  NavState prev_state_;
+  StateCovariance covariance_;  // of the newest frame after the last solve, in the anchored world frame  // newest state after the last good update (jump check, reset anchor)
 
   vins_core::BackendTiming timing_;
   std::vector<InitAttempt> init_log_;

@@ -43,6 +43,9 @@ struct EstimatorConfig {
   // this for yaw and position): kYawPosition, kFullPose (its attitude too), or kNone.
   enum class GaugeAnchor { kNone, kYawPosition, kFullPose };
   GaugeAnchor gauge_anchor = GaugeAnchor::kYawPosition;
+  // Marginal covariance of the newest pose and velocity after each solve (pose_covariance.h), published with the
+  // odometry and written to covariance.csv; off: zero covariance (ROS "unknown") and no per-update cost.
+  bool pose_covariance = true;
 
   // Focal length used to express the pixel sigma on the normalized plane.
   double focal() const { return calib.cam0.meanFocal(); }

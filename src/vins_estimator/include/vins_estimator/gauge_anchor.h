@@ -18,8 +18,8 @@ namespace vins_estimator {
 Eigen::Matrix3d gaugeRotation(const Eigen::Matrix3d& R0_before, const Eigen::Matrix3d& R0,
                               EstimatorConfig::GaugeAnchor mode);
 
-// Applies it to frames 0..idx: p -> dR (p - p0) + p0_before, q -> dR q, v -> dR v.
-void anchorGauge(SlidingWindow& w, int idx, const Eigen::Vector3d& p0_before, const Eigen::Quaterniond& q0_before,
+// Applies it to frames 0..idx: p -> dR (p - p0) + p0_before, q -> dR q, v -> dR v. Returns dR.
+Eigen::Matrix3d anchorGauge(SlidingWindow& w, int idx, const Eigen::Vector3d& p0_before, const Eigen::Quaterniond& q0_before,
                  EstimatorConfig::GaugeAnchor mode);
 
 }  // namespace vins_estimator

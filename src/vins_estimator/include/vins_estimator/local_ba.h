@@ -17,6 +17,7 @@
 #include "vins_estimator/factor_pool.h"
 #include "vins_estimator/factors/reprojection_factor.h"
 #include "vins_estimator/feature_manager.h"
+#include "vins_estimator/pose_covariance.h"
 #include "vins_estimator/sliding_window.h"
 #include "vins_estimator/solver_options.h"
 #include "vins_estimator/window_prior.h"
@@ -32,6 +33,8 @@ class LocalBa {
   // Fills the landmark count, iterations and the time split of `timing`.
   void solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowPrior& prior, bool keyframe,
              const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing);
+  // The newest frame's covariance at the last solve (before the gauge anchor; invalid when pose_covariance is off).
+  const StateCovariance& newestCovariance() const { return covariance_; }
 
  private:
   void restartPools();
@@ -55,7 +58,8 @@ class LocalBa {
   FactorPool<StereoSameFrameFixedExtFactor> same_fixed_pool_;
   FactorPool<StereoPairFixedExtFactor> pair_fixed_pool_;
   std::vector<Landmark*> ba_landmarks_;  // the local BA's landmarks, id order
-  std::vector<double> ba_depths_;        // their inverse depths during the solve (contiguous: see collectLandmarks)
+  std::vector<double> ba_depths_;
+  StateCovariance covariance_;        // their inverse depths during the solve (contiguous: see collectLandmarks)
 };
 
 }  // namespace vins_estimator

@@ -33,6 +33,9 @@ struct ResidualBlockInfo {
   // parameter_blocks of the blocks to marginalize.
   ResidualBlockInfo(ceres::CostFunction* cost_function, ceres::LossFunction* loss_function,
                     std::vector<double*> parameter_blocks, std::vector<int> drop_set);
+  // Shared (or non-owning, with a no-op deleter) cost function: a factor that lives in a ceres::Problem.
+  ResidualBlockInfo(std::shared_ptr<ceres::CostFunction> cost_function, ceres::LossFunction* loss_function,
+                    std::vector<double*> parameter_blocks, std::vector<int> drop_set);
 
   // Evaluate residuals and ambient Jacobians (none for the blocks in `constant`), then apply the loss the way
   // Ceres does (robust rescaling).
@@ -56,6 +59,10 @@ class MarginalizationInfo {
   void preMarginalize();
   // Throws std::runtime_error if nothing is to be dropped or preMarginalize() was not called.
   void marginalize();
+  // The information of the kept blocks with the dropped ones Schur-complemented out (eq. 18's H_rr, tangent
+  // order of keep_block_idx - m), without factoring it into a prior; for the marginal covariance
+  // (pose_covariance.h). Same preconditions as marginalize().
+  Eigen::MatrixXd keptInformation();
   // Kept blocks in their prior order, mapped through addr_shift (old address -> address after the window
   // shift). Every kept block must be in addr_shift (std::out_of_range otherwise).
   std::vector<double*> getParameterBlocks(std::unordered_map<long, double*>& addr_shift);
@@ -77,6 +84,7 @@ class MarginalizationInfo {
 
  private:
   // The steps of marginalize().
+  void reduce(Eigen::MatrixXd* Hrr, Eigen::VectorXd* gr);  // layout, system, Schur complement
   int layoutTangent();
   void buildSystem(int pos, Eigen::MatrixXd* H, Eigen::VectorXd* g);
   void schurComplement(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, Eigen::MatrixXd* Hrr,

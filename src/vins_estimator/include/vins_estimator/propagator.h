@@ -1,5 +1,6 @@
 // IMU-rate state output (paper 3.1): the latest optimized state propagated forward with every new IMU sample
-// (midpoint rule, no covariance). reset() to a new optimized state re-applies the buffered samples after it.
+// (midpoint rule). reset() to a new optimized state re-applies the buffered samples after it. Given the state's
+// covariance (pose_covariance.h) and the noise densities, it carries that too (imu_covariance.h).
 #pragma once
 
 #include <cstdint>
@@ -7,7 +8,9 @@
 
 #include <Eigen/Core>
 
+#include "vins_core/imu_types.h"
 #include "vins_estimator/nav_state.h"
+#include "vins_estimator/pose_covariance.h"
 
 namespace vins_estimator {
 
@@ -22,13 +25,17 @@ class ImuPropagator {
   void addImu(int64_t t_ns, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr);
 
   // Restart from an optimized state: propagate it through the buffered samples later than state.t_ns.
-  void reset(const NavState& optimized);
+  // cov: the state's covariance (none: invalid, then covariance() stays invalid until the next reset).
+  void reset(const NavState& optimized, const StateCovariance& cov = StateCovariance());
+  // Noise densities of the covariance propagation (zero until set: the covariance then only moves with F).
+  void setNoise(const vins_core::ImuNoise& noise) { noise_ = noise; }
 
   // Forget the state and the buffer (estimator reset).
   void clear();
 
   bool initialized() const { return initialized_; }
   const NavState& state() const { return state_; }
+  const StateCovariance& covariance() const { return cov_; }
   int rejectedSamples() const { return rejected_; }
   size_t bufferedSamples() const { return buffer_.size(); }
 
@@ -43,6 +50,8 @@ class ImuPropagator {
   int64_t buffer_ns_;
   std::deque<Sample> buffer_;
   NavState state_;
+  StateCovariance cov_;
+  vins_core::ImuNoise noise_;
   Sample last_;  // raw sample at state_.t_ns (interpolated after reset)
   bool initialized_ = false;
   bool has_last_ = false;  // last_ is valid (false after reset() with an empty buffer)

@@ -13,6 +13,7 @@
 #include "vins_estimator/estimator.h"
 #include "vins_estimator/init_log.h"
 #include "vins_estimator/nav_state.h"
+#include "vins_estimator/pose_covariance.h"
 
 namespace vins_estimator {
 
@@ -52,6 +53,9 @@ class RunOutputs {
 
   void addTrajectory(const NavState& s);     // trajectory.tum (window rate)
   void addImuPropagate(const NavState& s);   // imu_propagate.tum (IMU rate)
+  // covariance.csv: stamp_ns, the gauge frame and the upper triangle of the 9x9 covariance of [p theta v]
+  // (covarianceHeader()).
+  void addCovariance(int64_t stamp_ns, const StateCovariance& c);
   void addFrontendTiming(int64_t stamp_ns, const vins_core::FrontendTiming& t);
   void addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t);
   void addInitAttempt(const InitAttempt& a);
@@ -61,6 +65,11 @@ class RunOutputs {
 
   // TUM line `t tx ty tz qx qy qz qw` (t in seconds), the one formatter of both trajectory files.
   static std::string tumLine(const NavState& s);
+  // `stamp_ns,anchor_stamp_ns,anchor_px..anchor_qw,cov_px_px,cov_px_py,...,cov_vz_vz`: the window's oldest frame
+  // (the gauge: the covariance is conditioned on its position and yaw), then the row-major upper triangle over
+  // px py pz rx ry rz vx vy vz (world frame; r = rotation about the world axes [rad], R_est = Exp(r) R_true;
+  // units m^2, rad^2, (m/s)^2).
+  static std::string covarianceHeader();
 
   // After each Estimator::processFrame: backend timing, the trajectory line (when tracking), the new init attempts
   // and the estimator's events; keeps the counters of `summary` (frames, keyframes, resets, init time).
@@ -70,7 +79,7 @@ class RunOutputs {
  private:
   struct File;
   std::string dir_;
-  std::unique_ptr<File> traj_, imu_, fe_, be_, init_, events_;
+  std::unique_ptr<File> traj_, imu_, fe_, be_, init_, events_, cov_;
   int64_t imu_lines_ = 0;
   size_t init_written_ = 0;  // entries of Estimator::initLog() already written
 };

@@ -63,6 +63,11 @@ NavState Estimator::latestState() const {
   return window_.state(std::max(0, window_.frames() - 1));
 }
 
+StateCovariance Estimator::latestCovariance() const {
+  if (gap_.active() || !tracking_) return StateCovariance();  // a bridged gap's dead reckoning has none
+  return covariance_;
+}
+
 std::vector<Eigen::Vector3d> Estimator::landmarks() const {
   std::vector<Eigen::Vector3d> pts;
   const int n = window_.frames();
@@ -346,7 +351,12 @@ void Estimator::optimize(int idx) {
   const Eigen::Quaterniond q0_before = Eigen::Map<const Eigen::Quaterniond>(window_.pose(0) + 3);
   const bool free_gauge = prior_.usable();  // without a prior the local BA holds the oldest pose constant
   local_ba_.solve(window_, idx, fm_, prior_, newest_keyframe_, g_w_, &timing_);
-  if (free_gauge) anchorGauge(window_, idx, p0_before, q0_before, cfg_.gauge_anchor);
+  const Eigen::Matrix3d dR =
+      free_gauge ? anchorGauge(window_, idx, p0_before, q0_before, cfg_.gauge_anchor) : Eigen::Matrix3d::Identity();
+  covariance_ = local_ba_.newestCovariance().rotated(dR);
+  covariance_.anchor_stamp_ns = window_.stamp(0);
+  covariance_.anchor_p = Eigen::Map<const Eigen::Vector3d>(window_.pose(0));
+  covariance_.anchor_q = Eigen::Map<const Eigen::Quaterniond>(window_.pose(0) + 3);
   // Outliers by reprojection error after each solve (part of the module's time, as is the Problem's teardown).
   fm_.removeInvalidDepths();
   fm_.removeOutliers(window_.poses(idx));

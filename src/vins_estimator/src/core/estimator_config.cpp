@@ -12,7 +12,7 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
                          "max_num_iterations", "max_solver_time", "trust_region", "cauchy_scale",
                          "reprojection_sigma_px", "min_depth", "max_depth", "init_min_features",
                          "init_max_gravity_error", "max_bias_acc", "max_bias_gyr", "max_position_jump",
-                         "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor"});
+                         "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor", "pose_covariance"});
   EstimatorConfig c;
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");
@@ -59,6 +59,7 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   } else {
     cfg.fail(s + "gauge_anchor", "unknown anchor '" + ga + "' (full_pose | yaw_position | none)");
   }
+  c.pose_covariance = cfg.getBool(s + "pose_covariance");
   return c;
 }
 

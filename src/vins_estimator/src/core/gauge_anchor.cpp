@@ -20,9 +20,9 @@ Eigen::Matrix3d gaugeRotation(const Eigen::Matrix3d& R0_before, const Eigen::Mat
       .toRotationMatrix();
 }
 
-void anchorGauge(SlidingWindow& w, int idx, const Eigen::Vector3d& p0_before, const Eigen::Quaterniond& q0_before,
+Eigen::Matrix3d anchorGauge(SlidingWindow& w, int idx, const Eigen::Vector3d& p0_before, const Eigen::Quaterniond& q0_before,
                  EstimatorConfig::GaugeAnchor mode) {
-  if (mode == EstimatorConfig::GaugeAnchor::kNone) return;
+  if (mode == EstimatorConfig::GaugeAnchor::kNone) return Eigen::Matrix3d::Identity();
   const Eigen::Vector3d p0 = Eigen::Map<const Eigen::Vector3d>(w.pose(0));
   const Eigen::Matrix3d R0 = Eigen::Map<const Eigen::Quaterniond>(w.pose(0) + 3).toRotationMatrix();
   const Eigen::Matrix3d dR = gaugeRotation(q0_before.toRotationMatrix(), R0, mode);
@@ -34,6 +34,7 @@ void anchorGauge(SlidingWindow& w, int idx, const Eigen::Vector3d& p0_before, co
     q = Eigen::Quaterniond(dR * q.toRotationMatrix()).normalized();
     v = dR * v;
   }
+  return dR;
 }
 
 }  // namespace vins_estimator

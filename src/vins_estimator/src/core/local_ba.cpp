@@ -161,6 +161,10 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
   // Ceres ends a capped solve with NO_CONVERGENCE and "Maximum solver time reached."
   timing->ba_time_capped = summary.termination_type == ceres::NO_CONVERGENCE &&
                            summary.message.find("Maximum solver time") != std::string::npos;
+  const double cov_cpu0 = threadCpuMs();
+  covariance_ = cfg_.pose_covariance ? newestStateCovariance(problem, w.pose(0), w.pose(idx), w.speedBias(idx))
+                                     : StateCovariance();
+  timing->covariance_cpu_ms = threadCpuMs() - cov_cpu0;
   for (int u = 0; u < used; ++u) ba_landmarks_[u]->inv_depth = ba_depths_[u];
   // Quaternion blocks stay unit (the manifold keeps them so); guard against drift of the sign convention.
   for (int k = 0; k <= idx; ++k) Eigen::Map<Eigen::Quaterniond>(w.pose(k) + 3).normalize();

@@ -37,7 +37,12 @@ void poseDelta(const double* x, const double* x0, double* delta, double* jac) {
 
 ResidualBlockInfo::ResidualBlockInfo(ceres::CostFunction* cost, ceres::LossFunction* loss,
                                      std::vector<double*> blocks, std::vector<int> drop)
-    : cost_function(cost), loss_function(loss), parameter_blocks(std::move(blocks)), drop_set(std::move(drop)) {
+    : ResidualBlockInfo(std::shared_ptr<ceres::CostFunction>(cost), loss, std::move(blocks), std::move(drop)) {}
+
+ResidualBlockInfo::ResidualBlockInfo(std::shared_ptr<ceres::CostFunction> cost, ceres::LossFunction* loss,
+                                     std::vector<double*> blocks, std::vector<int> drop)
+    : cost_function(std::move(cost)), loss_function(loss), parameter_blocks(std::move(blocks)),
+      drop_set(std::move(drop)) {
   if (!cost_function) throw std::invalid_argument("ResidualBlockInfo: cost_function is null");
   if (cost_function->parameter_block_sizes().size() != parameter_blocks.size()) {
     std::ostringstream os;
@@ -115,14 +120,25 @@ void MarginalizationInfo::preMarginalize() {
 }
 
 void MarginalizationInfo::marginalize() {
+  Eigen::MatrixXd Hrr;
+  Eigen::VectorXd gr;
+  reduce(&Hrr, &gr);
+  factorPrior(Hrr, gr);
+}
+
+Eigen::MatrixXd MarginalizationInfo::keptInformation() {
+  Eigen::MatrixXd Hrr;
+  Eigen::VectorXd gr;
+  reduce(&Hrr, &gr);
+  return Hrr;
+}
+
+void MarginalizationInfo::reduce(Eigen::MatrixXd* Hrr, Eigen::VectorXd* gr) {
   const int pos = layoutTangent();
   Eigen::MatrixXd H;
   Eigen::VectorXd g;
   buildSystem(pos, &H, &g);
-  Eigen::MatrixXd Hrr;
-  Eigen::VectorXd gr;
-  schurComplement(H, g, &Hrr, &gr);
-  factorPrior(Hrr, gr);
+  schurComplement(H, g, Hrr, gr);
 }
 
 // Tangent offsets of every block (dropped first, then kept) and the kept blocks' bookkeeping; returns the

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "vins_estimator/imu_covariance.h"
 #include "vins_estimator/math_utils.h"
 
 namespace vins_estimator {
@@ -27,8 +28,9 @@ void ImuPropagator::addImu(int64_t t_ns, const Eigen::Vector3d& acc, const Eigen
   last_ = s;
 }
 
-void ImuPropagator::reset(const NavState& optimized) {
+void ImuPropagator::reset(const NavState& optimized, const StateCovariance& cov) {
   state_ = optimized;
+  cov_ = cov;
   state_.q.normalize();
   initialized_ = true;
   has_last_ = false;
@@ -58,6 +60,7 @@ void ImuPropagator::clear() {
   initialized_ = false;
   has_last_ = false;
   state_ = NavState();
+  cov_ = StateCovariance();
 }
 
 void ImuPropagator::step(const Sample& from, const Sample& to) {
@@ -66,12 +69,16 @@ void ImuPropagator::step(const Sample& from, const Sample& to) {
   // World-frame kinematics with a_meas = R^T (a_w + g_w) (eq. 20 convention).
   const Eigen::Vector3d a0 = state_.q * (from.acc - state_.b_a) - g_w_;
   const Eigen::Vector3d w = 0.5 * (from.gyr + to.gyr) - state_.b_g;
+  const Eigen::Matrix3d R0 = state_.q.toRotationMatrix();
   state_.q = (state_.q * deltaQ(w * dt)).normalized();
   const Eigen::Vector3d a1 = state_.q * (to.acc - state_.b_a) - g_w_;
   const Eigen::Vector3d a = 0.5 * (a0 + a1);
   state_.p += state_.v * dt + 0.5 * a * dt * dt;
   state_.v += a * dt;
   state_.t_ns = to.t_ns;
+  if (cov_.valid)
+    propagateImuCovariance(&cov_, R0, state_.q.toRotationMatrix(), from.acc - state_.b_a, to.acc - state_.b_a, dt,
+                           noise_);
 }
 
 }  // namespace vins_estimator

@@ -61,6 +61,30 @@ RunOutputs::RunOutputs(const std::string& dir) : dir_(dir) {
                                "num_landmarks\n");
   init_ = std::make_unique<File>(p("init_log.jsonl"), nullptr);
   events_ = std::make_unique<File>(p("events.jsonl"), nullptr);
+  cov_ = std::make_unique<File>(p("covariance.csv"), (covarianceHeader() + "\n").c_str());
+}
+
+std::string RunOutputs::covarianceHeader() {
+  static const char* const kAxes[9] = {"px", "py", "pz", "rx", "ry", "rz", "vx", "vy", "vz"};
+  std::string h = "stamp_ns,anchor_stamp_ns,anchor_px,anchor_py,anchor_pz,anchor_qx,anchor_qy,anchor_qz,anchor_qw";
+  for (int r = 0; r < 9; ++r)
+    for (int c = r; c < 9; ++c) h += std::string(",cov_") + kAxes[r] + "_" + kAxes[c];
+  return h;
+}
+
+void RunOutputs::addCovariance(int64_t stamp_ns, const StateCovariance& cov) {
+  char buf[256];
+  const Eigen::Quaterniond q = cov.anchor_q.normalized();
+  std::snprintf(buf, sizeof(buf), "%lld,%lld,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f", static_cast<long long>(stamp_ns),
+                static_cast<long long>(cov.anchor_stamp_ns), cov.anchor_p.x(), cov.anchor_p.y(), cov.anchor_p.z(),
+                q.x(), q.y(), q.z(), q.w());
+  std::string line = buf;
+  for (int r = 0; r < 9; ++r)
+    for (int c = r; c < 9; ++c) {
+      std::snprintf(buf, sizeof(buf), ",%.6e", cov.P(r, c));
+      line += buf;
+    }
+  cov_->line(line);
 }
 
 RunOutputs::~RunOutputs() = default;
@@ -165,7 +189,11 @@ void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorSta
   if (summary->first_frame_s < 0) summary->first_frame_s = 1e-9 * static_cast<double>(frame.stamp_ns);
   summary->data_s = 1e-9 * static_cast<double>(frame.stamp_ns) - summary->first_frame_s;
   addBackendTiming(frame.stamp_ns, est.lastTiming());
-  if (status == EstimatorStatus::kTracking) addTrajectory(est.latestState());
+  if (status == EstimatorStatus::kTracking) {
+    addTrajectory(est.latestState());
+    const StateCovariance cov = est.latestCovariance();
+    if (cov.valid) addCovariance(est.latestState().t_ns, cov);
+  }
   const auto& log = est.initLog();
   if (log.size() < init_written_) init_written_ = 0;  // the estimator started a new log
   for (; init_written_ < log.size(); ++init_written_) {
@@ -180,7 +208,8 @@ void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorSta
 }
 
 void RunOutputs::flush() {
-  for (File* f : {traj_.get(), imu_.get(), fe_.get(), be_.get(), init_.get(), events_.get()}) std::fflush(f->fp);
+  for (File* f : {traj_.get(), imu_.get(), fe_.get(), be_.get(), init_.get(), events_.get(), cov_.get()})
+    std::fflush(f->fp);
 }
 
 }  // namespace vins_estimator

@@ -27,7 +27,22 @@ geometry_msgs::Pose toPose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q
   return m;
 }
 
-nav_msgs::OdometryPtr toOdometry(const NavState& s, const std::string& world, const std::string& body) {
+// pose.covariance: row-major 6x6 over [x y z rotX rotY rotZ], position in the world frame and the rotation about
+// the world (header frame) axes, R_est = Exp(rot) R_true (pose_covariance.h). twist.covariance: the linear block
+// in the child (body) frame like the twist, R^T Sigma_v R; the angular rows stay zero (no angular rate published).
+void fillCovariance(const StateCovariance& c, const Eigen::Quaterniond& q, nav_msgs::Odometry* m) {
+  if (!c.valid) return;  // zero: unknown
+  const Eigen::Matrix<double, 6, 6> P = c.poseBlock();
+  const Eigen::Matrix3d R = q.toRotationMatrix();
+  const Eigen::Matrix3d Pv = R.transpose() * c.P.block<3, 3>(StateCovariance::kV, StateCovariance::kV) * R;
+  for (int r = 0; r < 6; ++r)
+    for (int k = 0; k < 6; ++k) m->pose.covariance[6 * r + k] = P(r, k);
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) m->twist.covariance[6 * r + k] = Pv(r, k);
+}
+
+nav_msgs::OdometryPtr toOdometry(const NavState& s, const StateCovariance& cov, const std::string& world,
+                                 const std::string& body) {
   nav_msgs::OdometryPtr m = boost::make_shared<nav_msgs::Odometry>();
   m->header.stamp.fromNSec(static_cast<uint64_t>(s.t_ns));
   m->header.frame_id = world;
@@ -38,7 +53,7 @@ nav_msgs::OdometryPtr toOdometry(const NavState& s, const std::string& world, co
   m->twist.twist.linear.x = v_b.x();
   m->twist.twist.linear.y = v_b.y();
   m->twist.twist.linear.z = v_b.z();
-  // The estimator exposes no marginal covariance: leave the matrices at zero ("unknown" per REP 105 usage).
+  fillCovariance(cov, s.q.normalized(), m.get());
   return m;
 }
 
@@ -50,6 +65,7 @@ const char* kBackendTimingLabel =
 
 EstimatorRos::EstimatorRos(ros::NodeHandle nh, ros::NodeHandle pnh, const std::string& runner)
     : cfg_(loadConfig(pnh, &config_file_)), runner_(runner), propagator_(Eigen::Vector3d(0, 0, cfg_.imu.g_norm)) {
+  propagator_.setNoise(cfg_.imu);
   pnh.param<std::string>("output_dir", output_dir_, "");
   if (output_dir_.empty()) output_dir_ = cfg_.output_path;
   if (output_dir_.empty())
@@ -116,12 +132,14 @@ void EstimatorRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
   last_imu_ns_ = s.t_ns;
   buffer_.addImu(s);
   NavState st;
+  StateCovariance st_cov;
   bool have = false;
   {
     std::lock_guard<std::mutex> lock(prop_mutex_);
     propagator_.addImu(s.t_ns, s.acc, s.gyr);
     if (propagator_.initialized()) {
       st = propagator_.state();
+      st_cov = propagator_.covariance();
       have = true;
     }
   }
@@ -129,7 +147,7 @@ void EstimatorRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
   ++summary_.imu_samples;
   if (!have) return;
   out_->addImuPropagate(st);
-  pub_imu_prop_.publish(toOdometry(st, frame_world_, frame_body_));
+  pub_imu_prop_.publish(toOdometry(st, st_cov, frame_world_, frame_body_));
 }
 
 void EstimatorRos::featureCallback(const sensor_msgs::PointCloudConstPtr& msg) {
@@ -198,7 +216,7 @@ void EstimatorRos::processLoop() {
     }
     if (st == EstimatorStatus::kTracking) {
       std::lock_guard<std::mutex> lock(prop_mutex_);
-      propagator_.reset(estimator_->latestState());
+      propagator_.reset(estimator_->latestState(), estimator_->latestCovariance());
     } else if (st == EstimatorStatus::kReset) {
       std::lock_guard<std::mutex> lock(prop_mutex_);
       propagator_.clear();
@@ -245,7 +263,7 @@ void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus
   pub_bias_.publish(bias);
   if (st != EstimatorStatus::kTracking) return;
   const NavState s = estimator_->latestState();
-  pub_odom_.publish(toOdometry(s, frame_world_, frame_body_));
+  pub_odom_.publish(toOdometry(s, estimator_->latestCovariance(), frame_world_, frame_body_));
 
   geometry_msgs::PoseStamped ps;
   ps.header = header;

@@ -87,7 +87,8 @@ void addUpdate(const vins_core::BackendTiming& t, double cpu_ms, Flight* fl) {
       {"ba_build_cpu", t.ba_build_cpu_ms},             {"ba_solve_cpu", t.ba_solve_cpu_ms},
       {"ceres_preprocessor", t.ceres_preprocessor_ms}, {"ceres_minimizer", t.ceres_minimizer_ms},
       {"ceres_linear_solver", t.ceres_linear_solver_ms}, {"ceres_residual_eval", t.ceres_residual_ms},
-      {"ceres_jacobian_eval", t.ceres_jacobian_ms},    {"ceres_postprocessor", t.ceres_postprocessor_ms}};
+      {"ceres_jacobian_eval", t.ceres_jacobian_ms},    {"ceres_postprocessor", t.ceres_postprocessor_ms},
+      {"covariance_cpu", t.covariance_cpu_ms}};
   for (const auto& [name, v] : row_values) fl->rows.add(name, v);
   fl->landmarks.push_back(t.num_landmarks);
   fl->iters.push_back(t.ba_iterations);

@@ -24,9 +24,10 @@ BACKEND_BENCH = REPO_ROOT / "install" / "vins_estimator" / "lib" / "vins_estimat
 TARGET_MEDIAN_MS = 12.0
 WALL = ("triangulation", "local_ba", "marginalization", "total")
 MODULES = WALL + tuple(m + "_cpu" for m in WALL)
-# Split of the local BA (optional rows): Problem build and ceres::Solve in thread CPU, Ceres' Summary times (wall).
+# Split of the local BA (optional rows): Problem build and ceres::Solve in thread CPU, Ceres' Summary times (wall),
+# and the newest state's covariance after the solve (thread CPU, estimator.pose_covariance).
 BA_SPLIT = ("ba_build_cpu", "ba_solve_cpu", "ceres_preprocessor", "ceres_minimizer", "ceres_linear_solver",
-            "ceres_residual_eval", "ceres_jacobian_eval", "ceres_postprocessor")
+            "ceres_residual_eval", "ceres_jacobian_eval", "ceres_postprocessor", "covariance_cpu")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
