@@ -26,6 +26,7 @@ ceres_linear_solver        5.59       7.07       5.99
 ceres_residual_eval        1.29       1.60       1.29
 ceres_jacobian_eval        4.33       6.06       4.67
 ceres_postprocessor        0.02       0.03       0.02
+covariance_cpu             6.22       8.88       6.49
 landmarks_in_ba median 226
 residual_blocks_in_ba median 2203
 ba_iterations mean 3.55, capped_by_time 2 of 590
@@ -47,11 +48,12 @@ def test_parses_wall_and_cpu_rows():
     assert set(res["ba_split"]) == set(backend.BA_SPLIT)
     assert res["ba_split"]["ceres_linear_solver"] == {"median_ms": 5.59, "p95_ms": 7.07, "mean_ms": 5.99}
     assert res["ba_split"]["ba_build_cpu"]["median_ms"] == pytest.approx(0.41)
+    assert res["ba_split"]["covariance_cpu"]["p95_ms"] == pytest.approx(8.88)
     assert res["residual_blocks_in_ba"] == 2203.0
 
 
 def test_split_rows_are_optional_but_must_parse():
-    text = "\n".join(line for line in OUTPUT.splitlines() if not line.startswith(("ba_", "ceres_")))
+    text = "\n".join(line for line in OUTPUT.splitlines() if not line.startswith(("ba_", "ceres_", "covariance_")))
     res = backend.parse_output(text)
     assert res["ba_split"] == {}
     assert res["modules"]["total_cpu"]["median_ms"] == pytest.approx(22.91)

@@ -1,7 +1,8 @@
 """The estimator's pose covariance (issue 12 item 4) is consistent with its actual errors on a rendered sequence.
 
 Fixture: v1_02_synth (scripts/run_tests.sh renders it: 40 s of EuRoC V1_02's trajectory, synthetic IMU with the
-config's noise densities, rendered stereo images), run by vins_offline through the whole pipeline (tracker too).
+config's noise densities, rendered stereo images), run by vins_offline through the whole pipeline (tracker too),
+with estimator.pose_covariance turned on (off by default for its cost). Measured: position NEES 7.48, yaw 1.52.
 
 Which error: the VIO's position and yaw are unobservable, so the window's information holds them only relative to
 the gauge, the window's oldest frame (its position and yaw are pinned by the gauge anchor); the covariance in
@@ -17,6 +18,7 @@ initializer's pose, not yet by a marginalization prior).
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -41,8 +43,13 @@ def v1_02_run(tmp_path_factory) -> Path:
             f"{asl}/mav0 and sim.gt.tum (scripts/run_tests.sh renders them; set VINS_TEST_FIXTURES)")
     exe = offline_runner()
     require(exe.is_file(), f"{exe} (colcon build of vins_offline)")
-    run = run_offline(exe, default_config(), asl, tmp_path_factory.mktemp("cov") / "run", ["--quiet"])
-    assert run.returncode == 0, run.log.read_text()[-2000:]
+    tmp = tmp_path_factory.mktemp("cov")
+    config = tmp / "config.yaml"  # the key is off by default (its cost, docs/benchmarks.md)
+    text, n = re.subn(r"(?m)^(\s+pose_covariance:)\s*\S+", r"\g<1> true", default_config().read_text())
+    assert n == 1
+    config.write_text(text)
+    run = run_offline(exe, config, asl, tmp / "run", ["--quiet"])
+    assert run.exit_code == 0, run.log.read_text()[-2000:]
     return run.run_dir
 
 

@@ -80,4 +80,4 @@ estimator:
   min_tracked_features: 10
   max_feature_gap: 2.0         # [s] bridged by IMU propagation while tracking (no features / no frames); longer: reset
   gauge_anchor: yaw_position   # yaw_position | full_pose | none: window moved back onto the oldest frame after a solve
-  pose_covariance: true        # marginal covariance of the newest pose/velocity (odometry, covariance.csv); costs ~X ms CPU per update
+  pose_covariance: false       # marginal covariance of the newest pose/velocity (odometry, imu_propagate, covariance.csv); ~6 ms CPU per update (bench backend), so off

@@ -30,7 +30,7 @@ TEST(EstimatorConfig, LoadsTheEurocConfig) {
   EXPECT_EQ(c.max_num_iterations, 5);
   EXPECT_EQ(c.trust_region, vins_estimator::TrustRegion::kDogleg);
   EXPECT_DOUBLE_EQ(c.imu.acc_w, 3.0e-3);
-  EXPECT_TRUE(c.pose_covariance);
+  EXPECT_FALSE(c.pose_covariance);
   EXPECT_NEAR(c.calib.cam1.T_b_c(1, 3), 0.0453689425024, 1e-12);
 }
 
@@ -39,7 +39,7 @@ TEST(EstimatorConfig, RefusesMissingKey) { expectRefusal(mutated("  window_size:
 TEST(EstimatorConfig, RefusesWrongType) {
   expectRefusal(mutated("window_size: 10", "window_size: ten"), "estimator.window_size");
   expectRefusal(mutated("estimate_extrinsic: false", "estimate_extrinsic: maybe"), "estimator.estimate_extrinsic");
-  expectRefusal(mutated("pose_covariance: true", "pose_covariance: 2"), "estimator.pose_covariance");
+  expectRefusal(mutated("pose_covariance: false", "pose_covariance: 2"), "estimator.pose_covariance");
 }
 
 TEST(EstimatorConfig, RefusesNonOrthonormalRotation) {

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <string>
+#include <vector>
 #include <fstream>
 #include <sstream>
 
@@ -109,3 +111,43 @@ TEST(RunOutputs, UnwritableDirectoryThrowsNamingIt) {
     EXPECT_NE(std::string(e.what()).find("/proc/definitely/not/writable"), std::string::npos) << e.what();
   }
 }
+
+namespace vins_estimator {
+// covariance.csv: the header names 9 + 45 columns; a row holds the gauge frame and the upper triangle, row-major.
+TEST(RunOutputs, CovarianceRowIsTheUpperTriangleUnderItsHeader) {
+  const fs::path d = freshDir("cov");
+  StateCovariance c;
+  c.valid = true;
+  for (int r = 0; r < 15; ++r)
+    for (int k = 0; k < 15; ++k) c.P(r, k) = 1.0 + r * 15 + k;  // entry (r, k) identifies itself
+  c.anchor_stamp_ns = 5;
+  c.anchor_q = Eigen::Quaterniond(2.0, 0.0, 0.0, 0.0);
+  {
+    RunOutputs out(d.string());
+    out.addCovariance(7, c);
+  }
+  std::stringstream ss(slurp(d / "covariance.csv"));
+  std::string header, row;
+  std::getline(ss, header);
+  std::getline(ss, row);
+  const auto split = [](const std::string& s) {
+    std::vector<std::string> f;
+    std::stringstream in(s);
+    for (std::string x; std::getline(in, x, ',');) f.push_back(x);
+    return f;
+  };
+  const auto h = split(header), v = split(row);
+  ASSERT_EQ(h.size(), 54u);
+  ASSERT_EQ(v.size(), 54u);
+  EXPECT_EQ(h[9], "cov_px_px");
+  EXPECT_EQ(h[10], "cov_px_py");
+  EXPECT_EQ(h[53], "cov_vz_vz");
+  EXPECT_EQ(v[0], "7");
+  EXPECT_EQ(v[1], "5");
+  EXPECT_EQ(v[8], "1.000000000");  // anchor qw, normalized
+  EXPECT_DOUBLE_EQ(std::stod(v[10]), c.P(0, 1));
+  EXPECT_DOUBLE_EQ(std::stod(v[9 + 9]), c.P(1, 1));  // second row of the triangle starts after 9 entries
+  EXPECT_DOUBLE_EQ(std::stod(v[53]), c.P(8, 8));
+  fs::remove_all(d);
+}
+}  // namespace vins_estimator

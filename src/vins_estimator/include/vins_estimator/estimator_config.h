@@ -44,8 +44,9 @@ struct EstimatorConfig {
   enum class GaugeAnchor { kNone, kYawPosition, kFullPose };
   GaugeAnchor gauge_anchor = GaugeAnchor::kYawPosition;
   // Marginal covariance of the newest pose and velocity after each solve (pose_covariance.h), published with the
-  // odometry and written to covariance.csv; off: zero covariance (ROS "unknown") and no per-update cost.
-  bool pose_covariance = true;
+  // odometry and written to covariance.csv; off: zero covariance (ROS "unknown") and no per-update cost. Off by
+  // default: it costs ~6 ms CPU per update (covariance_cpu of vins_backend_bench, docs/benchmarks.md).
+  bool pose_covariance = false;
 
   // Focal length used to express the pixel sigma on the normalized plane.
   double focal() const { return calib.cam0.meanFocal(); }
