@@ -41,7 +41,7 @@ sim_fixture() {  # NAME SIMULATE-ARGS...
   key="$( (cat "$ROOT"/src/vins_py_tools/vins_py_tools/sim/*.py "$ROOT"/src/vins_py_tools/vins_py_tools/dataset/*.py \
            "$ROOT/config/euroc/euroc_stereo_imu.yaml"; echo "$*") | sha1sum | cut -c1-12)"
   cache="$ROOT/results/fixture_cache/$name-$key"
-  if [ ! -f "$cache/sim.bag" ]; then
+  if [ ! -f "$cache/manifest.json" ]; then  # written last (a --no-bag fixture has no sim.bag)
     rm -rf "$ROOT/results/fixture_cache/$name-"*
     mkdir -p "$ROOT/results/fixture_cache"
     if "$ROOT/.venv/bin/vins-tools" simulate "$cache.tmp" "$@" --overwrite --quiet > "$RESULTS/fixtures/$name.log" 2>&1; then
@@ -58,6 +58,10 @@ if [ -d "$VINS_SHARED_DATA/euroc_groundtruth" ]; then
   sim_fixture v1_01_real_imu --trajectory "$VINS_SHARED_DATA/euroc_groundtruth/V1_01_easy.csv" --duration 60 \
       --seed 3 --imu real --real-imu "$VINS_SHARED_DATA/euroc_micro/mav0/imu0/data.csv"
 fi
+# tests/test_time_offset.py: 20 s of the built-in's flight with the camera stamps shifted by td (issue 12).
+for td in 0 -0.010 0.005 0.015; do
+  sim_fixture "td_$td" --builtin hover_then_fly --start 8 --duration 20 --seed 4 --no-bag --time-offset "$td"
+done
 export VINS_TEST_FIXTURES="$RESULTS/fixtures"
 
 echo "=== pytest"

@@ -138,3 +138,31 @@ def test_real_imu_mode_copies_the_recorded_imu_on_the_groundtruth_time_base(tmp_
     np.testing.assert_allclose(ds.imu.gyro, gyro[keep], rtol=1e-11, atol=1e-12)
     first_gt = int(gt.read_text().splitlines()[1].split(",")[0])
     assert t0 == first_gt + 30_000_000_000               # the ground truth's time base
+
+
+def test_time_offset_shifts_the_camera_stamps_against_the_imu_clock(tmp_path, capsys):
+    """--time-offset S: the pair stamped s is the scene at IMU time s + S (camera stamp + td = IMU time, td = S).
+    With S = one camera period and no pixel noise, the offset run's image at stamp s is, byte for byte, the plain
+    run's image at stamp s + S; IMU and ground truth are untouched."""
+    args = [*SHORT, "--seed", "5", "--pixel-noise", "0", "--no-bag"]
+    assert main(["simulate", str(tmp_path / "plain"), *args]) == 0
+    assert main(["simulate", str(tmp_path / "shifted"), *args, "--time-offset", "0.05"]) == 0
+    plain, shifted = read_asl(tmp_path / "plain"), read_asl(tmp_path / "shifted")
+    m = json.loads((tmp_path / "shifted" / "manifest.json").read_text())
+    assert m["time_offset_s"] == 0.05
+    assert np.array_equal(plain.imu.stamps_ns, shifted.imu.stamps_ns)
+    for sub in ("imu0", "state_groundtruth_estimate0"):
+        assert ((tmp_path / "plain" / "mav0" / sub / "data.csv").read_bytes()
+                == (tmp_path / "shifted" / "mav0" / sub / "data.csv").read_bytes())
+    stamps = [p.stamp_ns for p in shifted.pairs]
+    assert len(stamps) == len(plain.pairs) - 1     # the last stamp would be rendered past the trajectory
+    matched = 0
+    for s in stamps:
+        for cam in (0, 1):
+            a = (tmp_path / "shifted" / "mav0" / f"cam{cam}" / "data" / f"{s}.png").read_bytes()
+            b = (tmp_path / "plain" / "mav0" / f"cam{cam}" / "data" / f"{s + 50_000_000}.png").read_bytes()
+            assert a == b, f"cam{cam} at {s}"
+            matched += 1
+    print(f"time offset 0.05 s: {matched} images equal the plain run's 50 ms later")
+    assert main(["simulate", str(tmp_path / "bad"), *args, "--time-offset", "0.5"]) != 0
+    assert "--time-offset must be within" in capsys.readouterr().err

@@ -38,6 +38,14 @@ TEST(EstimatorConfig, RefusesMissingKey) { expectRefusal(mutated("  window_size:
 TEST(EstimatorConfig, RefusesWrongType) {
   expectRefusal(mutated("window_size: 10", "window_size: ten"), "estimator.window_size");
   expectRefusal(mutated("estimate_extrinsic: false", "estimate_extrinsic: maybe"), "estimator.estimate_extrinsic");
+  expectRefusal(mutated("estimate_td: false", "estimate_td: maybe"), "estimator.estimate_td");
+}
+
+// td beyond the first-order shift's range (time_offset_factor.h), and a missing td.
+TEST(EstimatorConfig, RefusesTimeOffsetOutOfRange) {
+  expectRefusal(mutated("  td: 0.0 ", "  td: 0.15 "), "estimator.td");
+  expectRefusal(mutated("  td: 0.0 ", "  td: -0.2 "), "estimator.td");
+  expectRefusal(mutated("  td: 0.0 [^\n]*\n", ""), "estimator.td");
 }
 
 TEST(EstimatorConfig, RefusesNonOrthonormalRotation) {

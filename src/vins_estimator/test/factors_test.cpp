@@ -14,6 +14,7 @@
 #include "vins_estimator/factors/imu_factor.h"
 #include "vins_estimator/factors/pose_manifold.h"
 #include "vins_estimator/factors/reprojection_factor.h"
+#include "vins_estimator/factors/time_offset_factor.h"
 #include "vins_estimator/math_utils.h"
 #include "jacobian_check.h"
 
@@ -344,6 +345,108 @@ TEST(ReprojectionFactors, FixedExtrinsicFactorsEqualTheFullOnes) {
   }
   std::printf("worst relative Jacobian error, fixed-extrinsic factors: %.2e\n", worst);
   EXPECT_LT(worst, 1e-6);
+}
+
+// The time-offset factors (estimate_td): observations taken td after the states' times, shifted back along their
+// velocities. Built on the true scene with measurements moved by td_true * velocity, they vanish at td_true; their
+// Jacobians (the td column included) match central differences in every layout; at a given td they equal the plain
+// factors on the shifted observations (the estimate_td: false path).
+struct TdCase {
+  TdObservation meas;  // measured (shifted by td_true along the velocities)
+  Eigen::Vector3d true_i, true_l, true_r, true_ri;
+};
+TdCase tdCase(const StereoScene& s, std::mt19937& rng, double td_true) {
+  std::uniform_real_distribution<double> u(-0.5, 0.5);  // normalized-plane velocities [1/s] (~230 px/s)
+  TdCase c;
+  c.true_i = s.obs_i_left, c.true_l = s.obs_j_left, c.true_r = s.obs_j_right, c.true_ri = s.obs_i_right;
+  c.meas.vel_i = Eigen::Vector2d(u(rng), u(rng));
+  c.meas.vel_j = Eigen::Vector2d(u(rng), u(rng));
+  auto at = [&](const Eigen::Vector3d& p, const Eigen::Vector2d& v) { return shiftByTd(p, v, -td_true); };
+  c.meas.pts_i = at(s.obs_i_left, c.meas.vel_i);
+  c.meas.pts_l = at(s.obs_j_left, c.meas.vel_j);
+  c.meas.pts_r = at(s.obs_j_right, c.meas.vel_j);
+  return c;
+}
+
+TEST(TimeOffsetFactor, VanishesAtTheTrueOffsetAndJacobiansMatchCentralDifferences) {
+  std::mt19937 rng(31);
+  const double td_true = 0.012;
+  double worst = 0.0, r_at_truth = 0.0, r_at_zero = 0.0;
+  for (int trial = 0; trial < 10; ++trial) {
+    const StereoScene s = randomScene(rng);
+    TdCase c = tdCase(s, rng, td_true);
+    FixedExtrinsics ext;
+    ext.set(0, s.ext0.data());
+    ext.set(1, s.ext1.data());
+    TdObservation same_obs = c.meas;  // left_i -> right_i: the right view of frame i, frame i's velocity
+    same_obs.pts_r = shiftByTd(s.obs_i_right, c.meas.vel_i, -td_true);
+    same_obs.vel_j = c.meas.vel_i;
+    Block lam = {s.inv_depth}, td = {td_true};
+    struct Layout {
+      VisualKind kind;
+      const TdObservation* obs;
+      const FixedExtrinsics* ext;
+      std::vector<Block> blocks;
+    };
+    const std::vector<Layout> layouts = {
+        {VisualKind::kMono, &c.meas, nullptr, {s.pose_i, s.pose_j, s.ext0, lam, td}},
+        {VisualKind::kPair, &c.meas, nullptr, {s.pose_i, s.pose_j, s.ext0, s.ext1, lam, td}},
+        {VisualKind::kSameFrame, &same_obs, nullptr, {s.ext0, s.ext1, lam, td}},
+        {VisualKind::kMono, &c.meas, &ext, {s.pose_i, s.pose_j, lam, td}},
+        {VisualKind::kPair, &c.meas, &ext, {s.pose_i, s.pose_j, lam, td}},
+        {VisualKind::kSameFrame, &same_obs, &ext, {lam, td}}};
+    for (const Layout& l : layouts) {
+      const TimeOffsetFactor f(l.kind, *l.obs, kSqrtInfo, l.ext);
+      ASSERT_EQ(f.parameter_block_sizes().size(), l.blocks.size());
+      std::vector<Block> b = l.blocks;
+      std::vector<const double*> ptr;
+      for (const Block& x : b) ptr.push_back(x.data());
+      double r[4];
+      ASSERT_TRUE(f.Evaluate(ptr.data(), r, nullptr));
+      r_at_truth = std::max(r_at_truth, Eigen::Map<Eigen::VectorXd>(r, f.num_residuals()).norm());
+      b.back()[0] = 0.0;  // td = 0: the shift is missing
+      ptr.back() = b.back().data();
+      ASSERT_TRUE(f.Evaluate(ptr.data(), r, nullptr));
+      if (l.kind != VisualKind::kSameFrame)
+        r_at_zero = std::max(r_at_zero, Eigen::Map<Eigen::VectorXd>(r, f.num_residuals()).norm());
+      // Off the truth (depth, td) so that the residual is not zero.
+      b = l.blocks;
+      b[b.size() - 2][0] *= 1.05;
+      b.back()[0] = -0.02;
+      worst = std::max(worst, maxRelativeJacobianError(f, b));
+      if (trial < 2) expectGradientCheckerPasses(&f, b);
+    }
+  }
+  std::printf("time-offset factors: residual at td_true %.2e, at td = 0 %.2f (sqrt-info units); worst relative "
+              "Jacobian error %.2e\n", r_at_truth, r_at_zero, worst);
+  EXPECT_LT(r_at_truth, 1e-9);
+  EXPECT_GT(r_at_zero, 1.0);  // 12 ms at these velocities is over 1 sigma
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(TimeOffsetFactor, EqualsThePlainFactorsOnShiftedObservations) {
+  std::mt19937 rng(32);
+  for (int trial = 0; trial < 5; ++trial) {
+    const StereoScene s = randomScene(rng);
+    const TdCase c = tdCase(s, rng, 0.008);
+    const double td = -0.004;  // any value: the plain factors see the observations shifted by it
+    Block lam = {s.inv_depth * 1.1}, tdb = {td};
+    const TimeOffsetFactor pair_td(VisualKind::kPair, c.meas, kSqrtInfo, nullptr);
+    const StereoPairFactor pair(shiftByTd(c.meas.pts_i, c.meas.vel_i, td), shiftByTd(c.meas.pts_l, c.meas.vel_j, td),
+                                shiftByTd(c.meas.pts_r, c.meas.vel_j, td), kSqrtInfo);
+    const double* p_td[6] = {s.pose_i.data(), s.pose_j.data(), s.ext0.data(), s.ext1.data(), lam.data(), tdb.data()};
+    RowMat J_td[6], J[5];
+    double* j_td[6];
+    double* j[5];
+    const int sizes[6] = {7, 7, 7, 7, 1, 1};
+    for (int k = 0; k < 6; ++k) J_td[k].resize(4, sizes[k]), j_td[k] = J_td[k].data();
+    for (int k = 0; k < 5; ++k) J[k].resize(4, sizes[k]), j[k] = J[k].data();
+    double r_td[4], r[4];
+    ASSERT_TRUE(pair_td.Evaluate(p_td, r_td, j_td));
+    ASSERT_TRUE(pair.Evaluate(p_td, r, j));
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(r_td[k], r[k], 1e-12 * (1.0 + std::abs(r[k])));
+    for (int k = 0; k < 5; ++k) EXPECT_LT((J_td[k] - J[k]).norm(), 1e-12 * (1.0 + J[k].norm())) << "block " << k;
+  }
 }
 
 // The local BA's pool hands the same objects out again after restart(), re-set with the new measurement.

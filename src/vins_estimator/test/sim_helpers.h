@@ -95,6 +95,10 @@ struct SimOptions {
   int num_landmarks = 4000;
   double g = 9.81;
   unsigned seed = 7;
+  // Camera-IMU time offset td [s]: the frame stamped t shows the scene at IMU time t + td (camera stamp + td = IMU
+  // time); the truth and the IMU stay on the IMU clock.
+  double time_offset_s = 0.0;
+  bool feature_velocity = false;  // fill FeaturePoint::left_velocity as the tracker does (consecutive frames)
 };
 
 // The noise the simulator draws with, as the estimator's configuration takes it.
@@ -180,6 +184,7 @@ inline SimData simulate(const Trajectory& traj, const SimOptions& o) {
   const int n_frames = static_cast<int>(std::floor(o.duration_s * o.cam_rate_hz + 1e-9)) + 1;
   std::vector<int> track_count(d.landmarks.size(), 0);
   std::vector<int> epoch(d.landmarks.size(), 0);  // a lost track that reappears gets a new id, like a tracker
+  std::vector<Eigen::Vector3d> prev_norm(d.landmarks.size(), Eigen::Vector3d::UnitZ());  // feature_velocity
   std::vector<int> order(d.landmarks.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
   std::shuffle(order.begin(), order.end(), rng);
@@ -188,9 +193,9 @@ inline SimData simulate(const Trajectory& traj, const SimOptions& o) {
   const Eigen::Vector3d p_b_c0 = calib.cam0.p_b_c(), p_b_c1 = calib.cam1.p_b_c();
   for (int f = 0; f < n_frames; ++f) {
     const double t = f / o.cam_rate_hz;
-    const TruthState s = traj.at(t);
+    const TruthState s = traj.at(t + o.time_offset_s);  // what the camera sees
     const int imu_idx = std::min(n_imu - 1, static_cast<int>(std::llround(t * o.imu_rate_hz)));
-    d.truth.push_back(s);
+    d.truth.push_back(o.time_offset_s == 0.0 ? s : traj.at(t));  // the state at the stamp, on the IMU clock
     d.bias_a.push_back(ba_at[imu_idx]);
     d.bias_g.push_back(bg_at[imu_idx]);
     auto project = [&](int id, const Eigen::Matrix3d& R_b_c, const Eigen::Vector3d& p_b_c,
@@ -219,6 +224,9 @@ inline SimData simulate(const Trajectory& traj, const SimOptions& o) {
                                         (fp.right_uv.y() - calib.cam1.cy) / calib.cam1.fy, 1.0);
       }
       fp.track_count = ++track_count[id];
+      if (o.feature_velocity && fp.track_count > 1)
+        fp.left_velocity = (fp.left_norm - prev_norm[id]).head<2>() * o.cam_rate_hz;
+      prev_norm[id] = fp.left_norm;
       frame.features.push_back(fp);
       next.insert(id);
       return true;

@@ -99,7 +99,9 @@ class OfflinePipeline {
   OfflinePipeline(const feature_tracker::TrackerConfig& tcfg, const vins_estimator::EstimatorConfig& ecfg,
                   vins_estimator::RunOutputs* out, vins_estimator::RunSummary* summary, bool quiet)
       : tracker_(tcfg), estimator_(ecfg), propagator_(Eigen::Vector3d(0, 0, ecfg.imu.g_norm)), out_(out),
-        summary_(summary), quiet_(quiet) {}
+        summary_(summary), quiet_(quiet) {
+    tracker_.setTimeOffset(ecfg.td);
+  }
 
   void imu(int64_t t, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr) {
     if (!acc.allFinite() || !gyr.allFinite() || t <= last_imu_ns_) {
@@ -114,7 +116,8 @@ class OfflinePipeline {
     buffer_.addImu({t, acc, gyr});
     propagator_.addImu(t, acc, gyr);
     if (propagator_.initialized()) out_->addImuPropagate(propagator_.state());
-    while (!pending_.empty() && pending_.front().t < t) {
+    // A pair's gyro interval ends at stamp + td on the IMU clock (camera stamp + td = IMU time).
+    while (!pending_.empty() && pending_.front().t + tracker_.timeOffsetNs() < t) {
       trackPair(pending_.front());
       pending_.pop_front();
     }
@@ -122,7 +125,7 @@ class OfflinePipeline {
   }
 
   void stereo(int64_t t, const cv::Mat& left, const cv::Mat& right) {
-    if (last_imu_ns_ > t) {  // IMU already past the stamp: nothing to wait for
+    if (last_imu_ns_ > t + tracker_.timeOffsetNs()) {  // IMU already past the stamp: nothing to wait for
       trackPair({t, left, right});
       drain();
     } else {
@@ -180,6 +183,7 @@ class OfflinePipeline {
         const vins_estimator::NavState s = estimator_.latestState();
         propagator_.reset(s);
         tracker_.setGyroBias(s.b_g);  // the bias feedback of /vins_estimator/bias
+        tracker_.setTimeOffset(estimator_.timeOffset());  // and of /vins_estimator/td
       } else if (st == vins_estimator::EstimatorStatus::kReset) {
         propagator_.clear();
         if (!quiet_) std::cerr << "vins_offline: reset: " << estimator_.lastResetReason() << "\n";

@@ -2,6 +2,8 @@
 // buffer for the eq. 1-5 prediction and the per-module timing. No ROS.
 #pragma once
 
+#include <cmath>
+
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
@@ -55,6 +57,10 @@ class StereoTracker {
 
   void addImu(int64_t t_ns, const Eigen::Vector3d& gyro);  // raw gyro [rad/s], for eqs. 1-3
   void setGyroBias(const Eigen::Vector3d& b_g);             // from the estimator's bias output
+  // Camera-IMU time offset td [s] (camera stamp + td = IMU time), from the estimator's estimate: the eq. 1-3
+  // gyro interval of a pair is (previous stamp + td, stamp + td] on the IMU clock.
+  void setTimeOffset(double td_s) { td_ns_ = static_cast<int64_t>(std::llround(td_s * 1e9)); }
+  int64_t timeOffsetNs() const { return td_ns_; }
   // mono8 images of the configured size; throws ImageError otherwise (state untouched).
   vins_core::FeatureFrame track(int64_t stamp_ns, const cv::Mat& left, const cv::Mat& right);
   const vins_core::FrontendTiming& lastTiming() const { return timing_; }
@@ -122,6 +128,7 @@ class StereoTracker {
   Pyramid left_pyr_, prev_left_pyr_, right_pyr_;
   cv::Mat right_gain_;
   int64_t prev_stamp_ = -1, last_detection_ns_ = -1;
+  int64_t td_ns_ = 0;  // setTimeOffset
   int next_id_ = 0;
 
   vins_core::FrontendTiming timing_;

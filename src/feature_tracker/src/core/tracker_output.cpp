@@ -51,7 +51,8 @@ vins_core::FeatureFrame StereoTracker::output(int64_t stamp_ns, const FrameTrack
 void StereoTracker::finishFrame(int64_t stamp_ns, const cv::Mat& left_in, const cv::Mat& right_in) {
   std::swap(prev_left_pyr_, left_pyr_);  // next frame builds into the older buffers
   prev_stamp_ = stamp_ns;
-  predictor_.discardBefore(stamp_ns);
+  // The next interval starts at stamp + td; keep 0.1 s more (the largest td) in case td moves before then.
+  predictor_.discardBefore(stamp_ns + td_ns_ - 100'000'000);
   // For drawDebug(): level 0 of each pyramid is already a copy (buildOpticalFlowPyramid pads it), so the caller may
   // reuse its buffers; copy only if the pyramid adopted the caller's buffer. The right one is gain-compensated.
   // The views stay valid until the next track() rebuilds these pyramids in place.

@@ -17,7 +17,7 @@ std::vector<cv::Point2f> StereoTracker::predict(int64_t stamp_ns, const std::vec
   std::vector<cv::Point2f> guess = prev_uv;
   if (!tracks_.empty() && cfg_.use_imu_prediction) {
     Eigen::Matrix3d R_bk_bk1;
-    if (predictor_.integrate(prev_stamp_, stamp_ns, &R_bk_bk1)) {
+    if (predictor_.integrate(prev_stamp_ + td_ns_, stamp_ns + td_ns_, &R_bk_bk1)) {  // on the IMU clock
       stats_.R_ck1_ck = predictor_.cameraRotation(R_bk_bk1);                  // eq. 4
       guess = RotationPredictor::predict(*cam_l_, stats_.R_ck1_ck, prev_uv);  // eq. 5
       stats_.prediction_used = true;

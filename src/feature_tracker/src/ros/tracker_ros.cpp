@@ -61,6 +61,7 @@ TrackerRos::TrackerRos(ros::NodeHandle nh, ros::NodeHandle pnh) {
                                                  [this](const sensor_msgs::ImageConstPtr& m) { imageCallback(m, 1); });
   sub_imu_ = nh.subscribe(cfg_.imu_topic, 2000, &TrackerRos::imuCallback, this, ros::TransportHints().tcpNoDelay());
   sub_bias_ = nh.subscribe("/vins_estimator/bias", 10, &TrackerRos::biasCallback, this);
+  sub_td_ = nh.subscribe("/vins_estimator/td", 10, &TrackerRos::timeOffsetCallback, this);
   gate_timer_ = nh.createWallTimer(ros::WallDuration(0.02), [this](const ros::WallTimerEvent&) {
     std::lock_guard<std::mutex> lock(mutex_);
     drainGate();
@@ -116,7 +117,7 @@ void TrackerRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
   }
   if (imu_gate_->accepted(v)) {
     tracker_->addImu(t, w);
-    gate_->onImu(t);
+    gate_->onImu(t - tracker_->timeOffsetNs());  // on the camera clock: a pair waits for IMU past stamp + td
     drainGate();
   }
 }
@@ -127,6 +128,12 @@ void TrackerRos::biasCallback(const sensor_msgs::ImuConstPtr& msg) {
   tracker_->setGyroBias(Eigen::Vector3d(msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z));
   gate_->onBias(static_cast<int64_t>(msg->header.stamp.toNSec()));
   drainGate();
+}
+
+void TrackerRos::timeOffsetCallback(const std_msgs::Float64ConstPtr& msg) {
+  // /vins_estimator/td: camera stamp + td = IMU time [s].
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (std::isfinite(msg->data)) tracker_->setTimeOffset(msg->data);
 }
 
 void TrackerRos::drainGate() {

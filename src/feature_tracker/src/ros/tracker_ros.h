@@ -12,6 +12,7 @@
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
+#include <std_msgs/Float64.h>
 
 #include "feature_tracker/frame_gate.h"
 #include "feature_tracker/input_guard.h"
@@ -47,6 +48,7 @@ class TrackerRos {
   void imageCallback(const sensor_msgs::ImageConstPtr& msg, int stream);
   void imuCallback(const sensor_msgs::ImuConstPtr& msg);
   void biasCallback(const sensor_msgs::ImuConstPtr& msg);
+  void timeOffsetCallback(const std_msgs::Float64ConstPtr& msg);
   void processPair(const sensor_msgs::ImageConstPtr& left, const sensor_msgs::ImageConstPtr& right);
   void drainGate();  // tracks the pairs the gate releases (mutex_ held)
   void refuse(int stream, const std::string& reason);
@@ -56,7 +58,7 @@ class TrackerRos {
   TrackerConfig cfg_;
   std::unique_ptr<StereoTracker> tracker_;
   std::string topics_[2];
-  ros::Subscriber sub_img_[2], sub_imu_, sub_bias_;
+  ros::Subscriber sub_img_[2], sub_imu_, sub_bias_, sub_td_;
   ros::Publisher pub_feature_, pub_img_, pub_timing_;
   // The bad-input decisions (input_guard.h); the shell only logs what they report.
   std::unique_ptr<StereoPairer<sensor_msgs::ImageConstPtr>> pairer_;

@@ -18,6 +18,12 @@ struct EstimatorConfig {
 
   int window_size = 10;               // N of eq. 16: the window holds N + 1 frames
   bool estimate_extrinsic = false;
+  // Camera-IMU time offset td [s], camera stamp + td = IMU time (VINS-Fusion's keys): estimated online as a window
+  // state (time_offset_factor.h) from the initial value td, or held at td. Off by default until the estimate
+  // converges (docs/benchmarks.md "Time offset").
+  bool estimate_td = false;
+  double td = 0.0;
+  static constexpr double kMaxTimeOffset = 0.1;  // [s], |td| limit of the first-order shift
   double keyframe_parallax = 20.0;    // [px]
   int min_tracked_for_keyframe = 20;
   int max_num_iterations = 5;         // paper 3.1

@@ -16,6 +16,7 @@ struct FeatureObservation {
   Eigen::Vector3d left = Eigen::Vector3d::UnitZ();   // normalized (x, y, 1)
   bool has_right = false;
   Eigen::Vector3d right = Eigen::Vector3d::UnitZ();
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  // left normalized-plane velocity [1/s] (time offset)
 };
 
 struct Landmark {

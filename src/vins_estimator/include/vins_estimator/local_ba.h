@@ -19,6 +19,7 @@
 #include "vins_estimator/feature_manager.h"
 #include "vins_estimator/sliding_window.h"
 #include "vins_estimator/solver_options.h"
+#include "vins_estimator/time_offset.h"
 #include "vins_estimator/window_prior.h"
 
 namespace vins_estimator {
@@ -54,6 +55,7 @@ class LocalBa {
   FactorPool<MonoFixedExtFactor> mono_fixed_pool_;
   FactorPool<StereoSameFrameFixedExtFactor> same_fixed_pool_;
   FactorPool<StereoPairFixedExtFactor> pair_fixed_pool_;
+  TimeOffsetFactorPools td_pools_;  // estimate_td: the visual factors with the td block (time_offset.h)
   std::vector<Landmark*> ba_landmarks_;  // the local BA's landmarks, id order
   std::vector<double> ba_depths_;        // their inverse depths during the solve (contiguous: see collectLandmarks)
 };

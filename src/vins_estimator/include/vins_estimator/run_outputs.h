@@ -70,7 +70,7 @@ class RunOutputs {
  private:
   struct File;
   std::string dir_;
-  std::unique_ptr<File> traj_, imu_, fe_, be_, init_, events_;
+  std::unique_ptr<File> traj_, imu_, fe_, be_, init_, events_, td_;  // td_: time_offset.csv
   int64_t imu_lines_ = 0;
   size_t init_written_ = 0;  // entries of Estimator::initLog() already written
 };

@@ -32,6 +32,8 @@ class SlidingWindow {
   double* pose(int k) { return pose_[k].data(); }          // p_w_b, q_w_b
   double* speedBias(int k) { return sb_[k].data(); }       // v_w_b, b_a, b_g
   double* extrinsic(int cam) { return ext_[cam].data(); }  // T_b_c0, T_b_c1
+  double* timeOffset() { return &td_; }                    // td [s]: camera stamp + td = IMU time
+  double td() const { return td_; }
   int64_t stamp(int k) const { return stamp_[k]; }
   void setStamp(int k, int64_t t_ns) { stamp_[k] = t_ns; }
   std::unique_ptr<ImuPreintegration>& pre(int k) { return pre_[k]; }  // frame k-1 -> k
@@ -58,6 +60,7 @@ class SlidingWindow {
   std::vector<int64_t> stamp_;
   std::vector<std::unique_ptr<ImuPreintegration>> pre_;
   std::array<std::array<double, 7>, 2> ext_;
+  double td_ = 0.0;  // kept across clear(): a calibration, like the extrinsics
 };
 
 }  // namespace vins_estimator

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 #include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
 
 #include "vins_estimator/estimator_config.h"
 #include "vins_estimator/feature_manager.h"
@@ -38,7 +39,12 @@ class WindowPrior {
   // Schur-complements info (eq. 18) and makes it the prior, its kept blocks moved by shift; drops it if unusable.
   void adopt(const std::shared_ptr<MarginalizationInfo>& info, std::unordered_map<long, double*>& shift);
 
+  // Observation o of lm (anchored in frame 0) with the td block (estimate_td): pose 0 and the depth marginalized.
+  void addTimeOffsetResidual(MarginalizationInfo* info, SlidingWindow& w, Landmark& lm, size_t o,
+                             ceres::LossFunction* loss) const;
+
   bool estimate_extrinsic_;
+  bool estimate_td_;
   double cauchy_scale_;  // eq. 19
   double sqrt_info_;     // focal / sigma_px, as in the local BA
   std::shared_ptr<MarginalizationInfo> prior_;

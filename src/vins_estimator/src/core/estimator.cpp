@@ -53,6 +53,7 @@ Estimator::Estimator(const EstimatorConfig& cfg)
       anchor_(cfg.imu.g_norm),
       gap_(cfg.imu.g_norm, cfg.max_feature_gap),
       window_(cfg.window_size, cfg.calib) {
+  *window_.timeOffset() = cfg.td;
   clearWindow();
 }
 

@@ -1,5 +1,7 @@
 #include "vins_estimator/estimator_config.h"
 
+#include <cmath>
+
 namespace vins_estimator {
 
 using vins_core::YamlConfig;
@@ -8,7 +10,8 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   const vins_core::YamlConfig cfg(path);
   cfg.rejectUnknownKeys("", vins_core::knownTopLevelKeys());
   cfg.rejectUnknownKeys("estimator",
-                        {"window_size", "estimate_extrinsic", "keyframe_parallax", "min_tracked_for_keyframe",
+                        {"window_size", "estimate_extrinsic", "estimate_td", "td", "keyframe_parallax",
+                         "min_tracked_for_keyframe",
                          "max_num_iterations", "max_solver_time", "trust_region", "cauchy_scale",
                          "reprojection_sigma_px", "min_depth", "max_depth", "init_min_features",
                          "init_max_gravity_error", "max_bias_acc", "max_bias_gyr", "max_position_jump",
@@ -23,6 +26,11 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   c.window_size = cfg.getPositiveInt(s + "window_size");
   if (c.window_size < 2 || c.window_size > 30) cfg.fail(s + "window_size", "must be between 2 and 30");
   c.estimate_extrinsic = cfg.getBool(s + "estimate_extrinsic");
+  c.estimate_td = cfg.getBool(s + "estimate_td");
+  c.td = cfg.getDouble(s + "td");
+  // The observations are shifted along their velocities (first order): an offset this large belongs in the stamps.
+  if (!(std::abs(c.td) <= kMaxTimeOffset))
+    cfg.fail(s + "td", "must be within +-0.1 s (larger offsets belong in the stamps)");
   c.keyframe_parallax = cfg.getPositive(s + "keyframe_parallax");
   c.min_tracked_for_keyframe = cfg.getPositiveInt(s + "min_tracked_for_keyframe");
   c.max_num_iterations = cfg.getPositiveInt(s + "max_num_iterations");

@@ -13,6 +13,7 @@ bool FeatureManager::addFrame(int frame_index, const vins_core::FeatureFrame& f)
     o.left = Eigen::Vector3d(fp.left_norm.x(), fp.left_norm.y(), 1.0);
     o.has_right = fp.has_right;
     o.right = Eigen::Vector3d(fp.right_norm.x(), fp.right_norm.y(), 1.0);
+    if (fp.left_velocity.allFinite()) o.velocity = fp.left_velocity;
     auto it = landmarks_.find(fp.id);
     if (it != landmarks_.end() && it->second.endFrame() == frame_index - 1) {
       it->second.obs.push_back(o);

@@ -28,6 +28,7 @@ void LocalBa::restartPools() {
   mono_fixed_pool_.restart();
   same_fixed_pool_.restart();
   pair_fixed_pool_.restart();
+  td_pools_.restart();
 }
 
 int LocalBa::collectLandmarks(FeatureManager& fm, int idx) {
@@ -47,11 +48,16 @@ int LocalBa::collectLandmarks(FeatureManager& fm, int idx) {
 void LocalBa::addObservation(ceres::Problem* problem, SlidingWindow& w, const Landmark& lm, size_t o,
                              double* depth) {
   const bool fixed_ext = !cfg_.estimate_extrinsic;
+  ceres::LossFunction* loss = cauchy_.get();
+  if (cfg_.estimate_td) {
+    addTimeOffsetResidual(problem, &td_pools_, w, lm, o, depth, sqrt_info_, fixed_ext ? &fixed_ext_ : nullptr, loss);
+    return;
+  }
   const int i = lm.start_frame;
   const int j = i + static_cast<int>(o);
-  const Eigen::Vector3d& pts_i = lm.obs[0].left;
-  const FeatureObservation& ob = lm.obs[o];
-  ceres::LossFunction* loss = cauchy_.get();
+  // td held constant: the plain factors on the observations shifted to the states' times (time_offset.h).
+  const Eigen::Vector3d pts_i = shiftedObservation(lm, 0, w.td()).left;
+  const FeatureObservation ob = shiftedObservation(lm, o, w.td());
   if (o > 0 && ob.has_right) {  // left_i -> left_j stacked on left_i -> right_j (eqs. 24-27), one block
     if (fixed_ext)
       problem->AddResidualBlock(pair_fixed_pool_.get(pts_i, ob.left, ob.right, sqrt_info_, &fixed_ext_), loss,
@@ -94,6 +100,7 @@ std::shared_ptr<ceres::ParameterBlockOrdering> LocalBa::ordering(SlidingWindow& 
     ordering->AddElementToGroup(w.speedBias(k), 1);
   }
   for (int c = 0; c < 2 && cfg_.estimate_extrinsic; ++c) ordering->AddElementToGroup(w.extrinsic(c), 1);
+  if (cfg_.estimate_td) ordering->AddElementToGroup(w.timeOffset(), 1);
   return ordering;
 }
 
@@ -120,6 +127,7 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     problem.AddParameterBlock(w.speedBias(k), 9);
   }
   for (int c = 0; c < 2 && !fixed_ext; ++c) problem.AddParameterBlock(w.extrinsic(c), 7, pose_manifold_.get());
+  if (cfg_.estimate_td) problem.AddParameterBlock(w.timeOffset(), 1);
   // Gauge: with gravity, roll and pitch are observable; position and yaw (4 DOF) are not. Once a prior exists
   // it carries the earlier estimate of the whole window (as in VINS) and the trust region keeps the solution
   // from wandering along the null space, so nothing is fixed. Before the first marginalization (right after

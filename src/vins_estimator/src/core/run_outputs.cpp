@@ -61,6 +61,7 @@ RunOutputs::RunOutputs(const std::string& dir) : dir_(dir) {
                                "num_landmarks\n");
   init_ = std::make_unique<File>(p("init_log.jsonl"), nullptr);
   events_ = std::make_unique<File>(p("events.jsonl"), nullptr);
+  td_ = std::make_unique<File>(p("time_offset.csv"), "stamp_ns,td_s\n");
 }
 
 RunOutputs::~RunOutputs() = default;
@@ -166,6 +167,11 @@ void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorSta
   summary->data_s = 1e-9 * static_cast<double>(frame.stamp_ns) - summary->first_frame_s;
   addBackendTiming(frame.stamp_ns, est.lastTiming());
   if (status == EstimatorStatus::kTracking) addTrajectory(est.latestState());
+  if (status == EstimatorStatus::kTracking) {  // camera stamp + td = IMU time (estimate_td)
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "%lld,%.9f", static_cast<long long>(frame.stamp_ns), est.timeOffset());
+    td_->line(buf);
+  }
   const auto& log = est.initLog();
   if (log.size() < init_written_) init_written_ = 0;  // the estimator started a new log
   for (; init_written_ < log.size(); ++init_written_) {
@@ -180,7 +186,7 @@ void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorSta
 }
 
 void RunOutputs::flush() {
-  for (File* f : {traj_.get(), imu_.get(), fe_.get(), be_.get(), init_.get(), events_.get()}) std::fflush(f->fp);
+  for (File* f : {traj_.get(), imu_.get(), fe_.get(), be_.get(), init_.get(), events_.get(), td_.get()}) std::fflush(f->fp);
 }
 
 }  // namespace vins_estimator

@@ -6,6 +6,7 @@
 
 #include "vins_estimator/factors/imu_factor.h"
 #include "vins_estimator/factors/reprojection_factor.h"
+#include "vins_estimator/time_offset.h"
 
 namespace vins_estimator {
 
@@ -26,6 +27,7 @@ long key(double* block) { return reinterpret_cast<long>(block); }
 
 WindowPrior::WindowPrior(const EstimatorConfig& cfg)
     : estimate_extrinsic_(cfg.estimate_extrinsic),
+      estimate_td_(cfg.estimate_td),
       cauchy_scale_(cfg.cauchy_scale),
       sqrt_info_(cfg.focal() / cfg.reprojection_sigma_px) {}
 
@@ -56,10 +58,15 @@ void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& f
   for (auto& kv : fm.landmarks()) {
     Landmark& lm = kv.second;
     if (lm.start_frame != 0 || !lm.triangulated || lm.obs.size() < 2) continue;
-    const Eigen::Vector3d& pts_i = lm.obs[0].left;
+    // td held constant: the observations shifted to the states' times (time_offset.h).
+    const Eigen::Vector3d pts_i = shiftedObservation(lm, 0, w.td()).left;
     for (size_t o = 0; o < lm.obs.size() && static_cast<int>(o) <= idx; ++o) {
+      if (estimate_td_) {
+        addTimeOffsetResidual(info.get(), w, lm, o, &loss);
+        continue;
+      }
       const int j = static_cast<int>(o);
-      const FeatureObservation& ob = lm.obs[o];
+      const FeatureObservation ob = shiftedObservation(lm, o, w.td());
       // The same blocks as in the local BA (the pair in one block, one Cauchy loss on it), eqs. 24-27.
       if (o > 0 && ob.has_right)
         info->addResidualBlock(ResidualBlockInfo(new StereoPairFactor(pts_i, ob.left, ob.right, sqrt_info), &loss,
@@ -78,7 +85,22 @@ void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& f
     shift[key(w.speedBias(k))] = w.speedBias(k - 1);
   }
   for (int c = 0; c < 2; ++c) shift[key(w.extrinsic(c))] = w.extrinsic(c);
+  shift[key(w.timeOffset())] = w.timeOffset();
   adopt(info, shift);
+}
+
+void WindowPrior::addTimeOffsetResidual(MarginalizationInfo* info, SlidingWindow& w, Landmark& lm, size_t o,
+                                        ceres::LossFunction* loss) const {
+  VisualKind kind;
+  TdObservation obs;
+  if (!visualResidual(lm, o, &kind, &obs)) return;
+  double* blocks[6];
+  const int n = timeOffsetBlocks(kind, w, 0, static_cast<int>(o), true, &lm.inv_depth, blocks);
+  // Pose 0 (first block unless same-frame) and the depth (second last) leave; the extrinsics and td stay.
+  std::vector<int> drop{n - 2};
+  if (kind != VisualKind::kSameFrame) drop.insert(drop.begin(), 0);
+  info->addResidualBlock(ResidualBlockInfo(new TimeOffsetFactor(kind, obs, sqrt_info_, nullptr), loss,
+                                           std::vector<double*>(blocks, blocks + n), drop));
 }
 
 void WindowPrior::adopt(const std::shared_ptr<MarginalizationInfo>& info, std::unordered_map<long, double*>& shift) {
@@ -110,6 +132,7 @@ void WindowPrior::marginalizeSecondNewest(SlidingWindow& w, int idx) {
     shift[key(w.speedBias(k))] = k == idx ? w.speedBias(drop_k) : w.speedBias(k);
   }
   for (int c = 0; c < 2; ++c) shift[key(w.extrinsic(c))] = w.extrinsic(c);
+  shift[key(w.timeOffset())] = w.timeOffset();
   if (drop.empty()) {
     // Nothing of the dropped frame in the prior: only the newest frame's blocks move.
     for (auto& b : blocks_) b = shift.at(key(b));

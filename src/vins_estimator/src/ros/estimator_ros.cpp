@@ -75,6 +75,11 @@ EstimatorRos::EstimatorRos(ros::NodeHandle nh, ros::NodeHandle pnh, const std::s
   // angular_velocity = gyro bias b_g, linear_acceleration = accelerometer bias b_a (read by the tracker).
   pub_bias_ = nh.advertise<sensor_msgs::Imu>("/vins_estimator/bias", 10);
   pub_timing_ = nh.advertise<std_msgs::Float64MultiArray>("/vins_estimator/timing", 100);
+  // Camera-IMU time offset td [s] (camera stamp + td = IMU time), latched: the tracker's eq. 1-3 interval.
+  pub_td_ = nh.advertise<std_msgs::Float64>("/vins_estimator/td", 1, true);
+  std_msgs::Float64 td0;
+  td0.data = cfg_.td;
+  pub_td_.publish(td0);
   path_.header.frame_id = frame_world_;
 
   sub_imu_ = nh.subscribe(cfg_.imu_topic, 4000, &EstimatorRos::imuCallback, this, ros::TransportHints().tcpNoDelay());
@@ -232,6 +237,9 @@ void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus
     bias_g_ = s.b_g;
     bias_a_ = s.b_a;
   }
+  std_msgs::Float64 td;  // before the bias: the tracker releases the next pair on the bias
+  td.data = estimator_->timeOffset();
+  pub_td_.publish(td);
   sensor_msgs::ImuPtr bias = boost::make_shared<sensor_msgs::Imu>();
   bias->header.stamp = header.stamp;
   bias->header.frame_id = frame_body_;

@@ -14,6 +14,7 @@
 #include <ros/ros.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/PointCloud.h>
+#include <std_msgs/Float64.h>
 #include <std_msgs/Float64MultiArray.h>
 #include <tf/transform_broadcaster.h>
 
@@ -56,7 +57,7 @@ class EstimatorRos {
   int64_t bad_feature_msgs_ = 0;
 
   ros::Subscriber sub_imu_, sub_feature_, sub_fe_timing_;
-  ros::Publisher pub_imu_prop_, pub_odom_, pub_path_, pub_cloud_, pub_extrinsic_, pub_bias_, pub_timing_;
+  ros::Publisher pub_imu_prop_, pub_odom_, pub_path_, pub_cloud_, pub_extrinsic_, pub_bias_, pub_timing_, pub_td_;
   Eigen::Vector3d bias_g_ = Eigen::Vector3d::Zero(), bias_a_ = Eigen::Vector3d::Zero();  // last tracked biases
   tf::TransformBroadcaster tf_;
   nav_msgs::Path path_;

@@ -27,6 +27,9 @@ def add_simulate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--right-offset", type=float, default=0.0, metavar="O", help="right camera offset [gray, 0]")
     p.add_argument("--motion-blur", action="store_true", help="average 5 renders over the exposure")
     p.add_argument("--exposure-ms", type=float, default=8.0, help="motion-blur exposure [8 ms]")
+    p.add_argument("--time-offset", type=float, default=0.0, metavar="S",
+                   help="camera-IMU time offset td [s]: images taken at IMU time t are stamped t - S, so that "
+                        "camera stamp + td = IMU time holds with td = S (VINS-Fusion's convention) [0]")
     p.add_argument("--no-bag", action="store_true", help="ASL folder and manifest only")
     p.add_argument("--overwrite", action="store_true", help="replace a non-empty output folder")
     p.add_argument("--config", help="calibration (cam0, cam1, imu) [config/euroc/euroc_stereo_imu.yaml]")
@@ -45,7 +48,7 @@ def options_from_args(args: argparse.Namespace):
                       duration=args.duration, seed=args.seed, imu=args.imu, real_imu=args.real_imu,
                       noise_free_imu=args.noise_free_imu, pixel_noise=args.pixel_noise,
                       right_gain=args.right_gain, right_offset=args.right_offset, motion_blur=args.motion_blur,
-                      exposure_ms=args.exposure_ms, bag=not args.no_bag, overwrite=args.overwrite,
+                      exposure_ms=args.exposure_ms, time_offset=args.time_offset, bag=not args.no_bag, overwrite=args.overwrite,
                       config=args.config, quiet=args.quiet)
 
 

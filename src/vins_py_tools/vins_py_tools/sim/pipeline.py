@@ -32,6 +32,7 @@ CAM_PERIOD_NS = 50_000_000    # 20 Hz
 IMU_PERIOD_NS = 5_000_000     # 200 Hz
 BAG_NAME = "sim.bag"
 BLUR_SUBFRAMES = 5
+MAX_TIME_OFFSET_S = 0.1       # the estimator's td limit (estimator.td)
 
 
 @dataclass
@@ -50,6 +51,7 @@ class SimOptions:
     right_offset: float = 0.0
     motion_blur: bool = False
     exposure_ms: float = 8.0           # blur window, centred on the stamp
+    time_offset: float = 0.0           # td [s]: camera stamp + td = IMU time (stamps written = render time - td)
     bag: bool = True
     overwrite: bool = False
     config: str | None = None
@@ -66,6 +68,8 @@ def _check_options(o: SimOptions) -> None:
         raise ToolError("--imu real needs a recorded trajectory (--trajectory), not a built-in")
     if o.pixel_noise < 0 or o.exposure_ms <= 0 or o.right_gain <= 0:
         raise ToolError("--pixel-noise must be >= 0, --exposure-ms and --right-gain > 0")
+    if not abs(o.time_offset) <= MAX_TIME_OFFSET_S:
+        raise ToolError(f"--time-offset must be within +-{MAX_TIME_OFFSET_S} s, got {o.time_offset}")
 
 
 def _default_real_imu(trajectory: str) -> Path:
@@ -170,6 +174,10 @@ def prepare(opts: SimOptions):
     traj = SplineTrajectory.fit(seg, t_begin, opts.knot_dt)
     span_ns = t_end - t_begin
     cam_ns = t_begin + np.arange(span_ns // CAM_PERIOD_NS + 1, dtype=np.int64) * CAM_PERIOD_NS
+    # --time-offset: the pair stamped s (camera clock) is rendered at IMU time s + td; stamps whose render time
+    # leaves the trajectory's span are dropped.
+    td_ns = int(round(opts.time_offset * 1e9))
+    cam_ns = cam_ns[(cam_ns + td_ns >= t_begin) & (cam_ns + td_ns <= t_end)]
     noise = ImuNoise(imu_cfg["acc_n"], imu_cfg["gyr_n"], imu_cfg["acc_w"], imu_cfg["gyr_w"], imu_cfg["rate_hz"])
     if opts.imu == "real":
         path = Path(opts.real_imu) if opts.real_imu else _default_real_imu(opts.trajectory)
@@ -192,7 +200,7 @@ def prepare(opts: SimOptions):
     floor = 0.0 if opts.builtin is not None else None
     scene = build_scene(np.concatenate(pts), opts.seed, floor_z=floor)
     renderer = StereoRenderer(scene, cam0, cam1)
-    return dict(traj=traj, cam_ns=cam_ns, imu=imu, noise=imu_cfg, scene=scene, renderer=renderer,
+    return dict(traj=traj, cam_ns=cam_ns, td_ns=td_ns, imu=imu, noise=imu_cfg, scene=scene, renderer=renderer,
                 samples=samples, t_begin=t_begin, t_end=t_end, config=cfg)
 
 
@@ -218,6 +226,7 @@ def _manifest(opts: SimOptions, p: dict) -> dict:
         "source": p["samples"].source if opts.builtin else Path(p["samples"].source).name,
         "t_begin_ns": int(p["t_begin"]), "t_end_ns": int(p["t_end"]),
         "frames": int(len(p["cam_ns"])), "imu_samples": int(len(p["imu"].t_ns)),
+        "time_offset_s": p["td_ns"] * 1e-9,   # camera stamp + td = IMU time
         "camera_rate_hz": 1e9 / CAM_PERIOD_NS, "imu_rate_hz": 1e9 / IMU_PERIOD_NS,
         "gravity_m_s2": 9.81,
         "spline": {"position": "least-squares quintic B-spline", "rotation": "scipy RotationSpline (SO(3), C2)",
@@ -259,7 +268,7 @@ def simulate(opts: SimOptions, progress=None) -> dict:
         render_s = []
         for k, stamp in enumerate(p["cam_ns"]):
             t0 = time.perf_counter()
-            left, right = source.pair(k, (int(stamp) - p["t_begin"]) * 1e-9)
+            left, right = source.pair(k, (int(stamp) + p["td_ns"] - p["t_begin"]) * 1e-9)
             render_s.append(time.perf_counter() - t0)
             pending.append(writers.submit(writer.write_png, mav0, 0, stamp, left))
             pending.append(writers.submit(writer.write_png, mav0, 1, stamp, right))

@@ -4,7 +4,7 @@
 
 #include <Eigen/Geometry>
 
-
+#include "vins_estimator/factors/reprojection_core.h"
 #include "vins_estimator/math_utils.h"
 
 namespace vins_estimator {
@@ -28,10 +28,10 @@ MonoReprojectionFactor::MonoReprojectionFactor(const Eigen::Vector3d& pts_i_norm
                                                double sqrt_info)
     : pts_i_(pts_i_norm), pts_j_(pts_j_norm), sqrt_info_(sqrt_info) {}
 
-namespace {
-// J: pose_i, pose_j, ext_cam0, inv_depth (each may be null).
-bool monoCore(const Pose& Ti, const Pose& Tj, const Pose& Tbc, double lambda, const Eigen::Vector3d& pts_i,
-              const Eigen::Vector3d& pts_j, double sqrt_info, double* residuals, double* const* jacobians) {
+namespace reprojection_core {
+bool mono(const Pose& Ti, const Pose& Tj, const Pose& Tbc, double lambda, const Eigen::Vector3d& pts_i,
+          const Eigen::Vector3d& pts_j, double sqrt_info, double* residuals, double* const* jacobians,
+          Eigen::Matrix<double, 2, 3>* d_anchor) {
   const Eigen::Vector3d pc_i = pts_i / lambda;
   const Eigen::Vector3d pb_i = Tbc.R * pc_i + Tbc.p;
   const Eigen::Vector3d pw = Ti.R * pb_i + Ti.p;
@@ -54,25 +54,24 @@ bool monoCore(const Pose& Ti, const Pose& Tj, const Pose& Tbc, double lambda, co
     const Eigen::Matrix3d d_th = Rcj_bi * Tbc.R * -skew(pc_i) + skew(pc_j);
     writePoseJacobian<2>(jacobians[2], reduce * d_t, reduce * d_th, Tbc.q);
   }
-  if (jacobians[3]) {
-    Eigen::Map<Eigen::Vector2d> d_lambda(jacobians[3]);
-    d_lambda = reduce * Rcj_bi * Tbc.R * (-pts_i / (lambda * lambda));
-  }
+  const Eigen::Matrix<double, 2, 3> d_pc_i = reduce * Rcj_bi * Tbc.R;
+  if (jacobians[3]) Eigen::Map<Eigen::Vector2d>{jacobians[3]} = d_pc_i * (-pts_i / (lambda * lambda));
+  if (d_anchor) *d_anchor = d_pc_i;
   return ok;
 }
-}  // namespace
+}  // namespace reprojection_core
 
 bool MonoReprojectionFactor::Evaluate(double const* const* parameters, double* residuals,
                                       double** jacobians) const {
-  return monoCore(Pose(parameters[0]), Pose(parameters[1]), Pose(parameters[2]), parameters[3][0], pts_i_, pts_j_,
-                  sqrt_info_, residuals, jacobians);
+  return reprojection_core::mono(Pose(parameters[0]), Pose(parameters[1]), Pose(parameters[2]), parameters[3][0],
+                                 pts_i_, pts_j_, sqrt_info_, residuals, jacobians);
 }
 
 bool MonoFixedExtFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   double* J[4] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr,
                   jacobians ? jacobians[2] : nullptr};
-  return monoCore(Pose(parameters[0]), Pose(parameters[1]), ext_->cam[0], parameters[2][0], pts_i_, pts_j_,
-                  sqrt_info_, residuals, jacobians ? J : nullptr);
+  return reprojection_core::mono(Pose(parameters[0]), Pose(parameters[1]), ext_->cam[0], parameters[2][0], pts_i_,
+                                 pts_j_, sqrt_info_, residuals, jacobians ? J : nullptr);
 }
 
 StereoReprojectionFactor::StereoReprojectionFactor(const Eigen::Vector3d& pts_i_norm,
@@ -118,10 +117,10 @@ StereoSameFrameFactor::StereoSameFrameFactor(const Eigen::Vector3d& pts_i_norm, 
                                              double sqrt_info)
     : pts_i_(pts_i_norm), pts_j_(pts_j_norm), sqrt_info_(sqrt_info) {}
 
-namespace {
-// J: ext_cam0, ext_cam1, inv_depth (each may be null).
-bool sameFrameCore(const Pose& Tbl, const Pose& Tbr, double lambda, const Eigen::Vector3d& pts_i,
-                   const Eigen::Vector3d& pts_j, double sqrt_info, double* residuals, double* const* jacobians) {
+namespace reprojection_core {
+bool sameFrame(const Pose& Tbl, const Pose& Tbr, double lambda, const Eigen::Vector3d& pts_i,
+               const Eigen::Vector3d& pts_j, double sqrt_info, double* residuals, double* const* jacobians,
+               Eigen::Matrix<double, 2, 3>* d_anchor) {
   // Eq. 27 with B_i == B_j: the body pose cancels.
   const Eigen::Vector3d pc_i = pts_i / lambda;
   const Eigen::Vector3d pb = Tbl.R * pc_i + Tbl.p;
@@ -137,36 +136,34 @@ bool sameFrameCore(const Pose& Tbl, const Pose& Tbr, double lambda, const Eigen:
   if (jacobians[1]) {
     writePoseJacobian<2>(jacobians[1], reduce * -Rr_b, reduce * skew(pc_j), Tbr.q);
   }
-  if (jacobians[2]) {
-    Eigen::Map<Eigen::Vector2d> d_lambda(jacobians[2]);
-    d_lambda = reduce * Rr_b * Tbl.R * (-pts_i / (lambda * lambda));
-  }
+  const Eigen::Matrix<double, 2, 3> d_pc_i = reduce * Rr_b * Tbl.R;
+  if (jacobians[2]) Eigen::Map<Eigen::Vector2d>{jacobians[2]} = d_pc_i * (-pts_i / (lambda * lambda));
+  if (d_anchor) *d_anchor = d_pc_i;
   return ok;
 }
-}  // namespace
+}  // namespace reprojection_core
 
 bool StereoSameFrameFactor::Evaluate(double const* const* parameters, double* residuals,
                                      double** jacobians) const {
-  return sameFrameCore(Pose(parameters[0]), Pose(parameters[1]), parameters[2][0], pts_i_, pts_j_, sqrt_info_,
-                       residuals, jacobians);
+  return reprojection_core::sameFrame(Pose(parameters[0]), Pose(parameters[1]), parameters[2][0], pts_i_, pts_j_,
+                                      sqrt_info_, residuals, jacobians);
 }
 
 bool StereoSameFrameFixedExtFactor::Evaluate(double const* const* parameters, double* residuals,
                                              double** jacobians) const {
   double* J[3] = {nullptr, nullptr, jacobians ? jacobians[0] : nullptr};
-  return sameFrameCore(ext_->cam[0], ext_->cam[1], parameters[0][0], pts_i_, pts_j_, sqrt_info_,
-                       residuals, jacobians ? J : nullptr);
+  return reprojection_core::sameFrame(ext_->cam[0], ext_->cam[1], parameters[0][0], pts_i_, pts_j_, sqrt_info_,
+                                      residuals, jacobians ? J : nullptr);
 }
 
 StereoPairFactor::StereoPairFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_left_j_norm,
                                    const Eigen::Vector3d& pts_right_j_norm, double sqrt_info)
     : pts_i_(pts_i_norm), pts_l_(pts_left_j_norm), pts_r_(pts_right_j_norm), sqrt_info_(sqrt_info) {}
 
-namespace {
-// J: pose_i, pose_j, ext_cam0, ext_cam1, inv_depth (each may be null).
-bool pairCore(const Pose& Ti, const Pose& Tj, const Pose& Tbl, const Pose& Tbr, double lambda,
-              const Eigen::Vector3d& pts_i, const Eigen::Vector3d& pts_l, const Eigen::Vector3d& pts_r,
-              double sqrt_info, double* residuals, double* const* jacobians) {
+namespace reprojection_core {
+bool pair(const Pose& Ti, const Pose& Tj, const Pose& Tbl, const Pose& Tbr, double lambda,
+          const Eigen::Vector3d& pts_i, const Eigen::Vector3d& pts_l, const Eigen::Vector3d& pts_r,
+          double sqrt_info, double* residuals, double* const* jacobians, Eigen::Matrix<double, 4, 3>* d_anchor) {
   // The chain of eqs. 24-27 up to body j is shared; it then ends in the left (mono) and the right (eq. 27) camera.
   const Eigen::Vector3d pc_i = pts_i / lambda;
   const Eigen::Vector3d pb_i = Tbl.R * pc_i + Tbl.p;
@@ -199,25 +196,24 @@ bool pairCore(const Pose& Ti, const Pose& Tj, const Pose& Tbl, const Pose& Tbr, 
     d_th.bottomRows<2>() = reduce_r * skew(pr_j);
     writePoseJacobian<4>(jacobians[3], d_t, d_th, Tbr.q);
   }
-  if (jacobians[4]) {
-    Eigen::Map<Eigen::Vector4d> d_lambda(jacobians[4]);
-    d_lambda = d_bi * Tbl.R * (-pts_i / (lambda * lambda));
-  }
+  const Eigen::Matrix<double, 4, 3> d_pc_i = d_bi * Tbl.R;
+  if (jacobians[4]) Eigen::Map<Eigen::Vector4d>{jacobians[4]} = d_pc_i * (-pts_i / (lambda * lambda));
+  if (d_anchor) *d_anchor = d_pc_i;
   return ok_l && ok_r;
 }
-}  // namespace
+}  // namespace reprojection_core
 
 bool StereoPairFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  return pairCore(Pose(parameters[0]), Pose(parameters[1]), Pose(parameters[2]), Pose(parameters[3]),
-                  parameters[4][0], pts_i_, pts_l_, pts_r_, sqrt_info_, residuals, jacobians);
+  return reprojection_core::pair(Pose(parameters[0]), Pose(parameters[1]), Pose(parameters[2]), Pose(parameters[3]),
+                                 parameters[4][0], pts_i_, pts_l_, pts_r_, sqrt_info_, residuals, jacobians);
 }
 
 bool StereoPairFixedExtFactor::Evaluate(double const* const* parameters, double* residuals,
                                         double** jacobians) const {
   double* J[5] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr, nullptr,
                   jacobians ? jacobians[2] : nullptr};
-  return pairCore(Pose(parameters[0]), Pose(parameters[1]), ext_->cam[0], ext_->cam[1],
-                  parameters[2][0], pts_i_, pts_l_, pts_r_, sqrt_info_, residuals, jacobians ? J : nullptr);
+  return reprojection_core::pair(Pose(parameters[0]), Pose(parameters[1]), ext_->cam[0], ext_->cam[1],
+                                 parameters[2][0], pts_i_, pts_l_, pts_r_, sqrt_info_, residuals, jacobians ? J : nullptr);
 }
 
 }  // namespace vins_estimator
