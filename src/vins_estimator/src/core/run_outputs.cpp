@@ -63,6 +63,7 @@ RunOutputs::RunOutputs(const std::string& dir) : dir_(dir) {
   events_ = std::make_unique<File>(p("events.jsonl"), nullptr);
   ext_ = std::make_unique<File>(p("extrinsics.csv"), "stamp_ns,camera,px,py,pz,qx,qy,qz,qw\n");
   cov_ = std::make_unique<File>(p("covariance.csv"), (covarianceHeader() + "\n").c_str());
+  td_ = std::make_unique<File>(p("time_offset.csv"), "stamp_ns,td_s\n");
 }
 
 std::string RunOutputs::covarianceHeader() {
@@ -206,6 +207,9 @@ void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorSta
     addExtrinsics(frame.stamp_ns, est.extrinsic(0), est.extrinsic(1));
     const StateCovariance cov = est.latestCovariance();
     if (cov.valid) addCovariance(est.latestState().t_ns, cov);
+    char buf[64];  // camera stamp + td = IMU time (estimate_td)
+    std::snprintf(buf, sizeof(buf), "%lld,%.9f", static_cast<long long>(frame.stamp_ns), est.timeOffset());
+    td_->line(buf);
   }
   const auto& log = est.initLog();
   if (log.size() < init_written_) init_written_ = 0;  // the estimator started a new log
@@ -221,7 +225,7 @@ void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorSta
 }
 
 void RunOutputs::flush() {
-  for (File* f : {traj_.get(), imu_.get(), fe_.get(), be_.get(), init_.get(), events_.get(), ext_.get(), cov_.get()})
+  for (File* f : {traj_.get(), imu_.get(), fe_.get(), be_.get(), init_.get(), events_.get(), ext_.get(), cov_.get(), td_.get()})
     std::fflush(f->fp);
 }
 
