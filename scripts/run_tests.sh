@@ -58,6 +58,8 @@ if [ -d "$VINS_SHARED_DATA/euroc_groundtruth" ]; then
   sim_fixture v1_01_real_imu --trajectory "$VINS_SHARED_DATA/euroc_groundtruth/V1_01_easy.csv" --duration 60 \
       --seed 3 --imu real --real-imu "$VINS_SHARED_DATA/euroc_micro/mav0/imu0/data.csv"
 fi
+# Issue 12: the built-in hover (take-off, 30 s of hover, the start of the flight), tests/test_hover_standstill.py.
+sim_fixture hover --builtin hover --duration 40 --seed 4 --imu synthetic
 export VINS_TEST_FIXTURES="$RESULTS/fixtures"
 
 echo "=== pytest"

@@ -60,6 +60,31 @@ def test_noise_free_imu_reproduces_builtin_trajectory():
     assert rot_err < 0.05        # and 0.05 deg
 
 
+def test_noise_free_imu_reproduces_hover_builtin():
+    """Issue 12: the built-in `hover` (take-off, 30 s of hover with centimetre wobble, flight) is as consistent as
+    the others: over the hover (10-20 s) and over the start of the flight (33-43 s)."""
+    for start, min_path in ((10.0, 0.0), (33.0, 4.0)):
+        pos_err, rot_err, path = _integration_errors(builtin_samples("hover"), start=start)
+        print(f"hover from {start} s: path {path:.3f} m, error {pos_err:.2e} m, {rot_err:.2e} deg")
+        assert path > min_path
+        assert pos_err < 0.01 and rot_err < 0.05
+
+
+def test_hover_builtin_holds_its_point_with_a_centimetre_wobble():
+    from vins_py_tools.sim.builtins import HOVER_END_S, HOVER_START_S
+
+    seg, tb, _ = select_segment(builtin_samples("hover"), 0.0, BUILTINS["hover"][1])
+    traj = SplineTrajectory.fit(seg, tb)
+    t = np.arange(HOVER_START_S + 1.0, HOVER_END_S, 0.01)
+    p, w = traj.position(t), np.degrees(np.linalg.norm(traj.gyro(t), axis=1))
+    wobble = np.ptp(p, axis=0)
+    print(f"hover: wobble {wobble * 100} cm peak to peak, body rate {w.min():.2f}..{w.max():.2f} deg/s")
+    assert np.all(wobble > 0.015) and np.all(wobble < 0.025)    # about 1 cm amplitude on each axis
+    assert np.all(np.abs(p[:, 2] - 1.3) < 0.02)                  # at 1.3 m
+    assert w.min() > 0.45   # never at rest: above the ZUPT gyro bound (3 gyr_n sqrt(200 Hz) = 0.41 deg/s)
+    assert np.linalg.norm(traj.velocity(t), axis=1).max() < 0.1
+
+
 def test_noise_free_imu_reproduces_euroc_trajectory(groundtruth_dir):
     f = groundtruth_dir / "V1_02_medium.txt"
     require(f.is_file(), str(f))
@@ -84,7 +109,7 @@ def test_gyro_is_body_rate_and_accelerometer_sees_gravity():
 
 
 @pytest.mark.parametrize("name,v_max,w_max_deg", [("hover_then_fly", 1.5, 120.0), ("fast", 2.6, 210.0),
-                                                   ("pure_rotation", 1e-6, 90.0)])
+                                                   ("pure_rotation", 1e-6, 90.0), ("hover", 1.3, 45.0)])
 def test_builtin_motion_limits(name, v_max, w_max_deg):
     samples = builtin_samples(name)
     seg, tb, _ = select_segment(samples, 0.0, BUILTINS[name][1])
@@ -102,6 +127,9 @@ def test_builtin_motion_limits(name, v_max, w_max_deg):
         fwd = R.apply([0.0, 0.0, 1.0])             # camera axis ~ body z: yaw and pitch both exercised
         assert np.ptp(np.degrees(np.arctan2(fwd[:, 1], fwd[:, 0]))) > 100.0
         assert np.ptp(np.degrees(np.arcsin(fwd[:, 2]))) > 30.0
+    elif name == "hover":
+        assert v[t < 1.9].max() < 1e-4            # resting on the floor for the first 2 s
+        assert v.max() > 1.0                       # and a real flight after the hover
     else:
         assert v[t < 4.9].max() < 1e-4            # resting on the floor for the first 5 s
         p = traj.position(t)

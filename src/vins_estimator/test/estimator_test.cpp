@@ -321,3 +321,33 @@ TEST(Estimator, LargeBiasChangeRepropagatesThePreintegration) {
   EXPECT_LT(ate, 0.02);
   EXPECT_LT(ba_err, 0.05);
 }
+
+// Issue 12: a minute at rest on the floor. The parallax never reaches keyframe_parallax, so the bounded keyframe
+// interval keeps every IMU interval of the window short, and the zero-velocity update holds speed and pose.
+// Drift = the largest distance of the estimate from its first tracked position (the truth does not move).
+TEST(Estimator, SixtySecondRestOnTheFloorDriftsAtMostFiveMillimetres) {
+  vins_sim::Trajectory floor_rest;
+  floor_rest.moving = false;
+  floor_rest.p0 = Eigen::Vector3d(0.3, -0.2, 0.15);
+  vins_sim::SimOptions so;
+  // The helpers draw the pixel noise afresh each frame: 0.5 px would be 0.9 px of mean disparity between frames,
+  // which a KLT track at rest never shows (0.02 px on the rendered rest of the built-in hover); 0.2 px gives 0.35.
+  so.pixel_noise = 0.2;
+  so.duration_s = 60.0;
+  const auto d = vins_sim::simulate(floor_rest, so);
+  Estimator e(simConfig(so));
+  const RunResult r = run(e, d, d.imu);
+  ASSERT_GT(r.est.size(), d.frames.size() * 9 / 10);
+  double drift = 0;
+  for (const auto& p : r.est) drift = std::max(drift, (p - r.est.front()).norm());
+  const double speed = e.latestState().v.norm();
+  std::printf("60 s rest: drift %.2f mm over %zu tracked frames, %d resets, %d keyframes, %d standstill frames, "
+              "final speed %.4f m/s\n", 1e3 * drift, r.est.size(), e.resetCount(), e.keyframes(),
+              e.standstillFrames(), speed);
+  // Measured without the bound and the zero-velocity update (keyframe_max_interval 1e3, try_zupt false): drift
+  // 2.6 mm, 2 keyframes (the window's IMU merged into one interval of the whole minute), final speed 0.021 m/s.
+  EXPECT_EQ(e.resetCount(), 0);
+  EXPECT_LE(drift, 0.005);
+  EXPECT_GT(e.standstillFrames(), static_cast<int>(d.frames.size()) * 9 / 10);  // standstill nearly throughout
+  EXPECT_LT(speed, 0.005);
+}

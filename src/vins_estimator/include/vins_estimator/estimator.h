@@ -24,6 +24,7 @@
 #include "vins_estimator/nav_state.h"
 #include "vins_estimator/reset_anchor.h"
 #include "vins_estimator/sliding_window.h"
+#include "vins_estimator/standstill.h"
 #include "vins_estimator/window_prior.h"
 
 namespace vins_estimator {
@@ -61,6 +62,7 @@ class Estimator {
   bool hasPrior() const { return prior_.exists(); }
   int windowFrames() const { return window_.frames(); }
   Eigen::Vector3d gravity() const { return g_w_; }  // W g = [0 0 g]^T (eq. 20)
+  int standstillFrames() const { return standstill_frames_; }  // frames given the zero-velocity constraint
 
  private:
   bool acceptStamp(int64_t stamp_ns);  // false (counted) for a duplicate or out-of-order frame
@@ -81,6 +83,7 @@ class Estimator {
   void optimize(int idx);       // local BA (eq. 18) and outlier removal, timed
   std::string failureReason(int idx) const;  // empty when the update looks sane
   void slideWindow(bool keyframe, bool tracking);
+  void markStandstill(int idx, const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu);
   void clearWindow();
   // imu: the samples of the frame that failed (carry the anchor up to its stamp).
   void reset(int64_t stamp_ns, const std::string& reason, const std::vector<vins_core::ImuSample>& imu);
@@ -99,6 +102,8 @@ class Estimator {
   // BA orders the blocks of a group by address).
   SlidingWindow window_;
   EventLog events_;
+  StandstillDetector standstill_;
+  StandstillWindow still_window_;  // read by local_ba_ and prior_
 
   int64_t last_stamp_ = INT64_MIN;
   bool newest_keyframe_ = false;
@@ -111,7 +116,7 @@ class Estimator {
 
   vins_core::BackendTiming timing_;
   std::vector<InitAttempt> init_log_;
-  int resets_ = 0, dropped_frames_ = 0, keyframes_ = 0, repropagations_ = 0, feature_gaps_ = 0;
+  int resets_ = 0, dropped_frames_ = 0, keyframes_ = 0, repropagations_ = 0, feature_gaps_ = 0, standstill_frames_ = 0;
   std::string last_reset_reason_;
 };
 

@@ -43,6 +43,14 @@ struct EstimatorConfig {
   // this for yaw and position): kYawPosition, kFullPose (its attitude too), or kNone.
   enum class GaugeAnchor { kNone, kYawPosition, kFullPose };
   GaugeAnchor gauge_anchor = GaugeAnchor::kYawPosition;
+  // Hover: the longest frame interval that dropping the second newest frame may leave (keyframe_policy.h) [s].
+  double keyframe_max_interval = 2.0;
+  // Standstill detection and zero-velocity constraint (standstill.h), OpenVINS' key names.
+  bool try_zupt = true;
+  double zupt_max_velocity = 0.1;       // [m/s] estimated speed above which no standstill is declared
+  double zupt_noise_multiplier = 3.0;   // IMU noise sigma multiplier of the quiet test and the constraint weights
+  double zupt_max_disparity = 0.5;      // [px] mean feature motion between consecutive frames
+  bool zupt_only_at_beginning = false;  // only until the first motion after initialization
 
   // Focal length used to express the pixel sigma on the normalized plane.
   double focal() const { return calib.cam0.meanFocal(); }

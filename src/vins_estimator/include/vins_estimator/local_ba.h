@@ -32,6 +32,7 @@ class LocalBa {
   // Fills the landmark count, iterations and the time split of `timing`.
   void solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowPrior& prior, bool keyframe,
              const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing);
+  void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // zero-velocity factors (standstill.h)
 
  private:
   void restartPools();
@@ -55,6 +56,7 @@ class LocalBa {
   FactorPool<StereoSameFrameFixedExtFactor> same_fixed_pool_;
   FactorPool<StereoPairFixedExtFactor> pair_fixed_pool_;
   std::vector<Landmark*> ba_landmarks_;  // the local BA's landmarks, id order
+  const StandstillWindow* standstill_ = nullptr;
   std::vector<double> ba_depths_;        // their inverse depths during the solve (contiguous: see collectLandmarks)
 };
 

@@ -14,6 +14,7 @@
 #include "vins_estimator/feature_manager.h"
 #include "vins_estimator/marginalization.h"
 #include "vins_estimator/sliding_window.h"
+#include "vins_estimator/standstill.h"
 
 namespace vins_estimator {
 
@@ -33,6 +34,7 @@ class WindowPrior {
   void marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& fm, const Eigen::Vector3d& g_w);
   // Before frame idx replaces idx - 1 (non-keyframe).
   void marginalizeSecondNewest(SlidingWindow& w, int idx);
+  void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // frame 0's zero-velocity factors
 
  private:
   // Schur-complements info (eq. 18) and makes it the prior, its kept blocks moved by shift; drops it if unusable.
@@ -43,6 +45,7 @@ class WindowPrior {
   double sqrt_info_;     // focal / sigma_px, as in the local BA
   std::shared_ptr<MarginalizationInfo> prior_;
   std::vector<double*> blocks_;  // addresses in the SlidingWindow
+  const StandstillWindow* standstill_ = nullptr;
 };
 
 }  // namespace vins_estimator

@@ -7,6 +7,7 @@
 
 #include "vins_estimator/failure_detector.h"
 #include "vins_estimator/gauge_anchor.h"
+#include "vins_estimator/keyframe_policy.h"
 
 namespace vins_estimator {
 
@@ -52,7 +53,11 @@ Estimator::Estimator(const EstimatorConfig& cfg)
       imu_(cfg.imu),
       anchor_(cfg.imu.g_norm),
       gap_(cfg.imu.g_norm, cfg.max_feature_gap),
-      window_(cfg.window_size, cfg.calib) {
+      window_(cfg.window_size, cfg.calib),
+      standstill_(standstillOptions(cfg)),
+      still_window_(cfg.window_size + 1, standstillOptions(cfg)) {
+  local_ba_.setStandstill(&still_window_);
+  prior_.setStandstill(&still_window_);
   clearWindow();
 }
 
@@ -78,6 +83,8 @@ void Estimator::clearWindow() {
   fm_.reset();
   prior_.clear();
   gap_.clear();
+  standstill_.clear();
+  still_window_.clear();
   tracking_ = have_prev_newest_ = false;
   init_first_stamp_ = INT64_MIN;
 }
@@ -114,6 +121,7 @@ EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& frame, co
   if (!tracking_ && tooFewToInitialize(frame)) return status_;
 
   const int idx = addToWindow(frame);
+  markStandstill(idx, frame, interval);
   if (!tracking_) {
     initializeWindow(idx, frame);
   } else if (!update(idx, frame, interval)) {
@@ -246,7 +254,7 @@ int Estimator::addToWindow(const vins_core::FeatureFrame& frame) {
   }
   if (idx > 0) window_.predict(idx, g_w_);
   window_.setFrames(idx + 1);
-  newest_keyframe_ = fm_.addFrame(idx, frame);
+  newest_keyframe_ = fm_.addFrame(idx, frame) || keyframeForcedByInterval(window_, idx, cfg_.keyframe_max_interval);
   timing_.keyframe = newest_keyframe_;
   if (newest_keyframe_) ++keyframes_;
   return idx;
@@ -360,11 +368,27 @@ void Estimator::slideWindow(bool keyframe, bool tracking) {
     if (tracking) prior_.marginalizeOldest(window_, idx, fm_, g_w_);
     const WindowPoses before = window_.poses(idx);
     window_.dropOldest();
+    still_window_.dropOldest(idx + 1);
     fm_.removeOldest(tracking ? &before : nullptr);
   } else {
     if (tracking) prior_.marginalizeSecondNewest(window_, idx);
     window_.dropSecondNewest();
+    still_window_.dropSecondNewest(idx + 1);
     fm_.removeFrame(idx - 1);
+  }
+}
+
+// Zero-velocity update while the body stands still (standstill.h); transitions go to the event log.
+void Estimator::markStandstill(int idx, const vins_core::FeatureFrame& frame, const std::vector<ImuSample>& imu) {
+  const bool can = tracking_ && idx > 0 && window_.pre(idx);
+  const bool was = standstill_.active();
+  const bool still = standstill_.update(frame, imu, window_.state(std::max(0, idx - 1)), can);
+  still_window_.set(idx, still, can ? window_.pre(idx)->sum_dt : 0.0);
+  if (still) ++standstill_frames_;
+  if (still != was && can) {
+    std::ostringstream s;
+    s << "feature disparity " << standstill_.lastDisparityPx() << " px";
+    events_.add(frame.stamp_ns, still ? "standstill" : "standstill_end", s.str());
   }
 }
 

@@ -4,6 +4,20 @@ namespace vins_estimator {
 
 using vins_core::YamlConfig;
 
+namespace {
+// Keyframe bound and zero-velocity update (issue 12, hover and standstill).
+void loadStandstillKeys(const YamlConfig& cfg, EstimatorConfig* c) {
+  const std::string s = "estimator.";
+  c->keyframe_max_interval = cfg.getPositive(s + "keyframe_max_interval");
+  if (c->keyframe_max_interval > 10.0) cfg.fail(s + "keyframe_max_interval", "must be at most 10 s");
+  c->try_zupt = cfg.getBool(s + "try_zupt");
+  c->zupt_max_velocity = cfg.getPositive(s + "zupt_max_velocity");
+  c->zupt_noise_multiplier = cfg.getPositive(s + "zupt_noise_multiplier");
+  c->zupt_max_disparity = cfg.getPositive(s + "zupt_max_disparity");
+  c->zupt_only_at_beginning = cfg.getBool(s + "zupt_only_at_beginning");
+}
+}  // namespace
+
 EstimatorConfig EstimatorConfig::load(const std::string& path) {
   const vins_core::YamlConfig cfg(path);
   cfg.rejectUnknownKeys("", vins_core::knownTopLevelKeys());
@@ -12,7 +26,9 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
                          "max_num_iterations", "max_solver_time", "trust_region", "cauchy_scale",
                          "reprojection_sigma_px", "min_depth", "max_depth", "init_min_features",
                          "init_max_gravity_error", "max_bias_acc", "max_bias_gyr", "max_position_jump",
-                         "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor"});
+                         "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor",
+                         "keyframe_max_interval", "try_zupt", "zupt_max_velocity", "zupt_noise_multiplier",
+                         "zupt_max_disparity", "zupt_only_at_beginning"});
   EstimatorConfig c;
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");
@@ -59,6 +75,7 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   } else {
     cfg.fail(s + "gauge_anchor", "unknown anchor '" + ga + "' (full_pose | yaw_position | none)");
   }
+  loadStandstillKeys(cfg, &c);
   return c;
 }
 

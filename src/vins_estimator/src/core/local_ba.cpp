@@ -131,10 +131,11 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     problem.SetParameterBlockConstant(w.pose(0));
   }
   for (int k = 1; k <= idx; ++k) {
-    if (!w.pre(k) || w.pre(k)->sum_dt > 10.0) continue;  // beyond 10 s the linearized covariance is meaningless
+    if (!w.pre(k)) continue;  // every interval keeps its factor: keyframe_policy.h bounds its length
     problem.AddResidualBlock(own(new ImuFactor(w.pre(k).get(), g_w)), nullptr, w.pose(k - 1), w.speedBias(k - 1),
                              w.pose(k), w.speedBias(k));
   }
+  if (standstill_) standstill_->addResiduals(&problem, w, idx, &owned);
   const int used = collectLandmarks(fm, idx);
   addVisualFactors(&problem, w);
   timing->num_landmarks = used;

@@ -47,7 +47,8 @@ void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& f
       if (blocks_[b] == w.pose(0) || blocks_[b] == w.speedBias(0)) drop.push_back(int(b));
     info->addResidualBlock(ResidualBlockInfo(new MarginalizationFactor(prior_), nullptr, blocks_, drop));
   }
-  if (w.pre(1) && w.pre(1)->sum_dt <= 10.0)
+  if (standstill_) standstill_->addToMarginalization(info.get(), w);
+  if (w.pre(1))  // never dropped: keyframe_policy.h bounds the interval
     info->addResidualBlock(ResidualBlockInfo(new ImuFactor(w.pre(1).get(), g_w), nullptr,
                                              {w.pose(0), w.speedBias(0), w.pose(1), w.speedBias(1)}, {0, 1}));
   const double sqrt_info = sqrt_info_;

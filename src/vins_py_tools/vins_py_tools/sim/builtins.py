@@ -60,6 +60,28 @@ def hover_then_fly(t):
     return p, _thrust_attitude(t, p, yaw)
 
 
+HOVER_START_S, HOVER_END_S = 6.0, 36.0   # the hover of the built-in `hover` (wobble fully on from 7 s)
+
+
+def hover(t):
+    """2 s on the floor, take-off to 1.3 m, 30 s of hover with centimetre wobble (6-36 s), then 10 s of flight.
+
+    The wobble is what a position-held multicopter shows: about 1 cm in x, y, z and 2 deg in yaw at incommensurate
+    periods of 2-5 s, so the thrust direction (body x) and the gyro never rest together."""
+    lift = _smoothstep((t - 2.0) / 4.0)
+    fade = _smoothstep(t - HOVER_START_S)
+    wob = np.stack([np.sin(2 * np.pi * t / 2.3), np.sin(2 * np.pi * t / 3.1 + 1.0),
+                    np.sin(2 * np.pi * t / 4.7 + 2.0)], axis=1) * 0.01 * fade[:, None]
+    s = _warp(t - HOVER_END_S, 2.0)
+    w = 2 * np.pi / 16.0
+    x = 1.8 * np.sin(w * s)
+    y = 1.2 * np.sin(2 * w * s)
+    z = FLOOR_HEIGHT_M + 1.15 * lift + 0.3 * np.sin(w * s) ** 2
+    p = np.stack([x, y, z], axis=1) + wob
+    yaw = np.radians(2.0) * np.sin(2 * np.pi * t / 3.7) * fade + 0.5 * np.sin(w * s)
+    return p, _thrust_attitude(t, p, yaw)
+
+
 def pure_rotation(t):
     """In place at 1.3 m: yaw and pitch oscillations (degenerate for monocular VIO), after 1 s at rest."""
     s = _warp(t - 1.0, 2.0)
@@ -85,6 +107,7 @@ def fast(t):
 
 BUILTINS: dict[str, tuple[Callable, float]] = {
     "hover_then_fly": (hover_then_fly, 65.0),
+    "hover": (hover, 46.0),
     "pure_rotation": (pure_rotation, 30.0),
     "fast": (fast, 30.0),
 }
