@@ -36,6 +36,7 @@ class LocalBa {
              const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing);
   // The newest frame's covariance at the last solve (before the gauge anchor; invalid when pose_covariance is off).
   const StateCovariance& newestCovariance() const { return covariance_; }
+  void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // zero-velocity factors (standstill.h)
 
  private:
   void restartPools();
@@ -60,8 +61,9 @@ class LocalBa {
   FactorPool<StereoPairFixedExtFactor> pair_fixed_pool_;
   TimeOffsetFactorPools td_pools_;  // estimate_td: the visual factors with the td block (time_offset.h)
   std::vector<Landmark*> ba_landmarks_;  // the local BA's landmarks, id order
-  std::vector<double> ba_depths_;
-  StateCovariance covariance_;        // their inverse depths during the solve (contiguous: see collectLandmarks)
+  const StandstillWindow* standstill_ = nullptr;
+  std::vector<double> ba_depths_;        // their inverse depths during the solve (contiguous: see collectLandmarks)
+  StateCovariance covariance_;
 };
 
 }  // namespace vins_estimator

@@ -15,6 +15,7 @@
 #include "vins_estimator/feature_manager.h"
 #include "vins_estimator/marginalization.h"
 #include "vins_estimator/sliding_window.h"
+#include "vins_estimator/standstill.h"
 
 namespace vins_estimator {
 
@@ -34,6 +35,7 @@ class WindowPrior {
   void marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& fm, const Eigen::Vector3d& g_w);
   // Before frame idx replaces idx - 1 (non-keyframe).
   void marginalizeSecondNewest(SlidingWindow& w, int idx);
+  void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // frame 0's zero-velocity factors
 
  private:
   // Schur-complements info (eq. 18) and makes it the prior, its kept blocks moved by shift; drops it if unusable.
@@ -49,6 +51,7 @@ class WindowPrior {
   double sqrt_info_;     // focal / sigma_px, as in the local BA
   std::shared_ptr<MarginalizationInfo> prior_;
   std::vector<double*> blocks_;  // addresses in the SlidingWindow
+  const StandstillWindow* standstill_ = nullptr;
 };
 
 }  // namespace vins_estimator
