@@ -115,13 +115,13 @@ TEST(SmallGainStop, StopsOnlyAfterASuccessfulSmallStep) {
 TEST(EstimatorConfig, HoverAndStandstillKeys) {
   const EstimatorConfig c = EstimatorConfig::load(kConfig);
   EXPECT_DOUBLE_EQ(c.keyframe_max_interval, 2.0);
-  EXPECT_TRUE(c.try_zupt);
+  EXPECT_FALSE(c.try_zupt);
   EXPECT_DOUBLE_EQ(c.zupt_max_velocity, 0.1);
   EXPECT_DOUBLE_EQ(c.zupt_noise_multiplier, 3.0);
   EXPECT_DOUBLE_EQ(c.zupt_max_disparity, 0.5);
   EXPECT_FALSE(c.zupt_only_at_beginning);
   expectRefusal(mutated("keyframe_max_interval: 2.0", "keyframe_max_interval: 20.0"), "estimator.keyframe_max_interval");
   expectRefusal(mutated("zupt_max_disparity: 0.5", "zupt_max_disparity: -1"), "estimator.zupt_max_disparity");
-  expectRefusal(mutated("try_zupt: true", "try_zupt: often"), "estimator.try_zupt");
+  expectRefusal(mutated("try_zupt: false", "try_zupt: often"), "estimator.try_zupt");
   expectRefusal(mutated("  zupt_noise_multiplier: 3.0[^\n]*\n", ""), "estimator.zupt_noise_multiplier");
 }
