@@ -101,8 +101,12 @@ class Feed {
   vins_core::FeatureFrame frame_;
 };
 
+// The shipped thresholds, with the ZUPT switched on (try_zupt is off in the shipped config: docs/benchmarks.md).
 StandstillOptions configOptions() {
-  return standstillOptions(EstimatorConfig::load(std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml"));
+  StandstillOptions o =
+      standstillOptions(EstimatorConfig::load(std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_stereo_imu.yaml"));
+  o.enabled = true;
+  return o;
 }
 
 TEST(StandstillDetector, StillOnlyWhenImuQuietImageStillAndSlowForThreeIntervals) {

@@ -126,7 +126,13 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     problem.AddParameterBlock(w.pose(k), 7, pose_manifold_.get());
     problem.AddParameterBlock(w.speedBias(k), 9);
   }
-  for (int c = 0; c < 2 && !fixed_ext; ++c) problem.AddParameterBlock(w.extrinsic(c), 7, pose_manifold_.get());
+  for (int c = 0; c < 2 && !fixed_ext; ++c) {
+    problem.AddParameterBlock(w.extrinsic(c), 7, pose_manifold_.get());
+    // Online extrinsics start once a prior exists: the first window after an initialization barely constrains
+    // them (measured on rendered V1_02: the first solve moved a 1 deg / 2 cm error to 3.5 deg / 45 mm), so
+    // they are held at the configured guess there, as VINS-Fusion holds them until the motion excites them.
+    if (!prior.usable()) problem.SetParameterBlockConstant(w.extrinsic(c));
+  }
   if (cfg_.estimate_td) problem.AddParameterBlock(w.timeOffset(), 1);
   // Gauge: with gravity, roll and pitch are observable; position and yaw (4 DOF) are not. Once a prior exists
   // it carries the earlier estimate of the whole window (as in VINS) and the trust region keeps the solution
