@@ -12,10 +12,9 @@ commit, and its commit message must say so and why. Recorded on commit 2a18b80 (
 keyframe parallax of 20 px and the feature-gap bridge (issue 11): posyaw ATE hover_then_fly 2.26 -> 1.21 cm,
 v1_01_real_imu 2.16 -> 1.12 cm (docs/benchmarks.md "Real data"). Changed with hover and standstill (issue 12: the
 keyframe interval bounded by keyframe_max_interval, the IMU factor never dropped, the zero-velocity update):
-hover_then_fly posyaw ATE 1.21 -> 1.12 cm, rotation RMSE 0.21 -> 0.54 deg (the zero-velocity update holds its
-0.6-5.1 s on the floor; hash taken with install/setup.bash sourced, as run_tests.sh runs it: without it the same
-binary gives 55243e0a..., 1.21 cm, an environment sensitivity not understood yet), v1_01_real_imu
-1.12 -> 1.09 cm and its reset at 5.1 s in the static start (accelerometer bias 2.08 m/s^2) gone.
+hover_then_fly 1c7e57ba -> 704e03db with the merged defaults (keyframe_max_interval 2 s, try_zupt false:
+the ZUPT made the run depend on the process environment and raised the attitude error at rest), posyaw ATE
+1.21 -> 1.13 cm; v1_01_real_imu 69c52737 (the ZUPT never fires on it), 1.12 -> 1.09 cm and its reset at 5.1 s in the static start (accelerometer bias 2.08 m/s^2) gone.
 """
 from __future__ import annotations
 
@@ -32,7 +31,7 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "9537073c949672f3dd1f369a8bbf7eec9dc6222cfcf83a87389fe26aa4daec4a",
+    "hover_then_fly": "704e03db37d149d7839ed742fa813927f0f43a5a59919b3151b76f75258ac784",
     "v1_01_real_imu": "69c5273734c164e3c0564e7641b6a77fcc8c57010bd7ab6da4fc8707942c46f8",
 }
 
