@@ -10,7 +10,11 @@ A deliberate behaviour change (estimator, tracker, readers, configuration) must 
 commit, and its commit message must say so and why. Recorded on commit 2a18b80 (before issue 10): hover_then_fly
 39b5b934..., v1_01_real_imu 284cb277...; the refactor kept both. Changed with the gauge anchor (yaw_position), the
 keyframe parallax of 20 px and the feature-gap bridge (issue 11): posyaw ATE hover_then_fly 2.26 -> 1.21 cm,
-v1_01_real_imu 2.16 -> 1.12 cm (docs/benchmarks.md "Real data").
+v1_01_real_imu 2.16 -> 1.12 cm (docs/benchmarks.md "Real data"). Changed with hover and standstill (issue 12: the
+keyframe interval bounded by keyframe_max_interval, the IMU factor never dropped, the zero-velocity update):
+hover_then_fly 1c7e57ba -> 704e03db with the merged defaults (keyframe_max_interval 2 s, try_zupt false:
+the ZUPT made the run depend on the process environment and raised the attitude error at rest), posyaw ATE
+1.21 -> 1.13 cm; v1_01_real_imu 69c52737 (the ZUPT never fires on it), 1.12 -> 1.09 cm and its reset at 5.1 s in the static start (accelerometer bias 2.08 m/s^2) gone.
 """
 from __future__ import annotations
 
@@ -27,8 +31,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "1c7e57bace52d34c67446b2db2dfe9db399dfb67a1ae276e7c8a9a853e9f234f",
-    "v1_01_real_imu": "4f8054161ca08cc923c27934be55d4ae58b38991e458db9a3416d54b43458ef1",
+    "hover_then_fly": "704e03db37d149d7839ed742fa813927f0f43a5a59919b3151b76f75258ac784",
+    "v1_01_real_imu": "69c5273734c164e3c0564e7641b6a77fcc8c57010bd7ab6da4fc8707942c46f8",
 }
 
 

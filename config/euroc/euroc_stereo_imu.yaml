@@ -28,6 +28,9 @@ cam1:
                -0.0253898008918, 0.0179005838253, 0.999517347078, 0.00786212447038,
                0.0, 0.0, 0.0, 1.0]
 
+# IMU noise: continuous-time densities and random walks (Kalibr's convention, the EuRoC sensor.yaml values), not
+# VINS-Fusion's per-sample values: from a VINS-Fusion config divide acc_n, gyr_n by sqrt(2 rate_hz) (20 at 200 Hz)
+# and acc_w, gyr_w by sqrt(rate_hz) (14.1 at 200 Hz); README "Configuration" says why.
 imu:
   rate_hz: 200
   acc_n: 2.0e-3        # accelerometer noise density [m/s^2/sqrt(Hz)]
@@ -62,6 +65,8 @@ feature_tracker:
 estimator:
   window_size: 10              # N of eq. 16
   estimate_extrinsic: false
+  estimate_td: false           # estimate td online as a window state (VINS-Fusion; off: not yet converging, README)
+  td: 0.0                      # [s] initial (or, estimate_td false, fixed) td; camera stamp + td = IMU time, |td| <= 0.1
   keyframe_parallax: 20.0      # [px] mean parallax that makes a keyframe (20: real imu_april and rendered tests, docs/benchmarks.md)
   min_tracked_for_keyframe: 20
   max_num_iterations: 5        # Ceres Dogleg iterations (paper 3.1)
@@ -80,3 +85,11 @@ estimator:
   min_tracked_features: 10
   max_feature_gap: 2.0         # [s] bridged by IMU propagation while tracking (no features / no frames); longer: reset
   gauge_anchor: yaw_position   # yaw_position | full_pose | none: window moved back onto the oldest frame after a solve
+  pose_covariance: false       # marginal covariance of the newest pose/velocity (odometry, imu_propagate, covariance.csv); ~6 ms CPU per update (bench backend), so off
+  keyframe_max_interval: 2.0   # [s] low parallax (hover): a keyframe at least this often, so no IMU interval grows longer (0.5 costs real imu_april 0.61 -> 1.05 deg, docs/benchmarks.md)
+  # Standstill (zero-velocity update, OpenVINS' keys): IMU quiet + features still + slow -> zero speed and zero motion
+  try_zupt: false              # off: measured to grow the attitude error at rest (docs/benchmarks.md)
+  zupt_max_velocity: 0.1       # [m/s] no standstill above this estimated speed
+  zupt_noise_multiplier: 3.0   # x the IMU noise sigma (from the densities): quiet test bound and constraint sigmas
+  zupt_max_disparity: 0.5      # [px] mean feature motion between consecutive frames (at least 20 common tracks)
+  zupt_only_at_beginning: false  # true: only until the first motion after initialization

@@ -30,6 +30,7 @@ TEST(EstimatorConfig, LoadsTheEurocConfig) {
   EXPECT_EQ(c.max_num_iterations, 5);
   EXPECT_EQ(c.trust_region, vins_estimator::TrustRegion::kDogleg);
   EXPECT_DOUBLE_EQ(c.imu.acc_w, 3.0e-3);
+  EXPECT_FALSE(c.pose_covariance);
   EXPECT_NEAR(c.calib.cam1.T_b_c(1, 3), 0.0453689425024, 1e-12);
 }
 
@@ -38,6 +39,15 @@ TEST(EstimatorConfig, RefusesMissingKey) { expectRefusal(mutated("  window_size:
 TEST(EstimatorConfig, RefusesWrongType) {
   expectRefusal(mutated("window_size: 10", "window_size: ten"), "estimator.window_size");
   expectRefusal(mutated("estimate_extrinsic: false", "estimate_extrinsic: maybe"), "estimator.estimate_extrinsic");
+  expectRefusal(mutated("pose_covariance: false", "pose_covariance: 2"), "estimator.pose_covariance");
+  expectRefusal(mutated("estimate_td: false", "estimate_td: maybe"), "estimator.estimate_td");
+}
+
+// td beyond the first-order shift's range (time_offset_factor.h), and a missing td.
+TEST(EstimatorConfig, RefusesTimeOffsetOutOfRange) {
+  expectRefusal(mutated("  td: 0.0 ", "  td: 0.15 "), "estimator.td");
+  expectRefusal(mutated("  td: 0.0 ", "  td: -0.2 "), "estimator.td");
+  expectRefusal(mutated("  td: 0.0 [^\n]*\n", ""), "estimator.td");
 }
 
 TEST(EstimatorConfig, RefusesNonOrthonormalRotation) {
@@ -99,4 +109,19 @@ TEST(SmallGainStop, StopsOnlyAfterASuccessfulSmallStep) {
   EXPECT_EQ(stop(s), ceres::SOLVER_TERMINATE_SUCCESSFULLY);
   s.step_is_successful = false;  // a rejected step leaves the cost where it was: go on with a smaller region
   EXPECT_EQ(stop(s), ceres::SOLVER_CONTINUE);
+}
+
+// Issue 12: the hover and standstill keys are loaded and validated.
+TEST(EstimatorConfig, HoverAndStandstillKeys) {
+  const EstimatorConfig c = EstimatorConfig::load(kConfig);
+  EXPECT_DOUBLE_EQ(c.keyframe_max_interval, 2.0);
+  EXPECT_FALSE(c.try_zupt);
+  EXPECT_DOUBLE_EQ(c.zupt_max_velocity, 0.1);
+  EXPECT_DOUBLE_EQ(c.zupt_noise_multiplier, 3.0);
+  EXPECT_DOUBLE_EQ(c.zupt_max_disparity, 0.5);
+  EXPECT_FALSE(c.zupt_only_at_beginning);
+  expectRefusal(mutated("keyframe_max_interval: 2.0", "keyframe_max_interval: 20.0"), "estimator.keyframe_max_interval");
+  expectRefusal(mutated("zupt_max_disparity: 0.5", "zupt_max_disparity: -1"), "estimator.zupt_max_disparity");
+  expectRefusal(mutated("try_zupt: false", "try_zupt: often"), "estimator.try_zupt");
+  expectRefusal(mutated("  zupt_noise_multiplier: 3.0[^\n]*\n", ""), "estimator.zupt_noise_multiplier");
 }

@@ -22,8 +22,10 @@
 #include "vins_estimator/initializer.h"
 #include "vins_estimator/local_ba.h"
 #include "vins_estimator/nav_state.h"
+#include "vins_estimator/pose_covariance.h"
 #include "vins_estimator/reset_anchor.h"
 #include "vins_estimator/sliding_window.h"
+#include "vins_estimator/standstill.h"
 #include "vins_estimator/window_prior.h"
 
 namespace vins_estimator {
@@ -43,6 +45,9 @@ class Estimator {
   EstimatorStatus status() const { return status_; }
   // Newest frame of the window (valid when kTracking); while a feature gap is bridged, its IMU dead reckoning.
   NavState latestState() const;
+  // Its marginal covariance (pose_covariance.h; valid = false while not tracking, bridging a gap or when the
+  // pose_covariance key is off).
+  StateCovariance latestCovariance() const;
   std::vector<Eigen::Vector3d> landmarks() const;  // world points of the window
   const vins_core::BackendTiming& lastTiming() const { return timing_; }
   const std::vector<InitAttempt>& initLog() const { return init_log_; }
@@ -58,9 +63,11 @@ class Estimator {
   bool bridgingGap() const { return gap_.active(); }  // features lost, state carried by the IMU (feature_gap.h)
   int featureGaps() const { return feature_gaps_; }   // gaps bridged without a reset
   Eigen::Matrix4d extrinsic(int cam) const { return window_.extrinsicMatrix(cam); }  // T_b_c (estimated or not)
+  double timeOffset() const { return window_.td(); }  // td [s], camera stamp + td = IMU time (estimated or not)
   bool hasPrior() const { return prior_.exists(); }
   int windowFrames() const { return window_.frames(); }
   Eigen::Vector3d gravity() const { return g_w_; }  // W g = [0 0 g]^T (eq. 20)
+  int standstillFrames() const { return standstill_frames_; }  // frames given the zero-velocity constraint
 
  private:
   bool acceptStamp(int64_t stamp_ns);  // false (counted) for a duplicate or out-of-order frame
@@ -81,6 +88,7 @@ class Estimator {
   void optimize(int idx);       // local BA (eq. 18) and outlier removal, timed
   std::string failureReason(int idx) const;  // empty when the update looks sane
   void slideWindow(bool keyframe, bool tracking);
+  void markStandstill(int idx, const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu);
   void clearWindow();
   // imu: the samples of the frame that failed (carry the anchor up to its stamp).
   void reset(int64_t stamp_ns, const std::string& reason, const std::vector<vins_core::ImuSample>& imu);
@@ -99,6 +107,8 @@ class Estimator {
   // BA orders the blocks of a group by address).
   SlidingWindow window_;
   EventLog events_;
+  StandstillDetector standstill_;
+  StandstillWindow still_window_;  // read by local_ba_ and prior_
 
   int64_t last_stamp_ = INT64_MIN;
   bool newest_keyframe_ = false;
@@ -107,11 +117,12 @@ class Estimator {
   bool tracking_ = false;
   int64_t init_first_stamp_ = INT64_MIN;
   bool have_prev_newest_ = false;
-  NavState prev_state_;  // newest state after the last good update (jump check, reset anchor)
+  NavState prev_state_;
+  StateCovariance covariance_;  // of the newest frame after the last solve, in the anchored world frame  // newest state after the last good update (jump check, reset anchor)
 
   vins_core::BackendTiming timing_;
   std::vector<InitAttempt> init_log_;
-  int resets_ = 0, dropped_frames_ = 0, keyframes_ = 0, repropagations_ = 0, feature_gaps_ = 0;
+  int resets_ = 0, dropped_frames_ = 0, keyframes_ = 0, repropagations_ = 0, feature_gaps_ = 0, standstill_frames_ = 0;
   std::string last_reset_reason_;
 };
 

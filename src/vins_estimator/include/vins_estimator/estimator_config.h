@@ -18,6 +18,12 @@ struct EstimatorConfig {
 
   int window_size = 10;               // N of eq. 16: the window holds N + 1 frames
   bool estimate_extrinsic = false;
+  // Camera-IMU time offset td [s], camera stamp + td = IMU time (VINS-Fusion's keys): estimated online as a window
+  // state (time_offset_factor.h) from the initial value td, or held at td. Off by default until the estimate
+  // converges (docs/benchmarks.md "Time offset").
+  bool estimate_td = false;
+  double td = 0.0;
+  static constexpr double kMaxTimeOffset = 0.1;  // [s], |td| limit of the first-order shift
   double keyframe_parallax = 20.0;    // [px]
   int min_tracked_for_keyframe = 20;
   int max_num_iterations = 5;         // paper 3.1
@@ -43,6 +49,18 @@ struct EstimatorConfig {
   // this for yaw and position): kYawPosition, kFullPose (its attitude too), or kNone.
   enum class GaugeAnchor { kNone, kYawPosition, kFullPose };
   GaugeAnchor gauge_anchor = GaugeAnchor::kYawPosition;
+  // Marginal covariance of the newest pose and velocity after each solve (pose_covariance.h), published with the
+  // odometry and written to covariance.csv; off: zero covariance (ROS "unknown") and no per-update cost. Off by
+  // default: it costs ~6 ms CPU per update (covariance_cpu of vins_backend_bench, docs/benchmarks.md).
+  bool pose_covariance = false;
+  // Hover: the longest frame interval that dropping the second newest frame may leave (keyframe_policy.h) [s].
+  double keyframe_max_interval = 2.0;
+  // Standstill detection and zero-velocity constraint (standstill.h), OpenVINS' key names.
+  bool try_zupt = false;  // off by default: docs/benchmarks.md "Hover and standstill"
+  double zupt_max_velocity = 0.1;       // [m/s] estimated speed above which no standstill is declared
+  double zupt_noise_multiplier = 3.0;   // IMU noise sigma multiplier of the quiet test and the constraint weights
+  double zupt_max_disparity = 0.5;      // [px] mean feature motion between consecutive frames
+  bool zupt_only_at_beginning = false;  // only until the first motion after initialization
 
   // Focal length used to express the pixel sigma on the normalized plane.
   double focal() const { return calib.cam0.meanFocal(); }

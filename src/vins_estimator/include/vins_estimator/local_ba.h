@@ -17,8 +17,10 @@
 #include "vins_estimator/factor_pool.h"
 #include "vins_estimator/factors/reprojection_factor.h"
 #include "vins_estimator/feature_manager.h"
+#include "vins_estimator/pose_covariance.h"
 #include "vins_estimator/sliding_window.h"
 #include "vins_estimator/solver_options.h"
+#include "vins_estimator/time_offset.h"
 #include "vins_estimator/window_prior.h"
 
 namespace vins_estimator {
@@ -32,6 +34,9 @@ class LocalBa {
   // Fills the landmark count, iterations and the time split of `timing`.
   void solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowPrior& prior, bool keyframe,
              const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing);
+  // The newest frame's covariance at the last solve (before the gauge anchor; invalid when pose_covariance is off).
+  const StateCovariance& newestCovariance() const { return covariance_; }
+  void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // zero-velocity factors (standstill.h)
 
  private:
   void restartPools();
@@ -54,8 +59,11 @@ class LocalBa {
   FactorPool<MonoFixedExtFactor> mono_fixed_pool_;
   FactorPool<StereoSameFrameFixedExtFactor> same_fixed_pool_;
   FactorPool<StereoPairFixedExtFactor> pair_fixed_pool_;
+  TimeOffsetFactorPools td_pools_;  // estimate_td: the visual factors with the td block (time_offset.h)
   std::vector<Landmark*> ba_landmarks_;  // the local BA's landmarks, id order
+  const StandstillWindow* standstill_ = nullptr;
   std::vector<double> ba_depths_;        // their inverse depths during the solve (contiguous: see collectLandmarks)
+  StateCovariance covariance_;
 };
 
 }  // namespace vins_estimator

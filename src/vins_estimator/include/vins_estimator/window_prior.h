@@ -9,11 +9,13 @@
 
 #include <Eigen/Core>
 #include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
 
 #include "vins_estimator/estimator_config.h"
 #include "vins_estimator/feature_manager.h"
 #include "vins_estimator/marginalization.h"
 #include "vins_estimator/sliding_window.h"
+#include "vins_estimator/standstill.h"
 
 namespace vins_estimator {
 
@@ -33,16 +35,23 @@ class WindowPrior {
   void marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& fm, const Eigen::Vector3d& g_w);
   // Before frame idx replaces idx - 1 (non-keyframe).
   void marginalizeSecondNewest(SlidingWindow& w, int idx);
+  void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // frame 0's zero-velocity factors
 
  private:
   // Schur-complements info (eq. 18) and makes it the prior, its kept blocks moved by shift; drops it if unusable.
   void adopt(const std::shared_ptr<MarginalizationInfo>& info, std::unordered_map<long, double*>& shift);
 
+  // Observation o of lm (anchored in frame 0) with the td block (estimate_td): pose 0 and the depth marginalized.
+  void addTimeOffsetResidual(MarginalizationInfo* info, SlidingWindow& w, Landmark& lm, size_t o,
+                             ceres::LossFunction* loss) const;
+
   bool estimate_extrinsic_;
+  bool estimate_td_;
   double cauchy_scale_;  // eq. 19
   double sqrt_info_;     // focal / sigma_px, as in the local BA
   std::shared_ptr<MarginalizationInfo> prior_;
   std::vector<double*> blocks_;  // addresses in the SlidingWindow
+  const StandstillWindow* standstill_ = nullptr;
 };
 
 }  // namespace vins_estimator

@@ -7,6 +7,7 @@
 
 #include "vins_estimator/failure_detector.h"
 #include "vins_estimator/gauge_anchor.h"
+#include "vins_estimator/keyframe_policy.h"
 
 namespace vins_estimator {
 
@@ -52,7 +53,12 @@ Estimator::Estimator(const EstimatorConfig& cfg)
       imu_(cfg.imu),
       anchor_(cfg.imu.g_norm),
       gap_(cfg.imu.g_norm, cfg.max_feature_gap),
-      window_(cfg.window_size, cfg.calib) {
+      window_(cfg.window_size, cfg.calib),
+      standstill_(standstillOptions(cfg)),
+      still_window_(cfg.window_size + 1, standstillOptions(cfg)) {
+  *window_.timeOffset() = cfg.td;
+  local_ba_.setStandstill(&still_window_);
+  prior_.setStandstill(&still_window_);
   clearWindow();
 }
 
@@ -61,6 +67,11 @@ Estimator::~Estimator() = default;
 NavState Estimator::latestState() const {
   if (gap_.active()) return gap_.state();
   return window_.state(std::max(0, window_.frames() - 1));
+}
+
+StateCovariance Estimator::latestCovariance() const {
+  if (gap_.active() || !tracking_) return StateCovariance();  // a bridged gap's dead reckoning has none
+  return covariance_;
 }
 
 std::vector<Eigen::Vector3d> Estimator::landmarks() const {
@@ -78,6 +89,8 @@ void Estimator::clearWindow() {
   fm_.reset();
   prior_.clear();
   gap_.clear();
+  standstill_.clear();
+  still_window_.clear();
   tracking_ = have_prev_newest_ = false;
   init_first_stamp_ = INT64_MIN;
 }
@@ -114,6 +127,7 @@ EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& frame, co
   if (!tracking_ && tooFewToInitialize(frame)) return status_;
 
   const int idx = addToWindow(frame);
+  markStandstill(idx, frame, interval);
   if (!tracking_) {
     initializeWindow(idx, frame);
   } else if (!update(idx, frame, interval)) {
@@ -246,7 +260,7 @@ int Estimator::addToWindow(const vins_core::FeatureFrame& frame) {
   }
   if (idx > 0) window_.predict(idx, g_w_);
   window_.setFrames(idx + 1);
-  newest_keyframe_ = fm_.addFrame(idx, frame);
+  newest_keyframe_ = fm_.addFrame(idx, frame) || keyframeForcedByInterval(window_, idx, cfg_.keyframe_max_interval);
   timing_.keyframe = newest_keyframe_;
   if (newest_keyframe_) ++keyframes_;
   return idx;
@@ -346,7 +360,12 @@ void Estimator::optimize(int idx) {
   const Eigen::Quaterniond q0_before = Eigen::Map<const Eigen::Quaterniond>(window_.pose(0) + 3);
   const bool free_gauge = prior_.usable();  // without a prior the local BA holds the oldest pose constant
   local_ba_.solve(window_, idx, fm_, prior_, newest_keyframe_, g_w_, &timing_);
-  if (free_gauge) anchorGauge(window_, idx, p0_before, q0_before, cfg_.gauge_anchor);
+  const Eigen::Matrix3d dR =
+      free_gauge ? anchorGauge(window_, idx, p0_before, q0_before, cfg_.gauge_anchor) : Eigen::Matrix3d::Identity();
+  covariance_ = local_ba_.newestCovariance().rotated(dR);
+  covariance_.anchor_stamp_ns = window_.stamp(0);
+  covariance_.anchor_p = Eigen::Map<const Eigen::Vector3d>(window_.pose(0));
+  covariance_.anchor_q = Eigen::Map<const Eigen::Quaterniond>(window_.pose(0) + 3);
   // Outliers by reprojection error after each solve (part of the module's time, as is the Problem's teardown).
   fm_.removeInvalidDepths();
   fm_.removeOutliers(window_.poses(idx));
@@ -360,11 +379,27 @@ void Estimator::slideWindow(bool keyframe, bool tracking) {
     if (tracking) prior_.marginalizeOldest(window_, idx, fm_, g_w_);
     const WindowPoses before = window_.poses(idx);
     window_.dropOldest();
+    still_window_.dropOldest(idx + 1);
     fm_.removeOldest(tracking ? &before : nullptr);
   } else {
     if (tracking) prior_.marginalizeSecondNewest(window_, idx);
     window_.dropSecondNewest();
+    still_window_.dropSecondNewest(idx + 1);
     fm_.removeFrame(idx - 1);
+  }
+}
+
+// Zero-velocity update while the body stands still (standstill.h); transitions go to the event log.
+void Estimator::markStandstill(int idx, const vins_core::FeatureFrame& frame, const std::vector<ImuSample>& imu) {
+  const bool can = tracking_ && idx > 0 && window_.pre(idx);
+  const bool was = standstill_.active();
+  const bool still = standstill_.update(frame, imu, window_.state(std::max(0, idx - 1)), can);
+  still_window_.set(idx, still, can ? window_.pre(idx)->sum_dt : 0.0);
+  if (still) ++standstill_frames_;
+  if (still != was && can) {
+    std::ostringstream s;
+    s << "feature disparity " << standstill_.lastDisparityPx() << " px";
+    events_.add(frame.stamp_ns, still ? "standstill" : "standstill_end", s.str());
   }
 }
 

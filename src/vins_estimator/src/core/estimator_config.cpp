@@ -1,18 +1,37 @@
 #include "vins_estimator/estimator_config.h"
 
+#include <cmath>
+
 namespace vins_estimator {
 
 using vins_core::YamlConfig;
+
+namespace {
+// Keyframe bound and zero-velocity update (issue 12, hover and standstill).
+void loadStandstillKeys(const YamlConfig& cfg, EstimatorConfig* c) {
+  const std::string s = "estimator.";
+  c->keyframe_max_interval = cfg.getPositive(s + "keyframe_max_interval");
+  if (c->keyframe_max_interval > 10.0) cfg.fail(s + "keyframe_max_interval", "must be at most 10 s");
+  c->try_zupt = cfg.getBool(s + "try_zupt");
+  c->zupt_max_velocity = cfg.getPositive(s + "zupt_max_velocity");
+  c->zupt_noise_multiplier = cfg.getPositive(s + "zupt_noise_multiplier");
+  c->zupt_max_disparity = cfg.getPositive(s + "zupt_max_disparity");
+  c->zupt_only_at_beginning = cfg.getBool(s + "zupt_only_at_beginning");
+}
+}  // namespace
 
 EstimatorConfig EstimatorConfig::load(const std::string& path) {
   const vins_core::YamlConfig cfg(path);
   cfg.rejectUnknownKeys("", vins_core::knownTopLevelKeys());
   cfg.rejectUnknownKeys("estimator",
-                        {"window_size", "estimate_extrinsic", "keyframe_parallax", "min_tracked_for_keyframe",
+                        {"window_size", "estimate_extrinsic", "estimate_td", "td", "keyframe_parallax",
+                         "min_tracked_for_keyframe",
                          "max_num_iterations", "max_solver_time", "trust_region", "cauchy_scale",
                          "reprojection_sigma_px", "min_depth", "max_depth", "init_min_features",
                          "init_max_gravity_error", "max_bias_acc", "max_bias_gyr", "max_position_jump",
-                         "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor"});
+                         "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor",
+                         "keyframe_max_interval", "try_zupt", "zupt_max_velocity", "zupt_noise_multiplier",
+                         "zupt_max_disparity", "zupt_only_at_beginning", "pose_covariance"});
   EstimatorConfig c;
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");
@@ -23,6 +42,11 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   c.window_size = cfg.getPositiveInt(s + "window_size");
   if (c.window_size < 2 || c.window_size > 30) cfg.fail(s + "window_size", "must be between 2 and 30");
   c.estimate_extrinsic = cfg.getBool(s + "estimate_extrinsic");
+  c.estimate_td = cfg.getBool(s + "estimate_td");
+  c.td = cfg.getDouble(s + "td");
+  // The observations are shifted along their velocities (first order): an offset this large belongs in the stamps.
+  if (!(std::abs(c.td) <= kMaxTimeOffset))
+    cfg.fail(s + "td", "must be within +-0.1 s (larger offsets belong in the stamps)");
   c.keyframe_parallax = cfg.getPositive(s + "keyframe_parallax");
   c.min_tracked_for_keyframe = cfg.getPositiveInt(s + "min_tracked_for_keyframe");
   c.max_num_iterations = cfg.getPositiveInt(s + "max_num_iterations");
@@ -59,6 +83,8 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   } else {
     cfg.fail(s + "gauge_anchor", "unknown anchor '" + ga + "' (full_pose | yaw_position | none)");
   }
+  c.pose_covariance = cfg.getBool(s + "pose_covariance");
+  loadStandstillKeys(cfg, &c);
   return c;
 }
 

@@ -28,6 +28,7 @@ void LocalBa::restartPools() {
   mono_fixed_pool_.restart();
   same_fixed_pool_.restart();
   pair_fixed_pool_.restart();
+  td_pools_.restart();
 }
 
 int LocalBa::collectLandmarks(FeatureManager& fm, int idx) {
@@ -47,11 +48,16 @@ int LocalBa::collectLandmarks(FeatureManager& fm, int idx) {
 void LocalBa::addObservation(ceres::Problem* problem, SlidingWindow& w, const Landmark& lm, size_t o,
                              double* depth) {
   const bool fixed_ext = !cfg_.estimate_extrinsic;
+  ceres::LossFunction* loss = cauchy_.get();
+  if (cfg_.estimate_td) {
+    addTimeOffsetResidual(problem, &td_pools_, w, lm, o, depth, sqrt_info_, fixed_ext ? &fixed_ext_ : nullptr, loss);
+    return;
+  }
   const int i = lm.start_frame;
   const int j = i + static_cast<int>(o);
-  const Eigen::Vector3d& pts_i = lm.obs[0].left;
-  const FeatureObservation& ob = lm.obs[o];
-  ceres::LossFunction* loss = cauchy_.get();
+  // td held constant: the plain factors on the observations shifted to the states' times (time_offset.h).
+  const Eigen::Vector3d pts_i = shiftedObservation(lm, 0, w.td()).left;
+  const FeatureObservation ob = shiftedObservation(lm, o, w.td());
   if (o > 0 && ob.has_right) {  // left_i -> left_j stacked on left_i -> right_j (eqs. 24-27), one block
     if (fixed_ext)
       problem->AddResidualBlock(pair_fixed_pool_.get(pts_i, ob.left, ob.right, sqrt_info_, &fixed_ext_), loss,
@@ -94,6 +100,7 @@ std::shared_ptr<ceres::ParameterBlockOrdering> LocalBa::ordering(SlidingWindow& 
     ordering->AddElementToGroup(w.speedBias(k), 1);
   }
   for (int c = 0; c < 2 && cfg_.estimate_extrinsic; ++c) ordering->AddElementToGroup(w.extrinsic(c), 1);
+  if (cfg_.estimate_td) ordering->AddElementToGroup(w.timeOffset(), 1);
   return ordering;
 }
 
@@ -119,7 +126,14 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     problem.AddParameterBlock(w.pose(k), 7, pose_manifold_.get());
     problem.AddParameterBlock(w.speedBias(k), 9);
   }
-  for (int c = 0; c < 2 && !fixed_ext; ++c) problem.AddParameterBlock(w.extrinsic(c), 7, pose_manifold_.get());
+  for (int c = 0; c < 2 && !fixed_ext; ++c) {
+    problem.AddParameterBlock(w.extrinsic(c), 7, pose_manifold_.get());
+    // Online extrinsics start once a prior exists: the first window after an initialization barely constrains
+    // them (measured on rendered V1_02: the first solve moved a 1 deg / 2 cm error to 3.5 deg / 45 mm), so
+    // they are held at the configured guess there, as VINS-Fusion holds them until the motion excites them.
+    if (!prior.usable()) problem.SetParameterBlockConstant(w.extrinsic(c));
+  }
+  if (cfg_.estimate_td) problem.AddParameterBlock(w.timeOffset(), 1);
   // Gauge: with gravity, roll and pitch are observable; position and yaw (4 DOF) are not. Once a prior exists
   // it carries the earlier estimate of the whole window (as in VINS) and the trust region keeps the solution
   // from wandering along the null space, so nothing is fixed. Before the first marginalization (right after
@@ -131,10 +145,11 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     problem.SetParameterBlockConstant(w.pose(0));
   }
   for (int k = 1; k <= idx; ++k) {
-    if (!w.pre(k) || w.pre(k)->sum_dt > 10.0) continue;  // beyond 10 s the linearized covariance is meaningless
+    if (!w.pre(k)) continue;  // every interval keeps its factor: keyframe_policy.h bounds its length
     problem.AddResidualBlock(own(new ImuFactor(w.pre(k).get(), g_w)), nullptr, w.pose(k - 1), w.speedBias(k - 1),
                              w.pose(k), w.speedBias(k));
   }
+  if (standstill_) standstill_->addResiduals(&problem, w, idx, &owned);
   const int used = collectLandmarks(fm, idx);
   addVisualFactors(&problem, w);
   timing->num_landmarks = used;
@@ -161,6 +176,10 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
   // Ceres ends a capped solve with NO_CONVERGENCE and "Maximum solver time reached."
   timing->ba_time_capped = summary.termination_type == ceres::NO_CONVERGENCE &&
                            summary.message.find("Maximum solver time") != std::string::npos;
+  const double cov_cpu0 = threadCpuMs();
+  covariance_ = cfg_.pose_covariance ? newestStateCovariance(problem, w.pose(0), w.pose(idx), w.speedBias(idx))
+                                     : StateCovariance();
+  timing->covariance_cpu_ms = threadCpuMs() - cov_cpu0;
   for (int u = 0; u < used; ++u) ba_landmarks_[u]->inv_depth = ba_depths_[u];
   // Quaternion blocks stay unit (the manifold keeps them so); guard against drift of the sign convention.
   for (int k = 0; k <= idx; ++k) Eigen::Map<Eigen::Quaterniond>(w.pose(k) + 3).normalize();
