@@ -85,6 +85,33 @@ def test_real_imu_april_within_limits(runner, april_features, tmp_path):
     assert r.rot_rmse_deg <= 0.7
 
 
+def max_rotation_from_first_deg(traj: Path) -> tuple[float, float]:
+    """Largest attitude [deg] and position [m] deviation from the first pose of a TUM trajectory."""
+    from scipy.spatial.transform import Rotation
+    d = np.loadtxt(traj)
+    rot = Rotation.from_quat(d[:, 4:8])
+    dev = np.degrees((rot[0].inv() * rot).magnitude())
+    return float(dev.max()), float(np.linalg.norm(d[:, 1:4] - d[0, 1:4], axis=1).max())
+
+
+def test_real_static_start_holds_attitude(runner, euroc_micro, tmp_path):
+    """The real static EuRoC excerpt (real images and IMU, the rig at rest for 4.2 s, through the front end):
+    the attitude stays within 1 deg of the first pose and the position within 1 cm, across the forced keyframes
+    of keyframe_max_interval. Without the initializer's bias prior (sigma 1000 m/s^2) the first prior made at rest
+    trades tilt for accelerometer bias: measured 10.4 deg, so the test also asserts that this still fails."""
+    asl = euroc_micro
+    figures = {}
+    for sigma in (None, 1000.0):
+        cfg = CONFIG if sigma is None else config_with(tmp_path, init_bias_acc_sigma=sigma)
+        res = run_offline(runner, cfg, asl, tmp_path / f"run_{sigma}")
+        assert res.exit_code == 0, res.log.read_text()[-2000:]
+        figures[sigma] = max_rotation_from_first_deg(tmp_path / f"run_{sigma}" / "trajectory.tum")
+    print(f"real static start: default max attitude deviation {figures[None][0]:.2f} deg, position "
+          f"{100 * figures[None][1]:.2f} cm; without the bias prior {figures[1000.0][0]:.2f} deg")
+    assert figures[None][0] <= 1.0 and figures[None][1] <= 0.01
+    assert figures[1000.0][0] >= 3.0
+
+
 def test_real_frame_gap_is_bridged(runner, april_features, tmp_path):
     """1.5 s without any frame in the middle of the real recording: bridged by the IMU, no reset, same accuracy
     class; with max_feature_gap below the gap the estimator resets instead (and initializes again)."""

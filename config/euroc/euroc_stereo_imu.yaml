@@ -78,6 +78,8 @@ estimator:
   max_depth: 40.0              # [m]
   init_min_features: 30
   init_max_gravity_error: 0.5  # [m/s^2]
+  init_bias_acc_sigma: 0.1     # [m/s^2] prior sigma of the initializer's accelerometer bias until the first marginalization (a still start cannot tell tilt from bias)
+  init_bias_gyr_sigma: 0.01    # [rad/s] the same for the gyroscope bias
   max_bias_acc: 2.0            # failure detection bounds
   max_bias_gyr: 0.5
   max_position_jump: 5.0       # [m] between updates

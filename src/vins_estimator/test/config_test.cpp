@@ -124,4 +124,8 @@ TEST(EstimatorConfig, HoverAndStandstillKeys) {
   expectRefusal(mutated("zupt_max_disparity: 0.5", "zupt_max_disparity: -1"), "estimator.zupt_max_disparity");
   expectRefusal(mutated("try_zupt: false", "try_zupt: often"), "estimator.try_zupt");
   expectRefusal(mutated("  zupt_noise_multiplier: 3.0[^\n]*\n", ""), "estimator.zupt_noise_multiplier");
+  EXPECT_DOUBLE_EQ(c.init_bias_acc_sigma, 0.1);
+  EXPECT_DOUBLE_EQ(c.init_bias_gyr_sigma, 0.01);
+  expectRefusal(mutated("init_bias_acc_sigma: 0.1", "init_bias_acc_sigma: 0"), "estimator.init_bias_acc_sigma");
+  expectRefusal(mutated("  init_bias_gyr_sigma: 0.01[^\n]*\n", ""), "estimator.init_bias_gyr_sigma");
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <random>
 #include <tuple>
 #include <vector>
@@ -11,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "vins_estimator/factor_pool.h"
+#include "vins_estimator/factors/bias_prior_factor.h"
 #include "vins_estimator/factors/imu_factor.h"
 #include "vins_estimator/factors/pose_manifold.h"
 #include "vins_estimator/factors/reprojection_factor.h"
@@ -450,6 +452,34 @@ TEST(TimeOffsetFactor, EqualsThePlainFactorsOnShiftedObservations) {
 }
 
 // The local BA's pool hands the same objects out again after restart(), re-set with the new measurement.
+// The initializer's bias prior: zero at its centre, one sigma gives a unit residual, Jacobian vs differences; the
+// holder centres it on the oldest frame's biases as they stand when armed.
+TEST(BiasPriorFactor, UnitResidualAtOneSigmaAndJacobianMatchesCentralDifferences) {
+  std::vector<double> sb = {0.3, -0.2, 0.1, 0.05, -0.02, 0.01, 0.002, 0.003, -0.001};
+  InitialBiasPrior prior(0.1, 0.01);
+  prior.arm(sb.data());
+  ASSERT_TRUE(prior.armed());
+  std::unique_ptr<ceres::CostFunction> f(prior.newFactor());
+  std::vector<double> moved = sb;
+  moved[0] += 5.0;   // speed: not part of the prior
+  moved[3] += 0.1;   // b_a x by one sigma
+  moved[8] -= 0.02;  // b_g z by two sigma
+  Eigen::Matrix<double, 6, 1> r0, r1;
+  const double* p0[] = {sb.data()};
+  const double* p1[] = {moved.data()};
+  ASSERT_TRUE(f->Evaluate(p0, r0.data(), nullptr));
+  ASSERT_TRUE(f->Evaluate(p1, r1.data(), nullptr));
+  EXPECT_LT(r0.norm(), 1e-12);
+  Eigen::Matrix<double, 6, 1> expect;
+  expect << 1.0, 0, 0, 0, 0, -2.0;
+  EXPECT_LT((r1 - expect).norm(), 1e-9) << r1.transpose();
+  const double err = vins_test::maxRelativeJacobianError(*f, {moved});
+  std::printf("bias prior: relative Jacobian error %.2e\n", err);
+  EXPECT_LT(err, 1e-6);
+  prior.disarm();
+  EXPECT_FALSE(prior.armed());
+}
+
 TEST(ReprojectionFactors, PoolReusesAndResetsFactors) {
   std::mt19937 rng(15);
   StereoScene s = randomScene(rng);

@@ -109,6 +109,7 @@ class Estimator {
   EventLog events_;
   StandstillDetector standstill_;
   StandstillWindow still_window_;  // read by local_ba_ and prior_
+  InitialBiasPrior bias_prior_;     // read by local_ba_ and prior_
 
   int64_t last_stamp_ = INT64_MIN;
   bool newest_keyframe_ = false;

@@ -53,6 +53,10 @@ struct EstimatorConfig {
   // odometry and written to covariance.csv; off: zero covariance (ROS "unknown") and no per-update cost. Off by
   // default: it costs ~6 ms CPU per update (covariance_cpu of vins_backend_bench, docs/benchmarks.md).
   bool pose_covariance = false;
+  // Standard deviations of the bias prior of an initialization (bias_prior_factor.h), OpenVINS' initial bias
+  // covariance: without it a still start trades tilt for accelerometer bias [m/s^2], [rad/s].
+  double init_bias_acc_sigma = 0.1;
+  double init_bias_gyr_sigma = 0.01;
   // Hover: the longest frame interval that dropping the second newest frame may leave (keyframe_policy.h) [s].
   double keyframe_max_interval = 2.0;
   // Standstill detection and zero-velocity constraint (standstill.h), OpenVINS' key names.

@@ -14,6 +14,7 @@
 
 #include "vins_core/timing.h"
 #include "vins_estimator/estimator_config.h"
+#include "vins_estimator/factors/bias_prior_factor.h"
 #include "vins_estimator/factor_pool.h"
 #include "vins_estimator/factors/reprojection_factor.h"
 #include "vins_estimator/feature_manager.h"
@@ -37,6 +38,7 @@ class LocalBa {
   // The newest frame's covariance at the last solve (before the gauge anchor; invalid when pose_covariance is off).
   const StateCovariance& newestCovariance() const { return covariance_; }
   void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // zero-velocity factors (standstill.h)
+  void setBiasPrior(const InitialBiasPrior* b) { bias_prior_ = b; }  // used while no prior exists
 
  private:
   void restartPools();
@@ -62,6 +64,7 @@ class LocalBa {
   TimeOffsetFactorPools td_pools_;  // estimate_td: the visual factors with the td block (time_offset.h)
   std::vector<Landmark*> ba_landmarks_;  // the local BA's landmarks, id order
   const StandstillWindow* standstill_ = nullptr;
+  const InitialBiasPrior* bias_prior_ = nullptr;
   std::vector<double> ba_depths_;        // their inverse depths during the solve (contiguous: see collectLandmarks)
   StateCovariance covariance_;
 };

@@ -12,6 +12,7 @@
 #include <ceres/loss_function.h>
 
 #include "vins_estimator/estimator_config.h"
+#include "vins_estimator/factors/bias_prior_factor.h"
 #include "vins_estimator/feature_manager.h"
 #include "vins_estimator/marginalization.h"
 #include "vins_estimator/sliding_window.h"
@@ -36,6 +37,7 @@ class WindowPrior {
   // Before frame idx replaces idx - 1 (non-keyframe).
   void marginalizeSecondNewest(SlidingWindow& w, int idx);
   void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // frame 0's zero-velocity factors
+  void setBiasPrior(const InitialBiasPrior* b) { bias_prior_ = b; }  // frame 0's biases, into the first prior
 
  private:
   // Schur-complements info (eq. 18) and makes it the prior, its kept blocks moved by shift; drops it if unusable.
@@ -52,6 +54,7 @@ class WindowPrior {
   std::shared_ptr<MarginalizationInfo> prior_;
   std::vector<double*> blocks_;  // addresses in the SlidingWindow
   const StandstillWindow* standstill_ = nullptr;
+  const InitialBiasPrior* bias_prior_ = nullptr;
 };
 
 }  // namespace vins_estimator

@@ -55,10 +55,13 @@ Estimator::Estimator(const EstimatorConfig& cfg)
       gap_(cfg.imu.g_norm, cfg.max_feature_gap),
       window_(cfg.window_size, cfg.calib),
       standstill_(standstillOptions(cfg)),
-      still_window_(cfg.window_size + 1, standstillOptions(cfg)) {
+      still_window_(cfg.window_size + 1, standstillOptions(cfg)),
+      bias_prior_(cfg.init_bias_acc_sigma, cfg.init_bias_gyr_sigma) {
   *window_.timeOffset() = cfg.td;
   local_ba_.setStandstill(&still_window_);
   prior_.setStandstill(&still_window_);
+  local_ba_.setBiasPrior(&bias_prior_);
+  prior_.setBiasPrior(&bias_prior_);
   clearWindow();
 }
 
@@ -91,6 +94,7 @@ void Estimator::clearWindow() {
   gap_.clear();
   standstill_.clear();
   still_window_.clear();
+  bias_prior_.disarm();
   tracking_ = have_prev_newest_ = false;
   init_first_stamp_ = INT64_MIN;
 }
@@ -359,6 +363,12 @@ void Estimator::optimize(int idx) {
   const Eigen::Vector3d p0_before = Eigen::Map<const Eigen::Vector3d>(window_.pose(0));
   const Eigen::Quaterniond q0_before = Eigen::Map<const Eigen::Quaterniond>(window_.pose(0) + 3);
   const bool free_gauge = prior_.usable();  // without a prior the local BA holds the oldest pose constant
+  // No prior (just initialized, or dropped): the oldest frame's biases as they stand are the initial belief.
+  if (free_gauge) {
+    bias_prior_.disarm();
+  } else if (!bias_prior_.armed()) {
+    bias_prior_.arm(window_.speedBias(0));
+  }
   local_ba_.solve(window_, idx, fm_, prior_, newest_keyframe_, g_w_, &timing_);
   const Eigen::Matrix3d dR =
       free_gauge ? anchorGauge(window_, idx, p0_before, q0_before, cfg_.gauge_anchor) : Eigen::Matrix3d::Identity();

@@ -17,6 +17,8 @@ void loadStandstillKeys(const YamlConfig& cfg, EstimatorConfig* c) {
   c->zupt_noise_multiplier = cfg.getPositive(s + "zupt_noise_multiplier");
   c->zupt_max_disparity = cfg.getPositive(s + "zupt_max_disparity");
   c->zupt_only_at_beginning = cfg.getBool(s + "zupt_only_at_beginning");
+  c->init_bias_acc_sigma = cfg.getPositive(s + "init_bias_acc_sigma");
+  c->init_bias_gyr_sigma = cfg.getPositive(s + "init_bias_gyr_sigma");
 }
 }  // namespace
 
@@ -31,7 +33,8 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
                          "init_max_gravity_error", "max_bias_acc", "max_bias_gyr", "max_position_jump",
                          "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor",
                          "keyframe_max_interval", "try_zupt", "zupt_max_velocity", "zupt_noise_multiplier",
-                         "zupt_max_disparity", "zupt_only_at_beginning", "pose_covariance"});
+                         "zupt_max_disparity", "zupt_only_at_beginning", "pose_covariance",
+                         "init_bias_acc_sigma", "init_bias_gyr_sigma"});
   EstimatorConfig c;
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");

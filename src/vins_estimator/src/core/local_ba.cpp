@@ -143,6 +143,8 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     problem.AddResidualBlock(own(prior.newFactor()), nullptr, prior.blocks());
   } else {
     problem.SetParameterBlockConstant(w.pose(0));
+    if (bias_prior_ && bias_prior_->armed())
+      problem.AddResidualBlock(own(bias_prior_->newFactor()), nullptr, w.speedBias(0));
   }
   for (int k = 1; k <= idx; ++k) {
     if (!w.pre(k)) continue;  // every interval keeps its factor: keyframe_policy.h bounds its length

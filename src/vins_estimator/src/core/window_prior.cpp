@@ -48,6 +48,8 @@ void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& f
     for (size_t b = 0; b < blocks_.size(); ++b)
       if (blocks_[b] == w.pose(0) || blocks_[b] == w.speedBias(0)) drop.push_back(int(b));
     info->addResidualBlock(ResidualBlockInfo(new MarginalizationFactor(prior_), nullptr, blocks_, drop));
+  } else if (bias_prior_ && bias_prior_->armed()) {
+    info->addResidualBlock(ResidualBlockInfo(bias_prior_->newFactor(), nullptr, {w.speedBias(0)}, {0}));
   }
   if (standstill_) standstill_->addToMarginalization(info.get(), w);
   if (w.pre(1))  // never dropped: keyframe_policy.h bounds the interval
