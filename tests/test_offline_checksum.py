@@ -14,7 +14,10 @@ v1_01_real_imu 2.16 -> 1.12 cm (docs/benchmarks.md "Real data"). Changed with ho
 keyframe interval bounded by keyframe_max_interval, the IMU factor never dropped, the zero-velocity update):
 hover_then_fly 1c7e57ba -> 704e03db with the merged defaults (keyframe_max_interval 2 s, try_zupt false:
 the ZUPT made the run depend on the process environment and raised the attitude error at rest), posyaw ATE
-1.21 -> 1.13 cm; v1_01_real_imu 69c52737 (the ZUPT never fires on it), 1.12 -> 1.09 cm and its reset at 5.1 s in the static start (accelerometer bias 2.08 m/s^2) gone.
+1.21 -> 1.13 cm; v1_01_real_imu 69c52737 (the ZUPT never fires on it), 1.12 -> 1.09 cm and its reset at 5.1 s in the static start (accelerometer bias 2.08 m/s^2) gone. Changed with the
+initial bias prior (init_bias_acc_sigma 0.1 m/s^2, init_bias_gyr_sigma 0.01 rad/s; the real static excerpt's tilt
+run-away 10.4 -> 0.2 deg): hover_then_fly 704e03db -> 7895bbbc, posyaw ATE 1.13 -> 1.06 cm; v1_01_real_imu
+69c52737 -> 3293eae1, 1.09 -> 1.10 cm.
 """
 from __future__ import annotations
 
@@ -31,8 +34,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "704e03db37d149d7839ed742fa813927f0f43a5a59919b3151b76f75258ac784",
-    "v1_01_real_imu": "69c5273734c164e3c0564e7641b6a77fcc8c57010bd7ab6da4fc8707942c46f8",
+    "hover_then_fly": "7895bbbcc6296a59dcb786a7e52f39db3e864bce9524c38458665097bd942da4",
+    "v1_01_real_imu": "3293eae152f2a1542e20e0eeaa353912da2bebe8fdf8067db64dc62b1b770b83",
 }
 
 
