@@ -88,9 +88,9 @@ estimator:
   max_feature_gap: 2.0         # [s] bridged by IMU propagation while tracking (no features / no frames); longer: reset
   gauge_anchor: yaw_position   # yaw_position | full_pose | none: window moved back onto the oldest frame after a solve
   pose_covariance: false       # marginal covariance of the newest pose/velocity (odometry, imu_propagate, covariance.csv); ~6 ms CPU per update (bench backend), so off
-  keyframe_max_interval: 2.0   # [s] low parallax (hover): a keyframe at least this often, so no IMU interval grows longer (0.5 costs real imu_april 0.61 -> 1.05 deg, docs/benchmarks.md)
+  keyframe_max_interval: 2.0   # [s] low parallax (hover): a keyframe at least this often, so no IMU interval grows longer (0.5 costs real imu_april 0.60 -> 0.68 deg, docs/benchmarks.md)
   # Standstill (zero-velocity update, OpenVINS' keys): IMU quiet + features still + slow -> zero speed and zero motion
-  try_zupt: false              # off: measured to grow the attitude error at rest (docs/benchmarks.md)
+  try_zupt: false              # off: measured not to help (never fires on real data; docs/benchmarks.md)
   zupt_max_velocity: 0.1       # [m/s] no standstill above this estimated speed
   zupt_noise_multiplier: 3.0   # x the IMU noise sigma (from the densities): quiet test bound and constraint sigmas
   zupt_max_disparity: 0.5      # [px] mean feature motion between consecutive frames (at least 20 common tracks)
