@@ -18,10 +18,6 @@ struct EstimatorConfig {
 
   int window_size = 10;               // N of eq. 16: the window holds N + 1 frames
   bool estimate_extrinsic = false;
-  // estimate_extrinsic: standard deviations of the configured T_b_c as a prior of the estimate (a calibration is
-  // known to about this; without it the nearly unobservable directions wander) [deg], [m].
-  double extrinsic_rotation_sigma = 1.0;
-  double extrinsic_translation_sigma = 0.02;
   // Camera-IMU time offset td [s], camera stamp + td = IMU time (VINS-Fusion's keys): estimated online as a window
   // state (time_offset_factor.h) from the initial value td, or held at td. Off by default until the estimate
   // converges (docs/benchmarks.md "Time offset").

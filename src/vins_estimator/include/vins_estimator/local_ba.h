@@ -4,7 +4,6 @@
 // across solves.
 #pragma once
 
-#include <array>
 #include <memory>
 #include <vector>
 
@@ -59,7 +58,6 @@ class LocalBa {
   FactorPool<StereoPairFactor> pair_pool_;
   // estimate_extrinsic: false: the extrinsics are constants of the visual factors, not parameter blocks.
   FixedExtrinsics fixed_ext_;
-  std::array<std::array<double, 7>, 2> ext_guess_;  // the configured T_b_c: the centre of the extrinsic prior
   FactorPool<MonoFixedExtFactor> mono_fixed_pool_;
   FactorPool<StereoSameFrameFixedExtFactor> same_fixed_pool_;
   FactorPool<StereoPairFixedExtFactor> pair_fixed_pool_;

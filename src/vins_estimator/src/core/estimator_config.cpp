@@ -34,8 +34,7 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
                          "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor",
                          "keyframe_max_interval", "try_zupt", "zupt_max_velocity", "zupt_noise_multiplier",
                          "zupt_max_disparity", "zupt_only_at_beginning", "pose_covariance",
-                         "init_bias_acc_sigma", "init_bias_gyr_sigma", "extrinsic_rotation_sigma",
-                         "extrinsic_translation_sigma"});
+                         "init_bias_acc_sigma", "init_bias_gyr_sigma"});
   EstimatorConfig c;
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");
@@ -46,8 +45,6 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   c.window_size = cfg.getPositiveInt(s + "window_size");
   if (c.window_size < 2 || c.window_size > 30) cfg.fail(s + "window_size", "must be between 2 and 30");
   c.estimate_extrinsic = cfg.getBool(s + "estimate_extrinsic");
-  c.extrinsic_rotation_sigma = cfg.getPositive(s + "extrinsic_rotation_sigma");
-  c.extrinsic_translation_sigma = cfg.getPositive(s + "extrinsic_translation_sigma");
   c.estimate_td = cfg.getBool(s + "estimate_td");
   c.td = cfg.getDouble(s + "td");
   // The observations are shifted along their velocities (first order): an offset this large belongs in the stamps.

@@ -2,13 +2,11 @@
 
 #include <ceres/ceres.h>
 
-#include <cmath>
 #include <string>
 
 #include "vins_core/stopwatch.h"
 #include "vins_estimator/factors/imu_factor.h"
 #include "vins_estimator/factors/pose_manifold.h"
-#include "vins_estimator/factors/zero_velocity_factor.h"
 
 namespace vins_estimator {
 
@@ -19,14 +17,7 @@ LocalBa::LocalBa(const EstimatorConfig& cfg)
       sqrt_info_(cfg.focal() / cfg.reprojection_sigma_px),
       pose_manifold_(makePoseManifold()),
       cauchy_(new ceres::CauchyLoss(cfg.cauchy_scale)),
-      small_gain_stop_(cfg.ba_small_gain) {
-  for (int c = 0; c < 2; ++c) {
-    const vins_core::CameraCalib& cam = c == 0 ? cfg.calib.cam0 : cfg.calib.cam1;
-    const Eigen::Quaterniond q(cam.R_b_c());
-    const Eigen::Vector3d p = cam.p_b_c();
-    ext_guess_[c] = {p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()};
-  }
-}
+      small_gain_stop_(cfg.ba_small_gain) {}
 
 LocalBa::~LocalBa() = default;
 
@@ -140,17 +131,7 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     // Online extrinsics start once a prior exists: the first window after an initialization barely constrains
     // them (measured on rendered V1_02: the first solve moved a 1 deg / 2 cm error to 3.5 deg / 45 mm), so
     // they are held at the configured guess there, as VINS-Fusion holds them until the motion excites them.
-    if (!prior.usable()) {
-      problem.SetParameterBlockConstant(w.extrinsic(c));
-      continue;
-    }
-    // The configured calibration as a prior, in every solve (never marginalized, so counted once): the residual
-    // of a zero motion between the guess (constant) and the estimate.
-    problem.AddParameterBlock(ext_guess_[c].data(), 7, pose_manifold_.get());
-    problem.SetParameterBlockConstant(ext_guess_[c].data());
-    problem.AddResidualBlock(own(new ZeroMotionFactor(cfg_.extrinsic_translation_sigma,
-                                                      cfg_.extrinsic_rotation_sigma * M_PI / 180.0)),
-                             nullptr, ext_guess_[c].data(), w.extrinsic(c));
+    if (!prior.usable()) problem.SetParameterBlockConstant(w.extrinsic(c));
   }
   if (cfg_.estimate_td) problem.AddParameterBlock(w.timeOffset(), 1);
   // Gauge: with gravity, roll and pitch are observable; position and yaw (4 DOF) are not. Once a prior exists
