@@ -60,6 +60,10 @@ if [ -d "$VINS_SHARED_DATA/euroc_groundtruth" ]; then
 fi
 # Issue 12: the built-in hover (take-off, 30 s of hover, the start of the flight), tests/test_hover_standstill.py.
 sim_fixture hover --builtin hover --duration 40 --seed 4 --imu synthetic
+# tests/test_time_offset.py: 14 s of the built-in fast flight with the camera stamps shifted by td (issue 12).
+for td in 0 -0.010 0.005 0.015; do
+  sim_fixture "td_fast_$td" --builtin fast --start 2 --duration 14 --seed 4 --no-bag --time-offset "$td"
+done
 export VINS_TEST_FIXTURES="$RESULTS/fixtures"
 
 echo "=== pytest"

@@ -65,7 +65,7 @@ feature_tracker:
 estimator:
   window_size: 10              # N of eq. 16
   estimate_extrinsic: false
-  estimate_td: false           # estimate td online as a window state (VINS-Fusion; off: not yet converging, README)
+  estimate_td: false           # estimate td online as a window state (VINS-Fusion; off: ATE cost, README)
   td: 0.0                      # [s] initial (or, estimate_td false, fixed) td; camera stamp + td = IMU time, |td| <= 0.1
   keyframe_parallax: 20.0      # [px] mean parallax that makes a keyframe (20: real imu_april and rendered tests, docs/benchmarks.md)
   min_tracked_for_keyframe: 20

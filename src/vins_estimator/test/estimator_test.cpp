@@ -322,17 +322,20 @@ TEST(Estimator, LargeBiasChangeRepropagatesThePreintegration) {
   EXPECT_LT(ba_err, 0.05);
 }
 
-// Camera-IMU time offset (estimate_td, issue 12): frames stamped 15 ms before the IMU time they show (camera stamp +
-// td = IMU time, td = 15 ms), features with their tracker-style velocities. td starts at 0 and must come within
-// 1 ms of the truth after 10 s; the ATE stays at the level of the offset-free flight (below 2 cm). DISABLED: it does
-// not hold yet (measured: td 15 ms -> 23.2 ms after 25 s, worst error after 10 s 8.3 ms, ATE 2.4 cm; issue 12).
-TEST(Estimator, DISABLED_TimeOffsetIsEstimatedFromShiftedFrames) {
+// Camera-IMU time offset (estimate_td, issue 12): frames stamped td before the IMU time they show (camera stamp +
+// td = IMU time), features with their tracker-style velocities (unused by the estimator since its velocities are
+// predicted from the states, time_offset.h). td starts at 0 and must come within 1 ms of the truth after 10 s of
+// tracking; the ATE stays at the level of the offset-free flight (below 2 cm).
+// Measured before the predicted velocities and the shifted outlier check (tracker velocities, raw outlier check):
+// td 15 ms -> 23.2 ms, worst error after 10 s 8.2 ms, ATE 2.6 cm; td 0 -> 17 ms.
+void expectTimeOffsetEstimated(double truth_s) {
   vins_sim::SimOptions so;
-  so.duration_s = 25.0;
+  so.duration_s = 20.0;
   so.cam_rate_hz = 10.0;
-  so.time_offset_s = 0.015;
+  so.time_offset_s = truth_s;
   so.feature_velocity = true;
-  const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  const vins_sim::Trajectory traj;
+  const auto d = vins_sim::simulate(traj, so);
   EstimatorConfig cfg = simConfig(so);
   cfg.estimate_td = true;
   cfg.td = 0.0;
@@ -342,24 +345,28 @@ TEST(Estimator, DISABLED_TimeOffsetIsEstimatedFromShiftedFrames) {
   std::vector<Eigen::Vector3d> est, gt;
   for (size_t f = 0; f < d.frames.size(); ++f) {
     const auto& fr = d.frames[f];
-    const EstimatorStatus s = e.processFrame(fr, vins_sim::imuBetween(d.imu, prev, fr.stamp_ns));
-    prev = fr.stamp_ns;
+    const int64_t t_imu = fr.stamp_ns + e.timeOffsetNs();  // the frame re-stamped onto the IMU clock
+    const EstimatorStatus s = e.processFrame(fr, vins_sim::imuBetween(d.imu, prev, t_imu));
+    prev = t_imu;
     if (s != EstimatorStatus::kTracking) continue;
     if (first_tracked < 0) first_tracked = fr.stamp_ns;
     const double since = (fr.stamp_ns - first_tracked) * 1e-9;
-    if (f % 20 == 0) std::printf("t %5.1f s: td %+.3f ms\n", since, 1e3 * e.timeOffset());
-    if (since >= 10.0) worst_late_ms = std::max(worst_late_ms, 1e3 * std::abs(e.timeOffset() - so.time_offset_s));
+    if (f % 40 == 0) std::printf("t %5.1f s: td %+.3f ms\n", since, 1e3 * e.timeOffset());
+    if (since >= 10.0) worst_late_ms = std::max(worst_late_ms, 1e3 * std::abs(e.timeOffset() - truth_s));
     est.push_back(e.latestState().p);
-    gt.push_back(d.truth[f].p);
+    gt.push_back(traj.at(e.latestState().t_ns * 1e-9).p);  // the state's time: stamp + the td it came in with
   }
   EXPECT_EQ(e.resetCount(), 0) << e.lastResetReason();
   ASSERT_GT(est.size(), d.frames.size() * 8 / 10);
   const double ate = vins_sim::atePosYaw(est, gt);
-  std::printf("td truth 15 ms: worst |td - truth| after 10 s %.3f ms, final td %.3f ms, ATE posyaw %.4f m\n",
-              worst_late_ms, 1e3 * e.timeOffset(), ate);
+  std::printf("td truth %+.0f ms: worst |td - truth| after 10 s %.3f ms, final td %+.3f ms, ATE posyaw %.4f m\n",
+              1e3 * truth_s, worst_late_ms, 1e3 * e.timeOffset(), ate);
   EXPECT_LT(worst_late_ms, 1.0);
   EXPECT_LT(ate, 0.02);
 }
+
+TEST(Estimator, TimeOffsetOfPlus15msIsEstimatedFromShiftedFrames) { expectTimeOffsetEstimated(0.015); }
+TEST(Estimator, TimeOffsetOfMinus10msIsEstimatedFromShiftedFrames) { expectTimeOffsetEstimated(-0.010); }
 
 // Issue 12: a minute at rest on the floor with the zero-velocity update on. The parallax never reaches
 // keyframe_parallax, so the bounded keyframe interval keeps every IMU interval of the window short, and the

@@ -22,6 +22,33 @@ vins_core::FeatureFrame frame(int64_t t_ms) {
 }
 }  // namespace
 
+// With a time offset td (camera stamp + td = IMU time) a frame's interval ends at stamp + td on the IMU clock,
+// where the estimator re-stamps it.
+TEST(MeasurementBuffer, EndsAFramesIntervalAtItsStampPlusTheTimeOffset) {
+  MeasurementBuffer b;
+  b.setTimeOffsetNs(12 * 1000000);  // +12 ms
+  for (int t = 0; t <= 55; t += 5) b.addImu(imu(t));
+  b.addFrame(frame(0));
+  b.addFrame(frame(47));  // IMU time 59 ms: not reached yet
+  Measurement m;
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_FALSE(b.tryPop(&m));
+  b.addImu(imu(60));
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.frame.stamp_ns, 47000000);  // the camera stamp is handed over unchanged
+  // (12, 59]: 15..55 (9 samples) plus 60 past it for the interpolation.
+  ASSERT_EQ(m.imu.size(), 10u);
+  EXPECT_EQ(m.imu.front().t_ns, 15000000);
+  EXPECT_EQ(m.imu.back().t_ns, 60000000);
+  b.setTimeOffsetNs(-8 * 1000000);  // an estimate that moved: the next interval starts where this one ended
+  b.addFrame(frame(97));           // IMU time 89 ms
+  for (int t = 65; t <= 90; t += 5) b.addImu(imu(t));
+  ASSERT_TRUE(b.tryPop(&m));
+  ASSERT_EQ(m.imu.size(), 7u);  // 60 (past the last interval's end) .. 85 (6), then 90
+  EXPECT_EQ(m.imu.front().t_ns, 60000000);
+  EXPECT_EQ(m.imu.back().t_ns, 90000000);
+}
+
 TEST(MeasurementBuffer, PairsFramesWithTheirImuInterval) {
   MeasurementBuffer b;
   for (int t = 0; t <= 100; t += 5) b.addImu(imu(t));

@@ -102,6 +102,7 @@ class OfflinePipeline {
         summary_(summary), quiet_(quiet) {
     propagator_.setNoise(ecfg.imu);
     tracker_.setTimeOffset(ecfg.td);
+    buffer_.setTimeOffsetNs(estimator_.timeOffsetNs());
   }
 
   void imu(int64_t t, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr) {
@@ -185,6 +186,7 @@ class OfflinePipeline {
         propagator_.reset(s, estimator_.latestCovariance());
         tracker_.setGyroBias(s.b_g);  // the bias feedback of /vins_estimator/bias
         tracker_.setTimeOffset(estimator_.timeOffset());  // and of /vins_estimator/td
+        buffer_.setTimeOffsetNs(estimator_.timeOffsetNs());  // the next frames' intervals end at stamp + td
       } else if (st == vins_estimator::EstimatorStatus::kReset) {
         propagator_.clear();
         if (!quiet_) std::cerr << "vins_offline: reset: " << estimator_.lastResetReason() << "\n";

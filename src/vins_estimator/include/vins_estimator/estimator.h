@@ -5,6 +5,7 @@
 // detection, and the reset anchor (reset_anchor.h). ROS-free, single-threaded: one thread calls processFrame().
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -39,8 +40,9 @@ class Estimator {
   Estimator(const Estimator&) = delete;
   Estimator& operator=(const Estimator&) = delete;
 
-  // IMU samples must cover (previous frame stamp, frame stamp]; MeasurementBuffer hands them over (with the first
-  // sample past the stamp, used to interpolate to it). Returns kReset for the frame that triggered a reset.
+  // IMU samples must cover (previous frame, frame stamp + timeOffsetNs()] (the frame re-stamped onto the IMU clock);
+  // MeasurementBuffer hands them over (with the first sample past that time, used to interpolate to it). Returns
+  // kReset for the frame that triggered a reset.
   EstimatorStatus processFrame(const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu);
   EstimatorStatus status() const { return status_; }
   // Newest frame of the window (valid when kTracking); while a feature gap is bridged, its IMU dead reckoning.
@@ -63,7 +65,8 @@ class Estimator {
   bool bridgingGap() const { return gap_.active(); }  // features lost, state carried by the IMU (feature_gap.h)
   int featureGaps() const { return feature_gaps_; }   // gaps bridged without a reset
   Eigen::Matrix4d extrinsic(int cam) const { return window_.extrinsicMatrix(cam); }  // T_b_c (estimated or not)
-  double timeOffset() const { return window_.td(); }  // td [s], camera stamp + td = IMU time (estimated or not)
+  double timeOffset() const { return window_.td(); }
+  int64_t timeOffsetNs() const { return std::llround(window_.td() * 1e9); }  // what a frame is re-stamped by  // td [s], camera stamp + td = IMU time (estimated or not)
   bool hasPrior() const { return prior_.exists(); }
   int windowFrames() const { return window_.frames(); }
   Eigen::Vector3d gravity() const { return g_w_; }  // W g = [0 0 g]^T (eq. 20)

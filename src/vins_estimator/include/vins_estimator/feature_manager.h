@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <map>
 #include <vector>
 
@@ -39,6 +40,10 @@ struct WindowPoses {
   Eigen::Vector3d p_w_c(int k, int cam) const { return R[k] * p_b_c[cam] + p[k]; }
 };
 
+// What observation o of a landmark moved between its frame's state time and the image's (td x its image velocity,
+// time_offset.h), on the normalized plane; subtracted before the reprojection check. Empty: no shift.
+using ObservationShift = std::function<Eigen::Vector2d(const Landmark& lm, size_t o)>;
+
 struct FeatureManagerOptions {
   double focal = 460.0;               // [px], converts pixel thresholds to the normalized plane
   double keyframe_parallax_px = 10.0;
@@ -64,9 +69,12 @@ class FeatureManager {
   void clearDepths();
 
   // Reprojection error [px] of every observation of a triangulated landmark (left and right).
-  std::vector<double> reprojectionErrorsPx(const Landmark& lm, const WindowPoses& poses) const;
+  std::vector<double> reprojectionErrorsPx(const Landmark& lm, const WindowPoses& poses,
+                                          const ObservationShift& shift = {}) const;
   // Removes triangulated landmarks whose mean reprojection error exceeds outlier_reproj_px; returns the count.
-  int removeOutliers(const WindowPoses& poses);
+  // shift: the observations as the local BA saw them (with a time offset td); unshifted, a fast feature's td x
+  // velocity counts as error and removing those biased td towards 0 (15 ms -> 12.6 ms in estimator_test).
+  int removeOutliers(const WindowPoses& poses, const ObservationShift& shift = {});
   // Removes landmarks whose depth became invalid (non-finite or outside the depth range after a solve).
   int removeInvalidDepths();
 

@@ -35,6 +35,7 @@ class ImuIntervalBuffer {
                                                EventLog* events, std::string* invalid_reason,
                                                double max_interval_s = kMaxIntervalSeconds);
   int64_t startStamp() const { return start_.t_ns; }
+  const vins_core::ImuSample& startSample() const { return start_; }  // the sample at the newest frame's stamp
 
   bool hasStart() const { return have_start_; }
   void dropStart() { have_start_ = false; }

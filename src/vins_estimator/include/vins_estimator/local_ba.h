@@ -62,6 +62,7 @@ class LocalBa {
   FactorPool<StereoSameFrameFixedExtFactor> same_fixed_pool_;
   FactorPool<StereoPairFixedExtFactor> pair_fixed_pool_;
   TimeOffsetFactorPools td_pools_;  // estimate_td: the visual factors with the td block (time_offset.h)
+  ImageMotion motion_;              // the observations' velocities for td, at the solve's start (time_offset.h)
   std::vector<Landmark*> ba_landmarks_;  // the local BA's landmarks, id order
   const StandstillWindow* standstill_ = nullptr;
   const InitialBiasPrior* bias_prior_ = nullptr;

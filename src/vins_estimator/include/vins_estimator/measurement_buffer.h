@@ -27,7 +27,10 @@ class MeasurementBuffer {
   void addImu(const vins_core::ImuSample& s);
   void addFrame(const vins_core::FeatureFrame& f);
 
-  // Pops the oldest frame once an IMU sample at or after its stamp has arrived. Returns false if none is ready.
+  // Camera-IMU time offset td [ns] (camera stamp + td = IMU time): a frame's interval ends at stamp + td, where
+  // the estimator re-stamps it (time_offset.h). Set from the estimate after each update.
+  void setTimeOffsetNs(int64_t td_ns);
+  // Pops the oldest frame once an IMU sample at or after its stamp + td has arrived. Returns false if none is ready.
   bool tryPop(Measurement* out);
   // Same, waiting up to `timeout`; returns false on timeout or after close().
   bool waitPop(Measurement* out, std::chrono::milliseconds timeout);
@@ -47,7 +50,8 @@ class MeasurementBuffer {
   std::deque<vins_core::FeatureFrame> frames_;
   int64_t last_frame_ns_ = INT64_MIN;   // last accepted frame stamp
   int64_t last_imu_ns_ = INT64_MIN;
-  int64_t last_popped_frame_ns_ = INT64_MIN;
+  int64_t last_popped_frame_ns_ = INT64_MIN;  // on the IMU clock (stamp + td)
+  int64_t td_ns_ = 0;
   int64_t dropped_frames_ = 0, dropped_imu_ = 0;
   bool closed_ = false;
 };

@@ -36,6 +36,12 @@ class SlidingWindow {
   double td() const { return td_; }
   int64_t stamp(int k) const { return stamp_[k]; }
   void setStamp(int k, int64_t t_ns) { stamp_[k] = t_ns; }
+  // Raw gyro sample at frame k's stamp: the body rate that predicts the image motion for td (time_offset.h).
+  const Eigen::Vector3d& gyro(int k) const { return gyro_[k]; }
+  void setGyro(int k, const Eigen::Vector3d& w) { gyro_[k] = w; }
+  // td when frame k entered the window: its stamp(k) is the camera stamp + that td (IMU clock, time_offset.h).
+  double frameTd(int k) const { return frame_td_[k]; }
+  void setFrameTd(int k, double td) { frame_td_[k] = td; }
   std::unique_ptr<ImuPreintegration>& pre(int k) { return pre_[k]; }  // frame k-1 -> k
   const ImuPreintegration* pre(int k) const { return pre_[k].get(); }
 
@@ -58,6 +64,8 @@ class SlidingWindow {
   std::vector<std::array<double, 7>> pose_;
   std::vector<std::array<double, 9>> sb_;
   std::vector<int64_t> stamp_;
+  std::vector<Eigen::Vector3d> gyro_;
+  std::vector<double> frame_td_;
   std::vector<std::unique_ptr<ImuPreintegration>> pre_;
   std::array<std::array<double, 7>, 2> ext_;
   double td_ = 0.0;  // kept across clear(): a calibration, like the extrinsics

@@ -13,15 +13,38 @@
 
 namespace vins_estimator {
 
-// Velocity of observation o of lm: the tracker's, or for the first point of a track (no previous point, velocity
-// zero) the next observation's, so that new tracks' anchors are shifted too (else they pull td towards 0).
-Eigen::Vector2d observationVelocity(const Landmark& lm, size_t o);
-// Observation o of lm shifted to its frame's state time with a constant td (estimate_td false).
-FeatureObservation shiftedObservation(const Landmark& lm, size_t o, double td);
+// The image-plane velocity that carries an observation to its frame's state time, predicted from the window's
+// states rather than taken from the tracker: a point's tracked velocity is a difference of two noisy positions, one
+// of them the observation it shifts, and that correlation biases td by ~sigma_px^2 / (dt |v|^2) (measured on
+// estimator_test's flight, 0.05 px noise: +3.3 ms at 10 Hz, +7 ms at 20 Hz with td 0; 0.0 ms with noise-free
+// velocities). For the left camera of frame j with body rate w_b = gyro - b_g, velocity v_w and the landmark at
+// P_c in that camera: dP_c/dt = -w_c x P_c - R_c_b (R_b_w v_w + w_b x p_b_c), and d(x/z, y/z)/dt follows.
+// Held constant during a solve (recomputed at each), as the tracker's velocities were.
+class ImageMotion {
+ public:
+  ImageMotion() = default;
+  ImageMotion(const SlidingWindow& w, int idx) { update(w, idx); }
+  void update(const SlidingWindow& w, int idx);  // frames 0..idx as they stand
+  // Velocity [1/s] of lm's left observation o (frame start_frame + o); zero when the point is not in front.
+  Eigen::Vector2d velocity(const Landmark& lm, size_t o) const;
+  double frameTd(int k) const { return frame_td_[k]; }  // the td frame k was re-stamped by
+  bool empty() const { return frame_td_.empty(); }      // never updated
+  // What observation o moved between its frame's state time and the image's with td: (td - td_k) x velocity.
+  Eigen::Vector2d shift(const Landmark& lm, size_t o, double td) const;
+
+ private:
+  WindowPoses poses_;
+  std::vector<Eigen::Vector3d> v_w_, w_b_;  // per frame: velocity in the world, body rate (bias removed)
+  std::vector<double> frame_td_;
+};
+
+// Observation o of lm shifted to its frame's state time with a constant td (estimate_td false: no shift unless td
+// was changed after the frame came in).
+FeatureObservation shiftedObservation(const ImageMotion& m, const Landmark& lm, size_t o, double td);
 
 // Observation o of lm (frame start_frame + o) as a residual: false when it gives none (the anchor without a right
 // view). kind: kPair (o > 0, right view), kMono (o > 0), kSameFrame (o == 0).
-bool visualResidual(const Landmark& lm, size_t o, VisualKind* kind, TdObservation* obs);
+bool visualResidual(const ImageMotion& m, const Landmark& lm, size_t o, VisualKind* kind, TdObservation* obs);
 
 // The blocks of a TimeOffsetFactor in its order, for the observation of window frame j of a landmark anchored in
 // window frame i (with_ext: the extrinsics are blocks). Returns the count (at most 6).
@@ -39,7 +62,7 @@ class TimeOffsetFactorPools {
 
 // Observation o of lm as a pooled TimeOffsetFactor in the local BA (ext: fixed extrinsics, null when estimated).
 void addTimeOffsetResidual(ceres::Problem* problem, TimeOffsetFactorPools* pools, SlidingWindow& w,
-                           const Landmark& lm, size_t o, double* depth, double sqrt_info, const FixedExtrinsics* ext,
+                           const ImageMotion& m, const Landmark& lm, size_t o, double* depth, double sqrt_info, const FixedExtrinsics* ext,
                            ceres::LossFunction* loss);
 
 }  // namespace vins_estimator

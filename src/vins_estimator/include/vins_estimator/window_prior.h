@@ -20,6 +20,8 @@
 
 namespace vins_estimator {
 
+class ImageMotion;  // time_offset.h
+
 class WindowPrior {
  public:
   explicit WindowPrior(const EstimatorConfig& cfg);
@@ -44,8 +46,8 @@ class WindowPrior {
   void adopt(const std::shared_ptr<MarginalizationInfo>& info, std::unordered_map<long, double*>& shift);
 
   // Observation o of lm (anchored in frame 0) with the td block (estimate_td): pose 0 and the depth marginalized.
-  void addTimeOffsetResidual(MarginalizationInfo* info, SlidingWindow& w, Landmark& lm, size_t o,
-                             ceres::LossFunction* loss) const;
+  void addTimeOffsetResidual(MarginalizationInfo* info, SlidingWindow& w, const ImageMotion& m, Landmark& lm,
+                             size_t o, ceres::LossFunction* loss) const;
 
   bool estimate_extrinsic_;
   bool estimate_td_;

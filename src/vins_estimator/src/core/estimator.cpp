@@ -8,6 +8,7 @@
 #include "vins_estimator/failure_detector.h"
 #include "vins_estimator/gauge_anchor.h"
 #include "vins_estimator/keyframe_policy.h"
+#include "vins_estimator/time_offset.h"
 
 namespace vins_estimator {
 
@@ -115,8 +116,14 @@ void Estimator::finishTiming(const Stopwatch& sw_total) {
   timing_.total_cpu_ms = sw_total.cpuMs();
 }
 
-EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& frame, const std::vector<ImuSample>& imu) {
+EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& camera_frame,
+                                        const std::vector<ImuSample>& imu) {
   const Stopwatch sw_total;
+  // Re-stamped onto the IMU clock with the current td (camera stamp + td = IMU time), as VINS-Fusion does: the
+  // frame's states sit where its image was taken as far as td is known, and its residuals carry only the rest,
+  // td - td_k (time_offset.h). The IMU samples reach that time (MeasurementBuffer::setTimeOffsetNs).
+  vins_core::FeatureFrame frame = camera_frame;
+  frame.stamp_ns += timeOffsetNs();
   timing_ = vins_core::BackendTiming();
   if (!acceptStamp(frame.stamp_ns)) return status_;
   if (status_ == EstimatorStatus::kReset) status_ = EstimatorStatus::kInitializing;
@@ -257,6 +264,8 @@ bool Estimator::tooFewToInitialize(const vins_core::FeatureFrame& frame) {
 int Estimator::addToWindow(const vins_core::FeatureFrame& frame) {
   const int idx = window_.frames();
   window_.setStamp(idx, frame.stamp_ns);
+  window_.setGyro(idx, imu_.startSample().gyr);  // takeImu() left the start at this stamp
+  window_.setFrameTd(idx, window_.td());
   if (idx == 0) {
     window_.pre(0).reset();
     if (init_first_stamp_ == INT64_MIN) init_first_stamp_ = frame.stamp_ns;
@@ -378,7 +387,14 @@ void Estimator::optimize(int idx) {
   covariance_.anchor_q = Eigen::Map<const Eigen::Quaterniond>(window_.pose(0) + 3);
   // Outliers by reprojection error after each solve (part of the module's time, as is the Problem's teardown).
   fm_.removeInvalidDepths();
-  fm_.removeOutliers(window_.poses(idx));
+  // With a time offset, on the observations shifted as the local BA saw them (feature_manager.h).
+  ObservationShift shift;
+  ImageMotion motion;
+  if (cfg_.estimate_td) {
+    motion.update(window_, idx);
+    shift = [&motion, td = window_.td()](const Landmark& lm, size_t o) { return motion.shift(lm, o, td); };
+  }
+  fm_.removeOutliers(window_.poses(idx), shift);
   timing_.local_ba_ms = sw.wallMs();
   timing_.local_ba_cpu_ms = sw.cpuMs();
 }

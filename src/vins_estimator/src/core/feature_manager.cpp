@@ -83,26 +83,32 @@ Eigen::Vector3d FeatureManager::worldPoint(const Landmark& lm, const WindowPoses
   return poses.R_w_c(a, 0) * (lm.obs[0].left / lm.inv_depth) + poses.p_w_c(a, 0);
 }
 
-std::vector<double> FeatureManager::reprojectionErrorsPx(const Landmark& lm, const WindowPoses& poses) const {
+std::vector<double> FeatureManager::reprojectionErrorsPx(const Landmark& lm, const WindowPoses& poses,
+                                                         const ObservationShift& shift) const {
   std::vector<double> err;
   if (!lm.triangulated) return err;
-  const Eigen::Vector3d X = worldPoint(lm, poses);
-  auto one = [&](int f, int cam, const Eigen::Vector3d& z) {
+  auto moved = [&](size_t k) { return shift ? shift(lm, k) : Eigen::Vector2d::Zero(); };
+  const Eigen::Vector2d d0 = moved(0);
+  const Eigen::Vector3d anchor(lm.obs[0].left.x() - d0.x(), lm.obs[0].left.y() - d0.y(), 1.0);
+  const int a = lm.start_frame;
+  const Eigen::Vector3d X = poses.R_w_c(a, 0) * (anchor / lm.inv_depth) + poses.p_w_c(a, 0);
+  auto one = [&](int f, int cam, const Eigen::Vector3d& z, const Eigen::Vector2d& d) {
     const Eigen::Vector3d p_c = poses.R_w_c(f, cam).transpose() * (X - poses.p_w_c(f, cam));
-    err.push_back(p_c.z() <= 0 ? 1e9 : (p_c.head<2>() / p_c.z() - z.head<2>()).norm() * opt_.focal);
+    err.push_back(p_c.z() <= 0 ? 1e9 : (p_c.head<2>() / p_c.z() - z.head<2>() + d).norm() * opt_.focal);
   };
   for (size_t k = 0; k < lm.obs.size(); ++k) {
     const int f = lm.start_frame + static_cast<int>(k);
-    if (k > 0) one(f, 0, lm.obs[k].left);
-    if (lm.obs[k].has_right) one(f, 1, lm.obs[k].right);
+    const Eigen::Vector2d d = k == 0 ? d0 : moved(k);
+    if (k > 0) one(f, 0, lm.obs[k].left, d);
+    if (lm.obs[k].has_right) one(f, 1, lm.obs[k].right, d);
   }
   return err;
 }
 
-int FeatureManager::removeOutliers(const WindowPoses& poses) {
+int FeatureManager::removeOutliers(const WindowPoses& poses, const ObservationShift& shift) {
   int removed = 0;
   for (auto it = landmarks_.begin(); it != landmarks_.end();) {
-    const std::vector<double> e = reprojectionErrorsPx(it->second, poses);
+    const std::vector<double> e = reprojectionErrorsPx(it->second, poses, shift);
     double mean = 0.0;
     for (double v : e) mean += v;
     if (!e.empty() && mean / e.size() > opt_.outlier_reproj_px) {

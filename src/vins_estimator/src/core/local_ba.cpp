@@ -50,14 +50,15 @@ void LocalBa::addObservation(ceres::Problem* problem, SlidingWindow& w, const La
   const bool fixed_ext = !cfg_.estimate_extrinsic;
   ceres::LossFunction* loss = cauchy_.get();
   if (cfg_.estimate_td) {
-    addTimeOffsetResidual(problem, &td_pools_, w, lm, o, depth, sqrt_info_, fixed_ext ? &fixed_ext_ : nullptr, loss);
+    addTimeOffsetResidual(problem, &td_pools_, w, motion_, lm, o, depth, sqrt_info_, fixed_ext ? &fixed_ext_ : nullptr,
+                          loss);
     return;
   }
   const int i = lm.start_frame;
   const int j = i + static_cast<int>(o);
   // td held constant: the plain factors on the observations shifted to the states' times (time_offset.h).
-  const Eigen::Vector3d pts_i = shiftedObservation(lm, 0, w.td()).left;
-  const FeatureObservation ob = shiftedObservation(lm, o, w.td());
+  const Eigen::Vector3d pts_i = shiftedObservation(motion_, lm, 0, w.td()).left;
+  const FeatureObservation ob = shiftedObservation(motion_, lm, o, w.td());
   if (o > 0 && ob.has_right) {  // left_i -> left_j stacked on left_i -> right_j (eqs. 24-27), one block
     if (fixed_ext)
       problem->AddResidualBlock(pair_fixed_pool_.get(pts_i, ob.left, ob.right, sqrt_info_, &fixed_ext_), loss,
@@ -118,6 +119,7 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     return f;
   };
   restartPools();
+  if (cfg_.estimate_td) motion_.update(w, idx);
   const bool fixed_ext = !cfg_.estimate_extrinsic;
   for (int c = 0; c < 2; ++c) fixed_ext_.set(c, w.extrinsic(c));
   popt.disable_all_safety_checks = true;  // blocks and sizes are ours and fixed; the checks cost per residual
@@ -133,6 +135,8 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     // they are held at the configured guess there, as VINS-Fusion holds them until the motion excites them.
     if (!prior.usable()) problem.SetParameterBlockConstant(w.extrinsic(c));
   }
+  // td is free from the first window on: holding it there until a prior exists (as the extrinsics) cost ATE on the
+  // rendered fast flight (td -10 / +15 ms: 0.45 / 0.55 cm free, 0.62 / 0.68 cm held).
   if (cfg_.estimate_td) problem.AddParameterBlock(w.timeOffset(), 1);
   // Gauge: with gravity, roll and pitch are observable; position and yaw (4 DOF) are not. Once a prior exists
   // it carries the earlier estimate of the whole window (as in VINS) and the trust region keeps the solution

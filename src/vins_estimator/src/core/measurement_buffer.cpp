@@ -28,14 +28,22 @@ void MeasurementBuffer::addFrame(const vins_core::FeatureFrame& f) {
   cv_.notify_one();
 }
 
+void MeasurementBuffer::setTimeOffsetNs(int64_t td_ns) {
+  {
+    std::lock_guard<std::mutex> lk(mu_);
+    td_ns_ = td_ns;
+  }
+  cv_.notify_one();
+}
+
 bool MeasurementBuffer::readyLocked() const {
-  return !frames_.empty() && !imu_.empty() && imu_.back().t_ns >= frames_.front().stamp_ns;
+  return !frames_.empty() && !imu_.empty() && imu_.back().t_ns >= frames_.front().stamp_ns + td_ns_;
 }
 
 void MeasurementBuffer::popLocked(Measurement* out) {
   out->frame = std::move(frames_.front());
   frames_.pop_front();
-  const int64_t t = out->frame.stamp_ns;
+  const int64_t t = out->frame.stamp_ns + td_ns_;  // the frame's time on the IMU clock
   out->imu.clear();
   // Samples at or before the previous frame were consumed by it (or predate the first frame).
   while (!imu_.empty() && imu_.front().t_ns <= last_popped_frame_ns_) imu_.pop_front();

@@ -22,6 +22,8 @@ SlidingWindow::SlidingWindow(int window_size, const vins_core::StereoCalib& cali
   pose_.resize(frames);
   sb_.resize(frames);
   stamp_.assign(frames, 0);
+  gyro_.assign(frames, Eigen::Vector3d::Zero());
+  frame_td_.assign(frames, 0.0);
   pre_.resize(frames);
   for (int c = 0; c < 2; ++c) {
     const vins_core::CameraCalib& cam = c == 0 ? calib.cam0 : calib.cam1;
@@ -111,6 +113,8 @@ void SlidingWindow::dropOldest() {
     pose_[k] = pose_[k + 1];
     sb_[k] = sb_[k + 1];
     stamp_[k] = stamp_[k + 1];
+    gyro_[k] = gyro_[k + 1];
+    frame_td_[k] = frame_td_[k + 1];
     pre_[k] = std::move(pre_[k + 1]);
   }
   pre_[0].reset();
@@ -124,6 +128,8 @@ void SlidingWindow::dropSecondNewest() {
   pose_[idx - 1] = pose_[idx];
   sb_[idx - 1] = sb_[idx];
   stamp_[idx - 1] = stamp_[idx];
+  gyro_[idx - 1] = gyro_[idx];
+  frame_td_[idx - 1] = frame_td_[idx];
   pre_[idx].reset();
   n_ = idx;
 }

@@ -3,30 +3,59 @@
 
 namespace vins_estimator {
 
-Eigen::Vector2d observationVelocity(const Landmark& lm, size_t o) {
-  const Eigen::Vector2d& v = lm.obs[o].velocity;
-  return v.isZero() && o + 1 < lm.obs.size() ? lm.obs[o + 1].velocity : v;
+void ImageMotion::update(const SlidingWindow& w, int idx) {
+  poses_ = w.poses(idx);
+  v_w_.resize(idx + 1);
+  w_b_.resize(idx + 1);
+  frame_td_.resize(idx + 1);
+  for (int k = 0; k <= idx; ++k) {
+    frame_td_[k] = w.frameTd(k);
+    const NavState s = w.state(k);
+    v_w_[k] = s.v;
+    w_b_[k] = w.gyro(k) - s.b_g;
+  }
 }
 
-FeatureObservation shiftedObservation(const Landmark& lm, size_t o, double td) {
+Eigen::Vector2d ImageMotion::velocity(const Landmark& lm, size_t o) const {
+  const int a = lm.start_frame, j = a + static_cast<int>(o);
+  if (lm.inv_depth <= 0.0 || j >= static_cast<int>(v_w_.size())) return Eigen::Vector2d::Zero();
+  const Eigen::Vector3d X = poses_.R_w_c(a, 0) * (lm.obs[0].left / lm.inv_depth) + poses_.p_w_c(a, 0);
+  const Eigen::Matrix3d R_c_b = poses_.R_b_c[0].transpose();
+  const Eigen::Vector3d P = poses_.R_w_c(j, 0).transpose() * (X - poses_.p_w_c(j, 0));
+  if (P.z() <= 1e-3) return Eigen::Vector2d::Zero();
+  const Eigen::Vector3d w_b = w_b_[j];
+  const Eigen::Vector3d dP =
+      -(R_c_b * w_b).cross(P) - R_c_b * (poses_.R[j].transpose() * v_w_[j] + w_b.cross(poses_.p_b_c[0]));
+  return Eigen::Vector2d(dP.x() - P.x() / P.z() * dP.z(), dP.y() - P.y() / P.z() * dP.z()) / P.z();
+}
+
+Eigen::Vector2d ImageMotion::shift(const Landmark& lm, size_t o, double td) const {
+  const double dt = td - frame_td_[lm.start_frame + static_cast<int>(o)];
+  return dt == 0.0 ? Eigen::Vector2d::Zero() : Eigen::Vector2d(dt * velocity(lm, o));
+}
+
+FeatureObservation shiftedObservation(const ImageMotion& m, const Landmark& lm, size_t o, double td) {
   FeatureObservation s = lm.obs[o];
-  if (td == 0.0) return s;
-  const Eigen::Vector2d v = observationVelocity(lm, o);
-  s.left = shiftByTd(s.left, v, td);
-  s.right = shiftByTd(s.right, v, td);  // the left track's velocity (time_offset_factor.h)
+  const int k = lm.start_frame + static_cast<int>(o);
+  if (m.empty() || td == m.frameTd(k)) return s;  // empty: estimate_td false, every frame re-stamped by td
+  const Eigen::Vector2d v = m.velocity(lm, o);
+  s.left = shiftByTd(s.left, v, td - m.frameTd(k));
+  s.right = shiftByTd(s.right, v, td - m.frameTd(k));  // the left track's velocity (time_offset_factor.h)
   return s;
 }
 
-bool visualResidual(const Landmark& lm, size_t o, VisualKind* kind, TdObservation* obs) {
+bool visualResidual(const ImageMotion& m, const Landmark& lm, size_t o, VisualKind* kind, TdObservation* obs) {
   const FeatureObservation& anchor = lm.obs[0];
   const FeatureObservation& ob = lm.obs[o];
   if (o == 0 && !ob.has_right) return false;
   *kind = o == 0 ? VisualKind::kSameFrame : ob.has_right ? VisualKind::kPair : VisualKind::kMono;
   obs->pts_i = anchor.left;
-  obs->vel_i = observationVelocity(lm, 0);
+  obs->vel_i = m.velocity(lm, 0);
   obs->pts_l = ob.left;
   obs->pts_r = ob.right;
-  obs->vel_j = observationVelocity(lm, o);
+  obs->vel_j = m.velocity(lm, o);
+  obs->td_i = m.frameTd(lm.start_frame);
+  obs->td_j = m.frameTd(lm.start_frame + static_cast<int>(o));
   return true;
 }
 
@@ -53,11 +82,11 @@ TimeOffsetFactor* TimeOffsetFactorPools::get(VisualKind kind, const TdObservatio
 }
 
 void addTimeOffsetResidual(ceres::Problem* problem, TimeOffsetFactorPools* pools, SlidingWindow& w,
-                           const Landmark& lm, size_t o, double* depth, double sqrt_info, const FixedExtrinsics* ext,
-                           ceres::LossFunction* loss) {
+                           const ImageMotion& m, const Landmark& lm, size_t o, double* depth, double sqrt_info,
+                           const FixedExtrinsics* ext, ceres::LossFunction* loss) {
   VisualKind kind;
   TdObservation obs;
-  if (!visualResidual(lm, o, &kind, &obs)) return;
+  if (!visualResidual(m, lm, o, &kind, &obs)) return;
   double* blocks[6];
   const int n = timeOffsetBlocks(kind, w, lm.start_frame, lm.start_frame + static_cast<int>(o), ext == nullptr, depth,
                                  blocks);

@@ -58,18 +58,20 @@ void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& f
   const double sqrt_info = sqrt_info_;
   double* ext0 = w.extrinsic(0);
   double* ext1 = w.extrinsic(1);
+  ImageMotion motion;
+  if (estimate_td_) motion.update(w, idx);
   for (auto& kv : fm.landmarks()) {
     Landmark& lm = kv.second;
     if (lm.start_frame != 0 || !lm.triangulated || lm.obs.size() < 2) continue;
     // td held constant: the observations shifted to the states' times (time_offset.h).
-    const Eigen::Vector3d pts_i = shiftedObservation(lm, 0, w.td()).left;
+    const Eigen::Vector3d pts_i = shiftedObservation(motion, lm, 0, w.td()).left;
     for (size_t o = 0; o < lm.obs.size() && static_cast<int>(o) <= idx; ++o) {
       if (estimate_td_) {
-        addTimeOffsetResidual(info.get(), w, lm, o, &loss);
+        addTimeOffsetResidual(info.get(), w, motion, lm, o, &loss);
         continue;
       }
       const int j = static_cast<int>(o);
-      const FeatureObservation ob = shiftedObservation(lm, o, w.td());
+      const FeatureObservation ob = shiftedObservation(motion, lm, o, w.td());
       // The same blocks as in the local BA (the pair in one block, one Cauchy loss on it), eqs. 24-27.
       if (o > 0 && ob.has_right)
         info->addResidualBlock(ResidualBlockInfo(new StereoPairFactor(pts_i, ob.left, ob.right, sqrt_info), &loss,
@@ -92,11 +94,11 @@ void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& f
   adopt(info, shift);
 }
 
-void WindowPrior::addTimeOffsetResidual(MarginalizationInfo* info, SlidingWindow& w, Landmark& lm, size_t o,
-                                        ceres::LossFunction* loss) const {
+void WindowPrior::addTimeOffsetResidual(MarginalizationInfo* info, SlidingWindow& w, const ImageMotion& m,
+                                        Landmark& lm, size_t o, ceres::LossFunction* loss) const {
   VisualKind kind;
   TdObservation obs;
-  if (!visualResidual(lm, o, &kind, &obs)) return;
+  if (!visualResidual(m, lm, o, &kind, &obs)) return;
   double* blocks[6];
   const int n = timeOffsetBlocks(kind, w, 0, static_cast<int>(o), true, &lm.inv_depth, blocks);
   // Pose 0 (first block unless same-frame) and the depth (second last) leave; the extrinsics and td stay.

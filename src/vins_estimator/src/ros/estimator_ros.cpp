@@ -75,6 +75,7 @@ EstimatorRos::EstimatorRos(ros::NodeHandle nh, ros::NodeHandle pnh, const std::s
   pnh.param<std::string>("body_frame", frame_body_, "body");
 
   estimator_ = std::make_unique<Estimator>(cfg_);
+  buffer_.setTimeOffsetNs(estimator_->timeOffsetNs());  // a frame's interval ends at stamp + td (IMU clock)
   out_ = std::make_unique<RunOutputs>(output_dir_);  // throws naming the path
   out_->writeConfigUsed(config_file_, {{"output_path", "\"" + output_dir_ + "\""}});
   summary_.runner = runner_;
@@ -219,6 +220,7 @@ void EstimatorRos::processLoop() {
       std::lock_guard<std::mutex> lock(out_mutex_);
       out_->recordUpdate(m.frame, st, *estimator_, &summary_);
     }
+    buffer_.setTimeOffsetNs(estimator_->timeOffsetNs());  // the next frames' intervals end at stamp + td
     if (st == EstimatorStatus::kTracking) {
       std::lock_guard<std::mutex> lock(prop_mutex_);
       propagator_.reset(estimator_->latestState(), estimator_->latestCovariance());

@@ -1,11 +1,10 @@
 // The visual residuals of eqs. 24-27 with the camera-IMU time offset td as a parameter block (estimate_td).
-// Convention: camera stamp + td = IMU time. A window frame's states sit at its stamp read as IMU time (its IMU
-// interval ends there), but its image was taken at stamp + td; a feature moving with image-plane velocity v was at
-// pts - td * v at the state's time. So every observation is shifted along its velocity before the residual, as
-// VINS-Fusion's projectionTwoFrameOneCamFactor does (there with td - td_i, its frames being re-stamped by the td of
-// their arrival; here td_i = 0). The right observation uses the left track's velocity: the rectified-parallel pair
-// sees a point move alike up to baseline / depth (FeaturePoint has no right velocity).
-// With estimate_td false the same shift is applied with the constant td to the plain factors (shiftByTd).
+// Convention: camera stamp + td = IMU time. A window frame k is re-stamped when it enters the window by the td_k
+// of that moment (its states and IMU interval at stamp + td_k, estimator.cpp), but its image was taken at stamp + td;
+// a feature moving with image-plane velocity v was at pts - (td - td_k) * v at the state's time. So every
+// observation is shifted along its velocity before the residual, as VINS-Fusion's projectionTwoFrameOneCamFactor
+// does. The right observation uses the left track's velocity: the rectified-parallel pair sees a point move alike
+// up to baseline / depth.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,6 +23,7 @@ inline Eigen::Vector3d shiftByTd(const Eigen::Vector3d& pts, const Eigen::Vector
 struct TdObservation {
   Eigen::Vector3d pts_i, pts_l, pts_r;  // normalized (x, y, 1): anchor, left target, right target
   Eigen::Vector2d vel_i, vel_j;         // image-plane velocities of the anchor and of frame j's observation
+  double td_i = 0.0, td_j = 0.0;        // the td frames i and j were re-stamped by
 };
 
 // kMono: left_i -> left_j, kPair: left_i -> left_j and right_j (StereoPairFactor), kSameFrame: left_i -> right_i.

@@ -42,9 +42,9 @@ bool TimeOffsetFactor::Evaluate(double const* const* parameters, double* residua
   auto J = [&](int k) { return jacobians && k >= 0 ? jacobians[k] : nullptr; };
   const double lambda = parameters[bd][0], td = parameters[bt][0];
   const RigidPose Tbl = ext_ ? ext_->cam[0] : RigidPose(parameters[be0]);
-  const Eigen::Vector3d pts_i = shiftByTd(obs_.pts_i, obs_.vel_i, td);
-  const Eigen::Vector3d pts_l = shiftByTd(obs_.pts_l, obs_.vel_j, td);
-  const Eigen::Vector3d pts_r = shiftByTd(obs_.pts_r, obs_.vel_j, td);
+  const Eigen::Vector3d pts_i = shiftByTd(obs_.pts_i, obs_.vel_i, td - obs_.td_i);
+  const Eigen::Vector3d pts_l = shiftByTd(obs_.pts_l, obs_.vel_j, td - obs_.td_j);
+  const Eigen::Vector3d pts_r = shiftByTd(obs_.pts_r, obs_.vel_j, td - obs_.td_j);
   if (kind_ == VisualKind::kMono) {
     double* Jc[4] = {J(bi), J(bj), J(be0), J(bd)};
     Eigen::Matrix<double, 2, 3> d_anchor;
