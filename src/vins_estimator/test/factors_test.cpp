@@ -18,7 +18,9 @@
 #include "vins_estimator/factors/reprojection_factor.h"
 #include "vins_estimator/factors/time_offset_factor.h"
 #include "vins_estimator/math_utils.h"
+#include "vins_estimator/time_offset.h"
 #include "jacobian_check.h"
+#include "sim_helpers.h"
 
 namespace vins_estimator {
 namespace {
@@ -350,7 +352,8 @@ TEST(ReprojectionFactors, FixedExtrinsicFactorsEqualTheFullOnes) {
 }
 
 // The time-offset factors (estimate_td): observations taken td after the states' times, shifted back along their
-// velocities. Built on the true scene with measurements moved by td_true * velocity, they vanish at td_true; their
+// velocities. Frames i and j were re-stamped by td_i, td_j (the td of their arrival): the image was taken
+// td_true - td_k after the state. Built on the true scene with measurements moved by that, they vanish at td_true; their
 // Jacobians (the td column included) match central differences in every layout; at a given td they equal the plain
 // factors on the shifted observations (the estimate_td: false path).
 struct TdCase {
@@ -363,10 +366,13 @@ TdCase tdCase(const StereoScene& s, std::mt19937& rng, double td_true) {
   c.true_i = s.obs_i_left, c.true_l = s.obs_j_left, c.true_r = s.obs_j_right, c.true_ri = s.obs_i_right;
   c.meas.vel_i = Eigen::Vector2d(u(rng), u(rng));
   c.meas.vel_j = Eigen::Vector2d(u(rng), u(rng));
-  auto at = [&](const Eigen::Vector3d& p, const Eigen::Vector2d& v) { return shiftByTd(p, v, -td_true); };
-  c.meas.pts_i = at(s.obs_i_left, c.meas.vel_i);
-  c.meas.pts_l = at(s.obs_j_left, c.meas.vel_j);
-  c.meas.pts_r = at(s.obs_j_right, c.meas.vel_j);
+  c.meas.td_i = 0.003, c.meas.td_j = -0.002;  // two frames re-stamped by different estimates
+  auto at = [&](const Eigen::Vector3d& p, const Eigen::Vector2d& v, double td_k) {
+    return shiftByTd(p, v, td_k - td_true);
+  };
+  c.meas.pts_i = at(s.obs_i_left, c.meas.vel_i, c.meas.td_i);
+  c.meas.pts_l = at(s.obs_j_left, c.meas.vel_j, c.meas.td_j);
+  c.meas.pts_r = at(s.obs_j_right, c.meas.vel_j, c.meas.td_j);
   return c;
 }
 
@@ -381,8 +387,9 @@ TEST(TimeOffsetFactor, VanishesAtTheTrueOffsetAndJacobiansMatchCentralDifference
     ext.set(0, s.ext0.data());
     ext.set(1, s.ext1.data());
     TdObservation same_obs = c.meas;  // left_i -> right_i: the right view of frame i, frame i's velocity
-    same_obs.pts_r = shiftByTd(s.obs_i_right, c.meas.vel_i, -td_true);
+    same_obs.pts_r = shiftByTd(s.obs_i_right, c.meas.vel_i, c.meas.td_i - td_true);
     same_obs.vel_j = c.meas.vel_i;
+    same_obs.td_j = c.meas.td_i;
     Block lam = {s.inv_depth}, td = {td_true};
     struct Layout {
       VisualKind kind;
@@ -434,8 +441,9 @@ TEST(TimeOffsetFactor, EqualsThePlainFactorsOnShiftedObservations) {
     const double td = -0.004;  // any value: the plain factors see the observations shifted by it
     Block lam = {s.inv_depth * 1.1}, tdb = {td};
     const TimeOffsetFactor pair_td(VisualKind::kPair, c.meas, kSqrtInfo, nullptr);
-    const StereoPairFactor pair(shiftByTd(c.meas.pts_i, c.meas.vel_i, td), shiftByTd(c.meas.pts_l, c.meas.vel_j, td),
-                                shiftByTd(c.meas.pts_r, c.meas.vel_j, td), kSqrtInfo);
+    const double dti = td - c.meas.td_i, dtj = td - c.meas.td_j;
+    const StereoPairFactor pair(shiftByTd(c.meas.pts_i, c.meas.vel_i, dti), shiftByTd(c.meas.pts_l, c.meas.vel_j, dtj),
+                                shiftByTd(c.meas.pts_r, c.meas.vel_j, dtj), kSqrtInfo);
     const double* p_td[6] = {s.pose_i.data(), s.pose_j.data(), s.ext0.data(), s.ext1.data(), lam.data(), tdb.data()};
     RowMat J_td[6], J[5];
     double* j_td[6];
@@ -449,6 +457,54 @@ TEST(TimeOffsetFactor, EqualsThePlainFactorsOnShiftedObservations) {
     for (int k = 0; k < 4; ++k) EXPECT_NEAR(r_td[k], r[k], 1e-12 * (1.0 + std::abs(r[k])));
     for (int k = 0; k < 5; ++k) EXPECT_LT((J_td[k] - J[k]).norm(), 1e-12 * (1.0 + J[k].norm())) << "block " << k;
   }
+}
+
+// The image velocity that shifts an observation by td (ImageMotion, time_offset.h), predicted from a frame's body
+// rate (gyro - b_g), velocity and the landmark, equals the central difference of the landmark's projection as the
+// body moves on with that rate and velocity; on a second frame, through the landmark anchored in the first.
+TEST(ImageMotion, VelocityMatchesTheDifferenceOfTheProjection) {
+  std::mt19937 rng(33);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const vins_core::StereoCalib calib = vins_sim::simCalib();
+  double worst = 0.0;
+  for (int trial = 0; trial < 10; ++trial) {
+    SlidingWindow w(2, calib);
+    const Eigen::Vector3d bg(0.01 * u(rng), 0.01 * u(rng), 0.01 * u(rng));
+    std::vector<Eigen::Vector3d> v(2), omega(2);
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * u(rng), Eigen::Vector3d::UnitZ()) *
+                                                      Eigen::AngleAxisd(0.2 * u(rng), Eigen::Vector3d::UnitX()));
+      setPose(w.pose(k), Eigen::Vector3d(u(rng), u(rng), 1.0 + 0.1 * k), q);
+      v[k] = Eigen::Vector3d(u(rng), u(rng), 0.5 * u(rng));
+      omega[k] = Eigen::Vector3d(u(rng), u(rng), u(rng));
+      Eigen::Map<Eigen::Vector3d>(w.speedBias(k)) = v[k];
+      Eigen::Map<Eigen::Vector3d>(w.speedBias(k) + 6) = bg;
+      w.setGyro(k, omega[k] + bg);  // raw: rate plus bias
+    }
+    w.setFrames(2);
+    const WindowPoses P = w.poses(1);
+    const Eigen::Vector3d X = P.p_w_c(0, 0) + P.R_w_c(0, 0) * Eigen::Vector3d(0.3 * u(rng), 0.3 * u(rng), 3.0);
+    auto project = [&](int k, double dt) {  // left camera of frame k moved on by dt with its rate and velocity
+      const Eigen::Matrix3d R = P.R[k] * Eigen::AngleAxisd(omega[k].norm() * dt, omega[k].normalized()).matrix();
+      const Eigen::Vector3d p = P.p[k] + v[k] * dt;
+      const Eigen::Vector3d pc = (R * P.R_b_c[0]).transpose() * (X - (R * P.p_b_c[0] + p));
+      return Eigen::Vector2d(pc.x() / pc.z(), pc.y() / pc.z());
+    };
+    Landmark lm;
+    lm.start_frame = 0;
+    lm.obs.resize(2);
+    const Eigen::Vector2d z0 = project(0, 0.0);
+    lm.obs[0].left = Eigen::Vector3d(z0.x(), z0.y(), 1.0);
+    lm.inv_depth = 1.0 / (P.R_w_c(0, 0).transpose() * (X - P.p_w_c(0, 0))).z();
+    const ImageMotion m(w, 1);
+    const double h = 1e-5;
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector2d numeric = (project(k, h) - project(k, -h)) / (2 * h);
+      worst = std::max(worst, (m.velocity(lm, k) - numeric).norm() / numeric.norm());
+    }
+  }
+  std::printf("predicted image velocity vs central difference: worst relative error %.2e\n", worst);
+  EXPECT_LT(worst, 1e-6);
 }
 
 // The local BA's pool hands the same objects out again after restart(), re-set with the new measurement.
