@@ -277,6 +277,7 @@ void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus
 
   geometry_msgs::PoseStamped ps;
   ps.header = header;
+  ps.header.stamp.fromNSec(static_cast<uint64_t>(s.t_ns));  // the state's time: camera stamp + td (IMU clock)
   ps.pose = toPose(s.p, s.q.normalized());
   path_.header.stamp = header.stamp;
   path_.poses.push_back(ps);
@@ -286,7 +287,7 @@ void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus
   T.setOrigin(tf::Vector3(s.p.x(), s.p.y(), s.p.z()));
   const Eigen::Quaterniond q = s.q.normalized();
   T.setRotation(tf::Quaternion(q.x(), q.y(), q.z(), q.w()));
-  tf_.sendTransform(tf::StampedTransform(T, header.stamp, frame_world_, frame_body_));
+  tf_.sendTransform(tf::StampedTransform(T, ps.header.stamp, frame_world_, frame_body_));
 
   if (pub_cloud_.getNumSubscribers() > 0) {
     sensor_msgs::PointCloudPtr cloud = boost::make_shared<sensor_msgs::PointCloud>();
