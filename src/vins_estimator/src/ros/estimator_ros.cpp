@@ -75,6 +75,7 @@ EstimatorRos::EstimatorRos(ros::NodeHandle nh, ros::NodeHandle pnh, const std::s
   pnh.param<std::string>("body_frame", frame_body_, "body");
 
   estimator_ = std::make_unique<Estimator>(cfg_);
+  buffer_.setTimeOffsetNs(estimator_->timeOffsetNs());  // a frame's interval ends at stamp + td (IMU clock)
   out_ = std::make_unique<RunOutputs>(output_dir_);  // throws naming the path
   out_->writeConfigUsed(config_file_, {{"output_path", "\"" + output_dir_ + "\""}});
   summary_.runner = runner_;
@@ -219,6 +220,7 @@ void EstimatorRos::processLoop() {
       std::lock_guard<std::mutex> lock(out_mutex_);
       out_->recordUpdate(m.frame, st, *estimator_, &summary_);
     }
+    buffer_.setTimeOffsetNs(estimator_->timeOffsetNs());  // the next frames' intervals end at stamp + td
     if (st == EstimatorStatus::kTracking) {
       std::lock_guard<std::mutex> lock(prop_mutex_);
       propagator_.reset(estimator_->latestState(), estimator_->latestCovariance());
@@ -275,6 +277,7 @@ void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus
 
   geometry_msgs::PoseStamped ps;
   ps.header = header;
+  ps.header.stamp.fromNSec(static_cast<uint64_t>(s.t_ns));  // the state's time: camera stamp + td (IMU clock)
   ps.pose = toPose(s.p, s.q.normalized());
   path_.header.stamp = header.stamp;
   path_.poses.push_back(ps);
@@ -284,7 +287,7 @@ void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus
   T.setOrigin(tf::Vector3(s.p.x(), s.p.y(), s.p.z()));
   const Eigen::Quaterniond q = s.q.normalized();
   T.setRotation(tf::Quaternion(q.x(), q.y(), q.z(), q.w()));
-  tf_.sendTransform(tf::StampedTransform(T, header.stamp, frame_world_, frame_body_));
+  tf_.sendTransform(tf::StampedTransform(T, ps.header.stamp, frame_world_, frame_body_));
 
   if (pub_cloud_.getNumSubscribers() > 0) {
     sensor_msgs::PointCloudPtr cloud = boost::make_shared<sensor_msgs::PointCloud>();
