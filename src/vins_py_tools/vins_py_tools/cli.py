@@ -15,6 +15,7 @@ from .errors import ToolError
 COMMAND_MODULES = [
     "vins_py_tools.dataset.commands",   # euroc2bag, bag2tum, april2features
     "vins_py_tools.eval.commands",      # eval
+    "vins_py_tools.eval.compare_commands",  # compare
     "vins_py_tools.sim.commands",       # simulate
     "vins_py_tools.timing",             # timing
     "vins_py_tools.init_report",        # init-report

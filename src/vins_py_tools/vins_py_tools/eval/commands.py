@@ -18,6 +18,14 @@ def register(sub) -> None:
     p = sub.add_parser("eval", help="ATE/RPE of a TUM estimate against EuRoC csv or TUM ground truth")
     p.add_argument("gt", type=Path, help="ground truth: EuRoC csv (ns, q w first) or TUM (s, q w last)")
     p.add_argument("est", type=Path, help="estimate: TUM (or EuRoC csv)")
+    add_evaluation_options(p)
+    p.add_argument("--out", type=Path, default=None,
+                   help="folder for eval.json, attitude_error.csv (error over time) and the PNG plots")
+    p.set_defaults(func=run)
+
+
+def add_evaluation_options(p: argparse.ArgumentParser) -> None:
+    """The options of evaluate() (shared with `vins-tools compare`, so that both give the same figures)."""
     p.add_argument("--align", choices=[a.value for a in Alignment], default=Alignment.POSYAW.value,
                    help="alignment of the estimate to the ground truth (default posyaw, for VIO)")
     p.add_argument("--max-diff", type=float, default=DEFAULT_MAX_DIFF_S,
@@ -26,15 +34,16 @@ def register(sub) -> None:
     p.add_argument("--rpe-fractions", type=float, nargs="*", default=list(DEFAULT_RPE_FRACTIONS),
                    help="RPE sub-trajectory lengths as fractions of the ground-truth length")
     p.add_argument("--rpe-lengths", type=float, nargs="*", default=[], help="extra RPE lengths in metres")
-    p.add_argument("--out", type=Path, default=None,
-                   help="folder for eval.json, attitude_error.csv (error over time) and the PNG plots")
-    p.set_defaults(func=run)
+
+
+def evaluation_options(args: argparse.Namespace) -> dict:
+    """Keyword arguments of evaluate() from the options add_evaluation_options() added."""
+    return {"align": args.align, "max_diff": args.max_diff, "offset_s": args.offset,
+            "rpe_fractions": args.rpe_fractions, "rpe_lengths_m": args.rpe_lengths}
 
 
 def run(args: argparse.Namespace) -> int:
-    result = evaluate(args.gt, args.est, align=args.align, max_diff=args.max_diff, offset_s=args.offset,
-                      rpe_fractions=args.rpe_fractions, rpe_lengths_m=args.rpe_lengths,
-                      keep_arrays=args.out is not None)
+    result = evaluate(args.gt, args.est, keep_arrays=args.out is not None, **evaluation_options(args))
     print(format_table(result))
     if args.out is not None:
         from .plots import write_plots  # matplotlib only when asked

@@ -19,6 +19,10 @@ DEFAULT_MAX_DIFF_S = 0.02           # rpg_trajectory_evaluation's association to
 DEFAULT_RPE_FRACTIONS = (0.1, 0.2, 0.3, 0.4, 0.5)
 
 
+class NoOverlapError(ToolError):
+    """The estimate shares no time span with its ground truth (`compare` reports such a run and goes on)."""
+
+
 def _to_evo(stamps: np.ndarray, p: np.ndarray, q_xyzw: np.ndarray) -> PoseTrajectory3D:
     return PoseTrajectory3D(positions_xyz=p, orientations_quat_wxyz=q_xyzw[:, [3, 0, 1, 2]], timestamps=stamps)
 
@@ -27,14 +31,14 @@ def associate(gt_path: Path, gt: tuple, est_path: Path, est: tuple, max_diff: fl
               offset_s: float) -> tuple[PoseTrajectory3D, PoseTrajectory3D]:
     t_gt, t_est = gt[0], est[0] + offset_s
     if t_est[0] > t_gt[-1] + max_diff or t_est[-1] < t_gt[0] - max_diff:
-        raise ToolError(f"no time overlap: {est_path} covers {t_est[0]:.3f} .. {t_est[-1]:.3f} s, "
+        raise NoOverlapError(f"no time overlap: {est_path} covers {t_est[0]:.3f} .. {t_est[-1]:.3f} s, "
                         f"{gt_path} covers {t_gt[0]:.3f} .. {t_gt[-1]:.3f} s")
     try:
         traj_gt, traj_est = sync.associate_trajectories(_to_evo(*gt), _to_evo(*est), max_diff=max_diff,
                                                         offset_2=offset_s, first_name=str(gt_path),
                                                         snd_name=str(est_path))
     except sync.SyncException as exc:
-        raise ToolError(f"no time overlap within {max_diff} s: {exc}") from None
+        raise NoOverlapError(f"{est_path}: no time overlap within {max_diff} s: {exc}") from None
     return traj_gt, traj_est
 
 
