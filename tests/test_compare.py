@@ -221,3 +221,6 @@ def test_cli_sim3_one_sequence_and_malformed_file(layout, capsys):
         compare_to_folder({"loop": gt["loop"]}, {"X": {"loop": [bad / "run0.tum"]}}, layout / "out_bad2")
     with pytest.raises(ToolError, match=r"--system Y=.*nowhere: no such file or folder"):
         system_runs([f"Y={layout / 'nowhere'}"], [], ["loop"])
+    notes = []
+    assert sorted(system_runs([f"B={layout / 'sysB'}"], [], ["loop"], log=notes.append)["B"]) == ["loop"]
+    assert notes == [f"compare: B: no --gt for line in {layout / 'sysB'}; left out"]

@@ -74,23 +74,34 @@ def _system_runs(name: str, path: Path, sequences: list[str]) -> dict[str, list[
     return {sequences[0]: files}
 
 
-def system_runs(system_specs: Iterable[str], systems_dirs: Iterable[Path], sequences: list[str]) -> Runs:
+def _note_unmatched(name: str, folder: Path, sequences: list[str], log) -> None:
+    """Sub-folders of runs without a ground truth are left out: say so, a typo in a name is easy to miss."""
+    if folder.is_dir():
+        extra = sorted(p.name for p in folder.iterdir() if p.is_dir() and p.name not in sequences
+                       and trajectory_files(p))
+        if extra:
+            log(f"compare: {name}: no --gt for {', '.join(extra)} in {folder}; left out")
+
+
+def system_runs(system_specs: Iterable[str], systems_dirs: Iterable[Path], sequences: list[str],
+                log=print) -> Runs:
     """System -> sequence -> run files, from `--system NAME=PATH` specs and OpenVINS-style `algorithms/` folders."""
     runs: Runs = {}
 
-    def add(name: str, per_seq: dict[str, list[Path]]) -> None:
+    def add(name: str, per_seq: dict[str, list[Path]], folder: Path) -> None:
+        _note_unmatched(name, folder, sequences, log)
         target = runs.setdefault(name, {})
         for seq, files in per_seq.items():
             target.setdefault(seq, []).extend(f for f in files if f not in target[seq])
 
     for spec in system_specs:
         name, path = split_spec(spec, "--system")
-        add(name or path.stem, _system_runs(name or path.stem, path, sequences))
+        add(name or path.stem, _system_runs(name or path.stem, path, sequences), path)
     for folder in systems_dirs:
         if not folder.is_dir():
             raise ToolError(f"--systems-dir {folder}: no such folder")
         for sub in sorted(p for p in folder.iterdir() if p.is_dir()):
-            add(sub.name, {seq: trajectory_files(sub / seq) for seq in sequences if (sub / seq).is_dir()})
+            add(sub.name, {seq: trajectory_files(sub / seq) for seq in sequences if (sub / seq).is_dir()}, sub)
     if not runs:
         raise ToolError("no system given (--system NAME=PATH or --systems-dir FOLDER)")
     for name, per_seq in runs.items():
