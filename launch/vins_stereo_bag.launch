@@ -28,8 +28,10 @@
 
   <node pkg="rosbag" type="play" name="player" required="true" output="$(arg output)"
         args="--quiet -d $(arg delay) -r $(arg rate) $(arg bag)"/>
-  <node if="$(arg record)" pkg="rosbag" type="record" name="recorder" output="log"
-        args="-O $(arg output_dir)/vins_output.bag /vins_estimator/odometry /vins_estimator/imu_propagate
+  <!-- record_outputs.py creates output_dir before rosbag record opens its bag there (or stops the run, naming
+       the folder): every node starts at once, and the estimator would create the folder too late for rosbag. -->
+  <node if="$(arg record)" pkg="vins_py_tools" type="record_outputs.py" name="recorder" output="$(arg output)" required="true"
+        args="$(arg output_dir) /vins_estimator/odometry /vins_estimator/imu_propagate
               /vins_estimator/path /vins_estimator/bias /vins_estimator/extrinsic /vins_estimator/timing
               /feature_tracker/timing /tf"/>
 </launch>
