@@ -65,8 +65,8 @@ class Estimator {
   bool bridgingGap() const { return gap_.active(); }  // features lost, state carried by the IMU (feature_gap.h)
   int featureGaps() const { return feature_gaps_; }   // gaps bridged without a reset
   Eigen::Matrix4d extrinsic(int cam) const { return window_.extrinsicMatrix(cam); }  // T_b_c (estimated or not)
-  double timeOffset() const { return window_.td(); }
-  int64_t timeOffsetNs() const { return std::llround(window_.td() * 1e9); }  // what a frame is re-stamped by  // td [s], camera stamp + td = IMU time (estimated or not)
+  double timeOffset() const { return window_.td(); }  // td [s], camera stamp + td = IMU time (estimated or not)
+  int64_t timeOffsetNs() const { return std::llround(window_.td() * 1e9); }  // what a frame is re-stamped by
   bool hasPrior() const { return prior_.exists(); }
   int windowFrames() const { return window_.frames(); }
   Eigen::Vector3d gravity() const { return g_w_; }  // W g = [0 0 g]^T (eq. 20)
