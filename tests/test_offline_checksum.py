@@ -17,7 +17,12 @@ the ZUPT made the run depend on the process environment and raised the attitude 
 1.21 -> 1.13 cm; v1_01_real_imu 69c52737 (the ZUPT never fires on it), 1.12 -> 1.09 cm and its reset at 5.1 s in the static start (accelerometer bias 2.08 m/s^2) gone. Changed with the
 initial bias prior (init_bias_acc_sigma 0.1 m/s^2, init_bias_gyr_sigma 0.01 rad/s; the real static excerpt's tilt
 run-away 10.4 -> 0.2 deg): hover_then_fly 704e03db -> 7895bbbc, posyaw ATE 1.13 -> 1.06 cm; v1_01_real_imu
-69c52737 -> 3293eae1, 1.09 -> 1.10 cm.
+69c52737 -> 3293eae1, 1.09 -> 1.10 cm. Changed when the window's parameter blocks moved into one buffer in window
+order (sliding_window.h): Ceres orders an elimination group's blocks by address, and with three allocations the
+trajectory depended on the heap layout (the old binary gave 8aeb59bc for a 7-character output path and 7895bbbc for
+a 144-character one). Now one result for every path: hover_then_fly 4a6ba3e3, posyaw ATE 1.13 cm (the heap-dependent
+variants were 1.06 and 1.17); v1_01_real_imu 9396a231, 1.10 -> 1.07 cm. The runs below write into a long output
+path on purpose, the case that used to move the result.
 """
 from __future__ import annotations
 
@@ -34,9 +39,12 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "7895bbbcc6296a59dcb786a7e52f39db3e864bce9524c38458665097bd942da4",
-    "v1_01_real_imu": "3293eae152f2a1542e20e0eeaa353912da2bebe8fdf8067db64dc62b1b770b83",
+    "hover_then_fly": "4a6ba3e39956b680fd7882b8eef2cdaebd6de00ff9ea34fc002c740ee734f9c5",
+    "v1_01_real_imu": "9396a231f731d5f4fa222877ae80126b935a67b959ba086747015fe7a4cc0c17",
 }
+
+
+LONG = "output_folder_" * 8  # a path length that used to change the heap layout, and the result
 
 
 def run_and_hash(source: list[str], out: Path) -> str:
@@ -56,7 +64,7 @@ def test_embedded_default_trajectory_is_unchanged(tmp_path: Path) -> None:
 
     # need_bag: the same cache entry as test_offline_runner's ROS run, so it is rendered once per suite.
     inputs = demo.simulate_default(REPO_ROOT / "results" / "sim_cache", demo.DEFAULT_SEED, None, need_bag=True)
-    assert run_and_hash(["--asl", str(inputs.asl)], tmp_path / "out") == SHA256["hover_then_fly"]
+    assert run_and_hash(["--asl", str(inputs.asl)], tmp_path / LONG) == SHA256["hover_then_fly"]
 
 
 def test_v1_01_real_imu_trajectory_is_unchanged(tmp_path: Path) -> None:
@@ -64,6 +72,6 @@ def test_v1_01_real_imu_trajectory_is_unchanged(tmp_path: Path) -> None:
     bag = Path(fixtures) / "v1_01_real_imu" / "sim.bag"
     # Skips only outside CI (with the reason); with CI=true a missing fixture fails.
     require(bool(fixtures) and bag.is_file(), f"{bag} (scripts/run_tests.sh renders it; set VINS_TEST_FIXTURES)")
-    assert run_and_hash(["--bag", str(bag)], tmp_path / "out") == SHA256["v1_01_real_imu"]
+    assert run_and_hash(["--bag", str(bag)], tmp_path / LONG) == SHA256["v1_01_real_imu"]
 
 

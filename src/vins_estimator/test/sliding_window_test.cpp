@@ -89,3 +89,30 @@ TEST(SlidingWindow, RepropagatesOnlyIntervalsWhoseBiasMovedFar) {
   EXPECT_NEAR(w.pre(2)->linearized_ba.x(), 0.2, 1e-12);
   EXPECT_EQ(w.repropagateIfBiasMoved(2), 0);
 }
+
+// Ceres orders the blocks of an elimination group by address, so the solve's summation order follows the blocks'
+// addresses. They must be in window order, in one buffer, whatever the heap layout: before this, the offline
+// trajectory of hover_then_fly changed with the length of the output path (8aeb59bc for 7 characters, 7895bbbc for
+// 144), because pose_, sb_ and the extrinsics were three allocations in heap-dependent order.
+TEST(SlidingWindow, ParameterBlocksLieInWindowOrderInOneBuffer) {
+  SlidingWindow w(10, calib());
+  const double* prev = nullptr;
+  auto next = [&prev](const double* block, int prev_size) {
+    if (prev) EXPECT_EQ(block, prev + prev_size);
+    prev = block;
+  };
+  int prev_size = 0;
+  for (int k = 0; k < w.capacity(); ++k) {
+    next(w.pose(k), prev_size);
+    next(w.speedBias(k), 7);
+    prev_size = 9;
+  }
+  next(w.extrinsic(0), prev_size);
+  next(w.extrinsic(1), 7);
+  next(w.timeOffset(), 7);
+  // The slides move states, not blocks.
+  const double* pose3 = w.pose(3);
+  w.setFrames(11);
+  w.dropOldest();
+  EXPECT_EQ(w.pose(3), pose3);
+}

@@ -1,6 +1,9 @@
 // The window of N + 1 frames (eqs. 16-17): each frame's pose and speed-bias parameter blocks, its stamp and the
 // preintegration from the frame before, and the two camera extrinsics. The arrays are sized once so that the
 // parameter block addresses stay fixed: the Ceres problem and the marginalization prior hold them.
+// Every parameter block lives in one buffer, in the order pose_0 sb_0 pose_1 sb_1 ... ext_0 ext_1 td: Ceres orders
+// the blocks of an elimination group by address, so separate allocations would make the solve's summation order
+// (and with it the trajectory's last bits) depend on the heap layout of the process.
 #pragma once
 
 #include <array>
@@ -26,14 +29,17 @@ class SlidingWindow {
   SlidingWindow(int window_size, const vins_core::StereoCalib& calib);
 
   int frames() const { return n_; }             // frames in the window
-  int capacity() const { return static_cast<int>(pose_.size()); }  // N + 1
+  int capacity() const { return capacity_; }  // N + 1
   void setFrames(int n) { n_ = n; }
 
-  double* pose(int k) { return pose_[k].data(); }          // p_w_b, q_w_b
-  double* speedBias(int k) { return sb_[k].data(); }       // v_w_b, b_a, b_g
-  double* extrinsic(int cam) { return ext_[cam].data(); }  // T_b_c0, T_b_c1
-  double* timeOffset() { return &td_; }                    // td [s]: camera stamp + td = IMU time
-  double td() const { return td_; }
+  double* pose(int k) { return &blocks_[kFrameSize * k]; }                            // p_w_b, q_w_b
+  double* speedBias(int k) { return &blocks_[kFrameSize * k + 7]; }                   // v_w_b, b_a, b_g
+  double* extrinsic(int cam) { return &blocks_[kFrameSize * capacity_ + 7 * cam]; }  // T_b_c0, T_b_c1
+  double* timeOffset() { return &blocks_[kFrameSize * capacity_ + 14]; }  // td [s]: camera stamp + td = IMU time
+  const double* pose(int k) const { return &blocks_[kFrameSize * k]; }
+  const double* speedBias(int k) const { return &blocks_[kFrameSize * k + 7]; }
+  const double* extrinsic(int cam) const { return &blocks_[kFrameSize * capacity_ + 7 * cam]; }
+  double td() const { return blocks_[kFrameSize * capacity_ + 14]; }
   int64_t stamp(int k) const { return stamp_[k]; }
   void setStamp(int k, int64_t t_ns) { stamp_[k] = t_ns; }
   // Raw gyro sample at frame k's stamp: the body rate that predicts the image motion for td (time_offset.h).
@@ -60,15 +66,16 @@ class SlidingWindow {
   void dropSecondNewest();   // frame N replaces N-1, its IMU merged into N-1's interval
 
  private:
+  static constexpr int kFrameSize = 16;  // pose (7) then speed-bias (9)
+  void copyFrame(int from, int to);      // pose and speed-bias blocks
+
   int n_ = 0;
-  std::vector<std::array<double, 7>> pose_;
-  std::vector<std::array<double, 9>> sb_;
+  int capacity_ = 0;
+  std::vector<double> blocks_;  // capacity_ x (pose, speed-bias), ext_0, ext_1, td (td kept across clear())
   std::vector<int64_t> stamp_;
   std::vector<Eigen::Vector3d> gyro_;
   std::vector<double> frame_td_;
   std::vector<std::unique_ptr<ImuPreintegration>> pre_;
-  std::array<std::array<double, 7>, 2> ext_;
-  double td_ = 0.0;  // kept across clear(): a calibration, like the extrinsics
 };
 
 }  // namespace vins_estimator
