@@ -28,7 +28,7 @@ bool hostIsBigEndian() {
 }
 }  // namespace
 
-cv::Mat toMono8(const RawImage& img, std::string* reason) {
+cv::Mat toMono8(const RawImage& img, std::string* reason, int bit_depth) {
   EncodingInfo info;
   if (!encodingInfo(img.encoding, &info)) {
     *reason = "unsupported encoding '" + img.encoding + "' (use mono8, mono16, rgb8, bgr8, rgba8 or bgra8)";
@@ -36,7 +36,9 @@ cv::Mat toMono8(const RawImage& img, std::string* reason) {
   }
   const size_t row_bytes = static_cast<size_t>(img.width) * CV_ELEM_SIZE(info.type);
   std::ostringstream os;
-  if (img.width <= 0 || img.height <= 0) {
+  if (info.sixteen && (bit_depth < 8 || bit_depth > 16)) {
+    os << "bit depth " << bit_depth << " of a 16-bit image must be 8..16";
+  } else if (img.width <= 0 || img.height <= 0) {
     os << "empty image (" << img.width << "x" << img.height << ")";
   } else if (img.step < row_bytes) {
     os << "step " << img.step << " bytes is less than width x pixel size = " << row_bytes << " (" << img.encoding
@@ -63,7 +65,10 @@ cv::Mat toMono8(const RawImage& img, std::string* reason) {
         for (int c = 0; c < view.cols; ++c) d[c] = static_cast<uint16_t>((s[c] >> 8) | (s[c] << 8));
       }
     }
-    host.convertTo(out, CV_8U, 1.0 / 256.0);
+    // 16 bits: the old top-byte rule (value / 256) so full-range data convert as before; fewer: the full scale
+    // 2^b - 1 maps to 255 (convertTo rounds and saturates values above the declared depth).
+    const double scale = bit_depth == 16 ? 1.0 / 256.0 : 255.0 / static_cast<double>((1 << bit_depth) - 1);
+    host.convertTo(out, CV_8U, scale);
     return out;
   }
   cv::cvtColor(view, out, info.to_gray);

@@ -62,6 +62,52 @@ TEST(ToMono8, SixteenBitKeepsTheTopByteInEitherByteOrder) {
   EXPECT_EQ(be[0], 0xAB);  // the caller's buffer was not swapped in place
 }
 
+// A 12-bit camera in mono16 (values 0..4095): with image_bit_depth 12 the full scale maps to 255 (value * 255 /
+// 4095, rounded; above 4095 saturates); with the default 16 the top byte leaves it dark (4095 / 256 = 16).
+TEST(ToMono8, TwelveBitMono16FillsTheEightBitRange) {
+  std::string reason;
+  const std::vector<uint16_t> v = {0, 1000, 2048, 4095, 5000};
+  std::vector<uint8_t> le, be;
+  for (uint16_t x : v) {
+    le.insert(le.end(), {static_cast<uint8_t>(x & 0xFF), static_cast<uint8_t>(x >> 8)});
+    be.insert(be.end(), {static_cast<uint8_t>(x >> 8), static_cast<uint8_t>(x & 0xFF)});
+  }
+  const cv::Mat a = toMono8(raw(le, 5, 1, "mono16", 10, false), &reason, 12);
+  const cv::Mat b = toMono8(raw(be, 5, 1, "mono16", 10, true), &reason, 12);
+  const cv::Mat top = toMono8(raw(le, 5, 1, "mono16", 10, false), &reason);
+  ASSERT_FALSE(a.empty()) << reason;
+  ASSERT_FALSE(b.empty()) << reason;
+  const int want[5] = {0, 62, 128, 255, 255};  // 1000 * 255 / 4095 = 62.3, 2048 -> 127.5
+  for (int c = 0; c < 5; ++c) {
+    EXPECT_EQ(a.at<uint8_t>(0, c), want[c]) << "value " << v[c];
+    EXPECT_EQ(b.at<uint8_t>(0, c), want[c]) << "value " << v[c];
+  }
+  double lo, hi;
+  cv::minMaxLoc(a(cv::Rect(0, 0, 4, 1)), &lo, &hi);
+  cv::minMaxLoc(top(cv::Rect(0, 0, 4, 1)), nullptr, &hi);
+  std::printf("12-bit 0..4095 -> %.0f..%.0f with image_bit_depth 12, 0..%.0f with 16 (top byte)\n", lo,
+              static_cast<double>(a.at<uint8_t>(0, 3)), hi);
+  EXPECT_EQ(top.at<uint8_t>(0, 3), 16);  // 4095 / 256 = 15.996: the old, dark result
+  // 10 bits: 1023 -> 255, 512 -> 128.
+  const std::vector<uint8_t> ten = {0xFF, 0x03, 0x00, 0x02};
+  const cv::Mat t = toMono8(raw(ten, 2, 1, "16UC1", 4, false), &reason, 10);
+  ASSERT_FALSE(t.empty()) << reason;
+  EXPECT_EQ(t.at<uint8_t>(0, 0), 255);
+  EXPECT_EQ(t.at<uint8_t>(0, 1), 128);
+  EXPECT_TRUE(toMono8(raw(le, 5, 1, "mono16", 10, false), &reason, 7).empty());
+  EXPECT_TRUE(contains(reason, "bit depth 7")) << reason;
+}
+
+// 8-bit data ignore the bit depth: mono8 stays a view of the caller's buffer, values untouched.
+TEST(ToMono8, EightBitImagesIgnoreTheBitDepth) {
+  std::string reason;
+  const std::vector<uint8_t> buf = {0, 17, 128, 255};
+  const cv::Mat m = toMono8(raw(buf, 4, 1, "mono8", 4), &reason, 12);
+  ASSERT_FALSE(m.empty()) << reason;
+  EXPECT_EQ(m.data, buf.data());
+  for (int c = 0; c < 4; ++c) EXPECT_EQ(m.at<uint8_t>(0, c), buf[c]);
+}
+
 TEST(ToMono8, RefusesUnknownEncodingsAndBuffersThatDoNotFit) {
   std::string reason;
   std::vector<uint8_t> buf(100, 0);

@@ -25,6 +25,8 @@ inline RawImage rawOf(const sensor_msgs::Image& m) {
 }
 
 // mono8 of the message; a mono8 result may share the message's buffer (see toMono8).
-inline cv::Mat imageToMono8(const sensor_msgs::Image& m, std::string* reason) { return toMono8(rawOf(m), reason); }
+inline cv::Mat imageToMono8(const sensor_msgs::Image& m, std::string* reason, int bit_depth = 16) {
+  return toMono8(rawOf(m), reason, bit_depth);
+}
 
 }  // namespace vins_core
