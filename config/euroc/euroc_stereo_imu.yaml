@@ -6,6 +6,8 @@ imu_topic: "/imu0"
 image0_topic: "/cam0/image_raw"
 image1_topic: "/cam1/image_raw"
 output_path: "/tmp/vins_stereo_output"   # TUM trajectory, timing CSVs and init log are written here
+max_stamp_jump: 5.0   # [s] a camera stamp this far after the previous frame, or > 0.5 s before it (bag restarted),
+                      # resets tracker and estimator (1..3600; keep it above estimator.max_feature_gap)
 
 cam0:
   model: pinhole_radtan                   # pinhole_radtan | equidistant
@@ -61,6 +63,8 @@ feature_tracker:
   max_mono_frames: 3           # drop a track after this many frames without a right match (0 = keep)
   stereo_aware_detection: true # skip detection in cells where stereo matching keeps failing
   publish_debug_image: true    # drawn only when /feature_tracker/feature_img has subscribers
+  image_bit_depth: 16          # [bits] significant bits of mono16 images: 12 for a 12-bit camera scales 0..4095 to
+                               # 0..255 (16 = value / 256); mono8/colour images ignore it (8..16)
 
 estimator:
   window_size: 10              # N of eq. 16

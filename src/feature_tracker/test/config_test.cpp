@@ -68,6 +68,10 @@ const BadValue kBadValues[] = {
     {"model: pinhole_radtan", "model: kannala", "cam0.model"},                                   // unknown model
     {"klt_window: 11", "klt_window: 10", "feature_tracker.klt_window"},                          // bad ranges
     {"epipolar_max_px: 1.5", "epipolar_max_px: 0", "feature_tracker.epipolar_max_px"},
+    {"image_bit_depth: 16", "image_bit_depth: 7", "feature_tracker.image_bit_depth"},  // 8..16 bits
+    {"image_bit_depth: 16", "image_bit_depth: 17", "feature_tracker.image_bit_depth"},
+    {"  image_bit_depth: 16[^\n]*\n", "", "feature_tracker.image_bit_depth"},          // missing
+    {"max_stamp_jump: 5.0", "max_stamp_jump: 4000", "max_stamp_jump"},                  // 1..3600 s
 };
 
 TEST(TrackerConfig, RefusesBadValuesNamingTheKey) {
@@ -113,4 +117,11 @@ TEST(TrackerConfig, LoadsAndChecksThePyramidLevelKeys) {
   expectRefusal(mutated("stereo_pyramid_levels: 3", "stereo_pyramid_levels: -1"),
                 "feature_tracker.stereo_pyramid_levels");
   expectRefusal(mutated("  stereo_pyramid_levels: 3[^\n]*\n", ""), "feature_tracker.stereo_pyramid_levels");
+}
+
+// image_bit_depth [bits] of mono16 images and the top-level max_stamp_jump [s] (refusals in kBadValues).
+TEST(TrackerConfig, LoadsTheFaultKeys) {
+  EXPECT_EQ(TrackerConfig::load(kConfig).image_bit_depth, 16);
+  EXPECT_DOUBLE_EQ(TrackerConfig::load(kConfig).max_stamp_jump, 5.0);
+  EXPECT_EQ(TrackerConfig::load(mutated("image_bit_depth: 16", "image_bit_depth: 12")).image_bit_depth, 12);
 }

@@ -65,3 +65,19 @@ TEST_F(FrameGateTest, StalledInputsReleaseThePairsInOrderAfterMaxWaitAndCountThe
   ASSERT_TRUE(off.next(0.0, &t, &item, &late));
   EXPECT_FALSE(late);
 }
+
+// The IMU clock jumps back 10 s (a restarted bag): the held pair of the old timeline goes, the new one waits for
+// the new IMU past its stamp, and no wait for a bias of the old timeline.
+TEST_F(FrameGateTest, ClockJumpDropsTheOldTimelinesPairs) {
+  g.onImu(20000 * kMs);
+  g.onBias(19950 * kMs);
+  g.push(20050 * kMs, 1, 0.0);  // its IMU never comes: the clock restarts
+  g.push(10000 * kMs, 2, 0.0);  // the camera restarted first
+  EXPECT_EQ(g.onClockJump(9990 * kMs, 500 * kMs), 1u);
+  EXPECT_EQ(g.held(), 1u);
+  EXPECT_FALSE(g.next(0.0, &t, &item, &late));  // IMU at 9.99 s, not past 10 s
+  g.onImu(10005 * kMs);
+  ASSERT_TRUE(g.next(0.0, &t, &item, &late));
+  EXPECT_EQ(item, 2);
+  EXPECT_FALSE(late);
+}

@@ -51,9 +51,16 @@ ImuNoise loadImuNoise(const YamlConfig& cfg) {
   return n;
 }
 
+double loadMaxStampJump(const YamlConfig& cfg) {
+  const double v = cfg.getPositive("max_stamp_jump");
+  if (v < 1.0 || v > 3600.0) cfg.fail("max_stamp_jump", "must be 1..3600 s (a frame gap longer than this resets)");
+  return v;
+}
+
 const std::set<std::string>& knownTopLevelKeys() {
-  static const std::set<std::string> keys{"imu_topic", "image0_topic", "image1_topic", "output_path", "cam0",
-                                          "cam1",      "imu",          "feature_tracker", "estimator"};
+  static const std::set<std::string> keys{"imu_topic",      "image0_topic", "image1_topic", "output_path",
+                                          "max_stamp_jump", "cam0",         "cam1",         "imu",
+                                          "feature_tracker", "estimator"};
   return keys;
 }
 

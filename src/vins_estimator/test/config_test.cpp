@@ -129,3 +129,14 @@ TEST(EstimatorConfig, HoverAndStandstillKeys) {
   expectRefusal(mutated("init_bias_acc_sigma: 0.1", "init_bias_acc_sigma: 0"), "estimator.init_bias_acc_sigma");
   expectRefusal(mutated("  init_bias_gyr_sigma: 0.01[^\n]*\n", ""), "estimator.init_bias_gyr_sigma");
 }
+
+// Top-level max_stamp_jump [s] (vins_core/stamp_jump.h): loaded, range-checked, and above max_feature_gap.
+TEST(EstimatorConfig, MaxStampJumpKey) {
+  const EstimatorConfig c = EstimatorConfig::load(kConfig);
+  EXPECT_DOUBLE_EQ(c.max_stamp_jump, 5.0);
+  expectRefusal(mutated("max_stamp_jump: 5.0", "max_stamp_jump: 0.5"), "max_stamp_jump");
+  expectRefusal(mutated("max_stamp_jump: 5.0", "max_stamp_jump: fast"), "max_stamp_jump");
+  expectRefusal(mutated("max_stamp_jump: 5.0[^\n]*\n[^\n]*\n", ""), "max_stamp_jump");
+  // 2 s is not above max_feature_gap 2.0 s: a bridged camera outage would look like a clock jump.
+  expectRefusal(mutated("max_stamp_jump: 5.0", "max_stamp_jump: 2.0"), "max_stamp_jump");
+}

@@ -75,6 +75,41 @@ double worstStepMismatchAcrossGaps(const RunResult& r, double dt, const char* wh
   return worst;
 }
 
+// Camera clock jumps (issue 15): see the ClockJump tests.
+struct Pass {
+  double first_tracking_s = -1;  // data time from the pass's first frame to its first tracked frame
+  double ate = 0;                // posyaw ATE [m] of the tracked frames of this pass
+  std::vector<EstimatorEvent> first_frame_events;
+};
+
+// Feeds the flight with every stamp shifted by offset_ns.
+Pass feed(Estimator& e, const vins_sim::SimData& d, int64_t offset_ns) {
+  Pass p;
+  std::vector<Eigen::Vector3d> est, gt;
+  int64_t prev = std::numeric_limits<int64_t>::min();
+  for (size_t f = 0; f < d.frames.size(); ++f) {
+    vins_core::FeatureFrame fr = d.frames[f];
+    std::vector<vins_core::ImuSample> imu = vins_sim::imuBetween(d.imu, prev, fr.stamp_ns);
+    prev = fr.stamp_ns;
+    fr.stamp_ns += offset_ns;
+    for (auto& s : imu) s.t_ns += offset_ns;
+    const EstimatorStatus st = e.processFrame(fr, imu);
+    if (f == 0) p.first_frame_events = e.takeEvents();
+    if (st != EstimatorStatus::kTracking) continue;
+    if (p.first_tracking_s < 0) p.first_tracking_s = (d.frames[f].stamp_ns - d.frames[0].stamp_ns) * 1e-9;
+    est.push_back(e.latestState().p);
+    gt.push_back(d.truth[f].p);
+  }
+  p.ate = est.size() > 5 ? vins_sim::atePosYaw(est, gt) : 1e9;
+  return p;
+}
+
+bool hasEvent(const std::vector<EstimatorEvent>& ev, const std::string& name, const std::string& text) {
+  for (const auto& x : ev)
+    if (x.event == name && x.reason.find(text) != std::string::npos) return true;
+  return false;
+}
+
 }  // namespace
 
 // 10 Hz frames (the paper's back-end rate) keep the runtime down.
@@ -399,4 +434,60 @@ TEST(Estimator, SixtySecondRestOnTheFloorDriftsAtMostFiveMillimetres) {
   EXPECT_LE(drift, 0.005);
   EXPECT_GT(e.standstillFrames(), static_cast<int>(d.frames.size()) * 9 / 10);  // standstill nearly throughout
   EXPECT_LT(speed, 0.005);
+}
+
+// Camera clock jumps (issue 15, vins_core/stamp_jump.h): the same simulated flight fed three times, the second
+// time with stamps 10 s before the last frame (a restarted bag), the third 30 s after it. Each jump must reset the
+// estimator with a "clock_jump" event naming it, and the window must re-initialize and track again within 1 s of
+// data, as accurately as the first run; a frame only slightly out of order is still dropped without a reset.
+TEST(ClockJump, BackTenAndForwardThirtySecondsResetAndReinitialize) {
+  const vins_sim::SimOptions so = [] {
+    vins_sim::SimOptions o;
+    o.duration_s = 3.0;
+    return o;
+  }();
+  const vins_sim::SimData d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  Estimator e(simConfig(so));
+  const int64_t span = d.frames.back().stamp_ns - d.frames.front().stamp_ns;
+  const int64_t off_a = vins_sim::secToNs(20.0);
+  const Pass a = feed(e, d, off_a);
+  const int64_t last_a = d.frames.back().stamp_ns + off_a;
+  ASSERT_EQ(e.status(), EstimatorStatus::kTracking);
+  EXPECT_EQ(e.resetCount(), 0);
+
+  // Restarted bag: the first frame is 10 s before the last one.
+  const int64_t off_b = last_a - vins_sim::secToNs(10.0) - d.frames.front().stamp_ns;
+  const Pass b = feed(e, d, off_b);
+  EXPECT_TRUE(hasEvent(b.first_frame_events, "clock_jump", "stamp jumped back by 10 s"));
+  EXPECT_EQ(e.clockJumps(), 1);
+  EXPECT_EQ(e.resetCount(), 1);
+  EXPECT_EQ(e.droppedFrames(), 0);  // not one frame refused as out of order
+  ASSERT_EQ(e.status(), EstimatorStatus::kTracking);
+
+  // A frame 0.1 s back (within the 0.5 s tolerance) is still dropped, without a reset.
+  vins_core::FeatureFrame late = d.frames[d.frames.size() - 3];
+  late.stamp_ns += off_b;
+  e.processFrame(late, {});
+  EXPECT_EQ(e.droppedFrames(), 1);
+  EXPECT_EQ(e.clockJumps(), 1);
+  EXPECT_EQ(e.status(), EstimatorStatus::kTracking);
+
+  // Clock leaps 30 s ahead (> max_stamp_jump 5 s).
+  const int64_t off_c = off_b + span + vins_sim::secToNs(30.0);
+  const Pass c = feed(e, d, off_c);
+  EXPECT_TRUE(hasEvent(c.first_frame_events, "clock_jump", "stamp jumped forward by 30 s"));
+  EXPECT_EQ(e.clockJumps(), 2);
+  EXPECT_EQ(e.resetCount(), 2);
+  ASSERT_EQ(e.status(), EstimatorStatus::kTracking);
+
+  std::printf("first tracked frame after %.2f s (start), %.2f s (after the jump back), %.2f s (after the jump "
+              "forward); ATE %.4f / %.4f / %.4f m\n",
+              a.first_tracking_s, b.first_tracking_s, c.first_tracking_s, a.ate, b.ate, c.ate);
+  EXPECT_GE(b.first_tracking_s, 0.0);
+  EXPECT_LE(b.first_tracking_s, 1.0);
+  EXPECT_GE(c.first_tracking_s, 0.0);
+  EXPECT_LE(c.first_tracking_s, 1.0);
+  EXPECT_LT(b.ate, 0.05);
+  EXPECT_LT(c.ate, 0.05);
+  EXPECT_LT(b.ate, 2.0 * a.ate + 0.01);
 }

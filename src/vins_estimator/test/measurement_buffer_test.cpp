@@ -120,3 +120,29 @@ TEST(MeasurementBuffer, ProducerAndConsumerThreads) {
   b.close();
   EXPECT_FALSE(b.waitPop(&m, std::chrono::milliseconds(10)));
 }
+
+// A restarted bag (vins_core/stamp_jump.h): a frame and IMU jumping back 10 s are queued (the old timeline is
+// dropped) and the new frame pops with its own IMU; a frame 100 ms back is still refused as out of order.
+TEST(MeasurementBuffer, ClockJumpBackStartsTheNewTimeline) {
+  MeasurementBuffer b;
+  for (int t = 20000; t <= 21000; t += 10) b.addImu(imu(t));
+  b.addFrame(frame(20500));
+  b.addFrame(frame(20900));  // queued behind the popped one
+  Measurement m;
+  ASSERT_TRUE(b.tryPop(&m));
+  b.addFrame(frame(20800));  // 100 ms back: out of order
+  EXPECT_EQ(b.droppedFrames(), 1);
+  // Restart 10 s back: the frame first (the old IMU past it goes), then the IMU.
+  b.addFrame(frame(11000));
+  for (int t = 10500; t <= 11100; t += 10) b.addImu(imu(t));
+  EXPECT_EQ(b.clockJumps(), 2);
+  EXPECT_EQ(b.droppedImu(), 0);
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.frame.stamp_ns, 11000 * 1000000LL);
+  ASSERT_FALSE(m.imu.empty());
+  std::printf("after the jump: frame %.2f s with %zu IMU samples %.2f..%.2f s\n", m.frame.stamp_ns * 1e-9,
+              m.imu.size(), m.imu.front().t_ns * 1e-9, m.imu.back().t_ns * 1e-9);
+  EXPECT_EQ(m.imu.size(), 51u);  // 10.50..11.00 s (one at the stamp: none past it needed)
+  EXPECT_GE(m.imu.front().t_ns, 10500 * 1000000LL);
+  EXPECT_FALSE(b.tryPop(&m));  // the old-timeline frame at 20.9 s went with the jump
+}

@@ -24,6 +24,7 @@
 #include "vins_core/ros/feature_msg.h"
 #include "vins_estimator/estimator.h"
 #include "vins_estimator/measurement_buffer.h"
+#include "vins_core/stamp_jump.h"
 #include "vins_estimator/propagator.h"
 #include "vins_estimator/run_outputs.h"
 
@@ -106,6 +107,9 @@ class OfflinePipeline {
   }
 
   void imu(int64_t t, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr) {
+    if (acc.allFinite() && gyr.allFinite() &&
+        vins_core::classifyStampJump(last_imu_ns_, t, 1e9) == vins_core::StampJump::kBack)
+      restartImuTimeline(t);
     if (!acc.allFinite() || !gyr.allFinite() || t <= last_imu_ns_) {
       ++summary_->dropped_imu;
       out_->addEvent(t, "dropped_imu", !acc.allFinite() || !gyr.allFinite() ? "non-finite sample"
@@ -161,6 +165,17 @@ class OfflinePipeline {
     int64_t t;
     cv::Mat left, right;
   };
+
+  // IMU clock jumped back (sequences played back to back): pairs of the old timeline are tracked with what IMU
+  // they had, the propagator stops; tracker and estimator reset on the first pair of the new timeline.
+  void restartImuTimeline(int64_t t) {
+    for (const Pair& p : pending_) trackPair(p);
+    pending_.clear();
+    drain();
+    out_->addEvent(t, "clock_jump", "IMU " + vins_core::describeStampJump(last_imu_ns_, t, 1e9));
+    propagator_.clear();
+    last_imu_ns_ = INT64_MIN;
+  }
 
   void trackPair(const Pair& p) {
     vins_core::FeatureFrame frame;
@@ -218,6 +233,7 @@ vins_core::InputSpec inputSpec(const feature_tracker::TrackerConfig& tcfg, const
   spec.cam0 = tcfg.calib.cam0;
   spec.cam1 = tcfg.calib.cam1;
   spec.config_file = config;
+  spec.image_bit_depth = tcfg.image_bit_depth;
   return spec;
 }
 

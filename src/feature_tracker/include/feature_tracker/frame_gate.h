@@ -5,6 +5,7 @@
 // longer than max_wait_s is released anyway and counted: a stalled IMU or estimator costs latency, never frames.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <deque>
 #include <utility>
@@ -23,6 +24,17 @@ class FrameGate {
     last_bias_ns_ = stamp_ns > last_bias_ns_ ? stamp_ns : last_bias_ns_;
   }
   void onTracked(int64_t stamp_ns) { last_tracked_ns_ = stamp_ns; }
+  // The IMU clock jumped back to t_ns (ImuGate::kClockJumpBack): the IMU and bias stamps seen so far, and the held
+  // pairs well after t_ns, are of the old timeline (their IMU will never come). Returns how many pairs went.
+  size_t onClockJump(int64_t t_ns, int64_t old_after_ns) {
+    last_imu_ns_ = last_bias_ns_ = INT64_MIN;
+    last_tracked_ns_ = -1;
+    bias_seen_ = false;
+    const size_t before = queue_.size();
+    const auto old = [&](const Held& h) { return h.stamp_ns > t_ns + old_after_ns; };
+    queue_.erase(std::remove_if(queue_.begin(), queue_.end(), old), queue_.end());
+    return before - queue_.size();
+  }
 
   // The oldest pair if it may be tracked now (call onTracked() after tracking it, then next() again).
   bool next(double now_s, int64_t* stamp_ns, T* item, bool* timed_out) {

@@ -15,10 +15,14 @@
 
 #include <opencv2/core.hpp>
 
+#include "vins_core/stamp_jump.h"
+
 namespace feature_tracker {
 
 // Pairs left (stream 0) and right (stream 1) images whose stamps differ by at most the tolerance. Images of one
-// stream must arrive in stamp order; an image not after its stream's previous one is dropped as out of order.
+// stream must arrive in stamp order; an image not after its stream's previous one is dropped as out of order,
+// unless it is more than kStampBackToleranceS before it (clock jump back, vins_core/stamp_jump.h): then the queued
+// images of the old timeline go (that stream's, and the other's later than this one) and the new one is queued.
 // A front image older than the other stream's front by more than the tolerance can never be paired: dropped as
 // unpaired. A stream that stops must not grow the other one without bound: beyond max_queue images the oldest goes.
 template <class T>
@@ -52,23 +56,26 @@ class StereoPairer {
 // refuses the frame intervals across it, and those frames are tracked without prediction).
 class ImuGate {
  public:
-  enum class Verdict { kAccepted, kAcceptedAfterGap, kNonFinite, kOutOfOrder };
+  // kClockJumpBack: a sample more than kStampBackToleranceS before the last (vins_core/stamp_jump.h), accepted as
+  // the start of a new timeline.
+  enum class Verdict { kAccepted, kAcceptedAfterGap, kNonFinite, kOutOfOrder, kClockJumpBack };
   explicit ImuGate(int64_t max_gap_ns) : max_gap_ns_(max_gap_ns) {}
   Verdict check(int64_t t_ns, const Eigen::Vector3d& gyro);
-  bool accepted(Verdict v) const { return v == Verdict::kAccepted || v == Verdict::kAcceptedAfterGap; }
+  bool accepted(Verdict v) const { return v != Verdict::kNonFinite && v != Verdict::kOutOfOrder; }
   // One line for a skipped or gap sample, empty for a good one.
   std::string describe(Verdict v, const std::string& topic) const;
 
   int64_t nonFinite() const { return non_finite_; }
   int64_t outOfOrder() const { return out_of_order_; }
   int64_t gaps() const { return gaps_; }
+  int64_t clockJumps() const { return clock_jumps_; }
   int64_t lastStampNs() const { return last_ns_; }
   int64_t lastGapNs() const { return last_gap_ns_; }
 
  private:
   int64_t max_gap_ns_;
   int64_t last_ns_ = -1, last_gap_ns_ = 0;
-  int64_t non_finite_ = 0, out_of_order_ = 0, gaps_ = 0;
+  int64_t non_finite_ = 0, out_of_order_ = 0, gaps_ = 0, clock_jumps_ = 0, jump_from_ns_ = 0;
 };
 
 // Decides when to warn that the IMU is missing: once, after `frames` consecutive stereo pairs tracked without the
@@ -112,6 +119,14 @@ std::vector<typename StereoPairer<T>::Pair> StereoPairer<T>::push(int stream, in
                                                                   const std::string names[2],
                                                                   std::vector<std::string>* notes) {
   std::vector<Pair> out;
+  if (vins_core::classifyStampJump(last_ns_[stream], stamp_ns, 1e9) == vins_core::StampJump::kBack) {
+    notes->push_back(names[stream] + ": " + vins_core::describeStampJump(last_ns_[stream], stamp_ns, 1e9) +
+                     " of the image queues");
+    queue_[stream].clear();
+    auto& other = queue_[1 - stream];
+    while (!other.empty() && other.back().first > stamp_ns + tolerance_ns_) other.pop_back();
+    last_ns_[stream] = -1;
+  }
   if (stamp_ns <= last_ns_[stream]) {
     ++out_of_order_;
     notes->push_back(names[stream] + ": image stamp " + std::to_string(stamp_ns) + " ns is not after the previous " +

@@ -19,7 +19,8 @@ class RotationPredictor {
   // R_b_c: rotation of the left camera in the body (IMU) frame ({}^B_{C_l}R of eq. 4).
   explicit RotationPredictor(const Eigen::Matrix3d& R_b_c) : R_b_c_(R_b_c) {}
 
-  // Samples must arrive in time order; out-of-order or duplicate samples are dropped and counted.
+  // Samples must arrive in time order; out-of-order or duplicate samples are dropped and counted. A sample more than
+  // kStampBackToleranceS before the last one (clock jump back) restarts the buffer instead.
   void addGyro(int64_t t_ns, const Eigen::Vector3d& gyro);
   void setGyroBias(const Eigen::Vector3d& b_g) { b_g_ = b_g; }
   const Eigen::Vector3d& gyroBias() const { return b_g_; }
@@ -40,6 +41,7 @@ class RotationPredictor {
 
   // Drop samples older than t_ns (keeps the last one before it for interpolation).
   void discardBefore(int64_t t_ns);
+  void clear() { buf_.clear(); }  // a camera clock jump: the buffered samples belong to the old timeline
 
   int droppedSamples() const { return dropped_; }
   size_t bufferSize() const { return buf_.size(); }

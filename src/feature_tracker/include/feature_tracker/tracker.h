@@ -61,7 +61,9 @@ class StereoTracker {
   // gyro interval of a pair is (previous stamp + td, stamp + td] on the IMU clock.
   void setTimeOffset(double td_s) { td_ns_ = static_cast<int64_t>(std::llround(td_s * 1e9)); }
   int64_t timeOffsetNs() const { return td_ns_; }
-  // mono8 images of the configured size; throws ImageError otherwise (state untouched).
+  // mono8 images of the configured size; throws ImageError otherwise (state untouched). A stamp jumping back by more
+  // than kStampBackToleranceS or forward by more than max_stamp_jump (vins_core/stamp_jump.h) first resets the
+  // tracks (clockJumps(), lastClockJump()); a smaller step back throws as out of order.
   vins_core::FeatureFrame track(int64_t stamp_ns, const cv::Mat& left, const cv::Mat& right);
   const vins_core::FrontendTiming& lastTiming() const { return timing_; }
   const TrackingStats& lastStats() const { return stats_; }
@@ -70,6 +72,9 @@ class StereoTracker {
   const TrackerConfig& config() const { return cfg_; }
   const vins_core::CameraModel& leftCamera() const { return *cam_l_; }
   const vins_core::CameraModel& rightCamera() const { return *cam_r_; }
+  int clockJumps() const { return clock_jumps_; }
+  const std::string& lastClockJump() const { return last_clock_jump_; }  // "stamp jumped back by 10 s ..."
+  size_t numTracks() const { return tracks_.size(); }
   int droppedImuSamples() const { return predictor_.droppedSamples(); }
   int64_t imuMaxGapNs() const { return predictor_.max_gap_ns; }  // a longer IMU hole voids the prediction
 
@@ -94,6 +99,7 @@ class StereoTracker {
   };
 
   // The steps of track(), in order; each adds its time to its module of timing_ and its counts to stats_.
+  void resetOnClockJump(int64_t stamp_ns);
   void prepareImages(const cv::Mat& left_in, const cv::Mat& right_in, cv::Mat* left, cv::Mat* right);  // CLAHE
   // tracker_temporal.cpp: eqs. 1-5 guess, KLT with the reverse check, F-RANSAC between the last two left frames.
   std::vector<cv::Point2f> predict(int64_t stamp_ns, const std::vector<cv::Point2f>& prev_uv);
@@ -130,6 +136,8 @@ class StereoTracker {
   int64_t prev_stamp_ = -1, last_detection_ns_ = -1;
   int64_t td_ns_ = 0;  // setTimeOffset
   int next_id_ = 0;
+  int clock_jumps_ = 0;
+  std::string last_clock_jump_;
 
   vins_core::FrontendTiming timing_;
   TrackingStats stats_;

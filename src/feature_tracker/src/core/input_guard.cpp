@@ -1,5 +1,7 @@
 #include "feature_tracker/input_guard.h"
 
+#include "vins_core/stamp_jump.h"
+
 #include <cmath>
 #include <sstream>
 
@@ -11,6 +13,12 @@ ImuGate::Verdict ImuGate::check(int64_t t_ns, const Eigen::Vector3d& gyro) {
   if (!gyro.allFinite()) {
     ++non_finite_;
     return Verdict::kNonFinite;
+  }
+  if (vins_core::classifyStampJump(last_ns_, t_ns, 1e9) == vins_core::StampJump::kBack) {
+    ++clock_jumps_;  // a restarted bag: the new timeline starts here
+    jump_from_ns_ = last_ns_;
+    last_ns_ = t_ns;
+    return Verdict::kClockJumpBack;
   }
   if (last_ns_ >= 0 && t_ns <= last_ns_) {
     ++out_of_order_;
@@ -32,6 +40,10 @@ std::string ImuGate::describe(Verdict v, const std::string& topic) const {
       return "";
     case Verdict::kNonFinite:
       os << topic << ": non-finite angular velocity; sample skipped (" << non_finite_ << " so far)";
+      break;
+    case Verdict::kClockJumpBack:
+      os << topic << ": IMU " << vins_core::describeStampJump(jump_from_ns_, last_ns_, 1e9) << " (" << clock_jumps_
+         << " so far)";
       break;
     case Verdict::kOutOfOrder:
       os << topic << ": sample not after the previous one (" << last_ns_ << " ns); skipped (" << out_of_order_

@@ -1,5 +1,7 @@
 #include "feature_tracker/rotation_predictor.h"
 
+#include "vins_core/stamp_jump.h"
+
 #include <cmath>
 
 namespace feature_tracker {
@@ -13,6 +15,10 @@ Eigen::Matrix3d expSO3(const Eigen::Vector3d& phi) {
 }  // namespace
 
 void RotationPredictor::addGyro(int64_t t_ns, const Eigen::Vector3d& gyro) {
+  // The IMU clock went back (a restarted bag, vins_core/stamp_jump.h): the old samples are of another timeline.
+  if (gyro.allFinite() && !buf_.empty() && vins_core::classifyStampJump(buf_.back().t_ns, t_ns, 1e9) ==
+                                               vins_core::StampJump::kBack)
+    buf_.clear();
   if (!gyro.allFinite() || (!buf_.empty() && t_ns <= buf_.back().t_ns)) {
     ++dropped_;
     return;

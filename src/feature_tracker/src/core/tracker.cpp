@@ -5,6 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "vins_core/stamp_jump.h"
 #include "vins_core/stopwatch.h"
 
 namespace feature_tracker {
@@ -52,9 +53,20 @@ void StereoTracker::checkImage(const cv::Mat& img, const std::string& stream, co
   throw ImageError(os.str());
 }
 
+void StereoTracker::resetOnClockJump(int64_t stamp_ns) {
+  if (vins_core::classifyStampJump(prev_stamp_, stamp_ns, cfg_.max_stamp_jump) == vins_core::StampJump::kNone) return;
+  last_clock_jump_ = vins_core::describeStampJump(prev_stamp_, stamp_ns, cfg_.max_stamp_jump);
+  ++clock_jumps_;
+  // Tracks, detection clock and gyro buffer restart as at the first frame; ids keep counting (never reused).
+  tracks_.clear();
+  prev_stamp_ = last_detection_ns_ = -1;
+  predictor_.clear();
+}
+
 vins_core::FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& left_in, const cv::Mat& right_in) {
   checkImage(left_in, "left image (cam0)", cfg_.calib.cam0);
   checkImage(right_in, "right image (cam1)", cfg_.calib.cam1);
+  resetOnClockJump(stamp_ns);
   if (prev_stamp_ >= 0 && stamp_ns <= prev_stamp_) {
     std::ostringstream os;
     os << "stereo pair stamp " << stamp_ns << " ns is not after the previous one (" << prev_stamp_ << " ns)";

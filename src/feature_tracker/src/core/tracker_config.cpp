@@ -13,7 +13,7 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
                          "klt_window", "klt_pyramid_levels", "klt_pyramid_levels_predicted", "stereo_pyramid_levels",
                          "stereo_sync_tolerance_ms", "equalize", "stereo_gain_compensation",
                          "max_mono_frames", "stereo_aware_detection",
-                         "publish_debug_image"});
+                         "publish_debug_image", "image_bit_depth"});
   TrackerConfig c;
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");
@@ -53,6 +53,10 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
   if (c.max_mono_frames < 0) cfg.fail(s + "max_mono_frames", "must be >= 0 (0 keeps tracks without a right match)");
   c.stereo_aware_detection = cfg.getBool(s + "stereo_aware_detection");
   c.publish_debug_image = cfg.getBool(s + "publish_debug_image");
+  c.image_bit_depth = cfg.getInt(s + "image_bit_depth");
+  if (c.image_bit_depth < 8 || c.image_bit_depth > 16)
+    cfg.fail(s + "image_bit_depth", "must be 8..16 (significant bits of mono16 images, e.g. 12)");
+  c.max_stamp_jump = vins_core::loadMaxStampJump(cfg);
   return c;
 }
 

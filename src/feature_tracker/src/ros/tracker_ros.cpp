@@ -115,6 +115,10 @@ void TrackerRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
     else ROS_WARN_THROTTLE(10.0, "feature_tracker: %s", line.c_str());
     first = true;
   }
+  if (v == ImuGate::Verdict::kClockJumpBack) {
+    const size_t dropped = gate_->onClockJump(t, static_cast<int64_t>(vins_core::kStampBackToleranceS * 1e9));
+    if (dropped > 0) ROS_WARN("feature_tracker: dropped %zu held pairs of the old timeline", dropped);
+  }
   if (imu_gate_->accepted(v)) {
     tracker_->addImu(t, w);
     gate_->onImu(t - tracker_->timeOffsetNs());  // on the camera clock: a pair waits for IMU past stamp + td
@@ -177,9 +181,9 @@ void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const s
   const int64_t stamp = static_cast<int64_t>(left_msg->header.stamp.toNSec());
   std::string reason;
   // Views of the message buffers for mono8 (the messages outlive the call), converted copies otherwise.
-  const cv::Mat left = vins_core::imageToMono8(*left_msg, &reason);
+  const cv::Mat left = vins_core::imageToMono8(*left_msg, &reason, cfg_.image_bit_depth);
   if (left.empty()) return refuse(0, reason);
-  const cv::Mat right = vins_core::imageToMono8(*right_msg, &reason);
+  const cv::Mat right = vins_core::imageToMono8(*right_msg, &reason, cfg_.image_bit_depth);
   if (right.empty()) return refuse(1, reason);
   try {
     tracker_->checkImage(left, topics_[0], cfg_.calib.cam0);
@@ -193,11 +197,13 @@ void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const s
   }
 
   vins_core::FeatureFrame frame;
+  const int jumps = tracker_->clockJumps();
   try {
     frame = tracker_->track(stamp, left, right);
   } catch (const ImageError& e) {
     return refuse(0, e.what());
   }
+  if (tracker_->clockJumps() != jumps) ROS_WARN("feature_tracker: %s", tracker_->lastClockJump().c_str());
   ++pairs_;
   gate_->onTracked(stamp);
   if (cfg_.use_imu_prediction && tracker_->lastStats().prev_features > 0) {

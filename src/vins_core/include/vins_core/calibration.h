@@ -37,6 +37,8 @@ struct StereoCalib {
 CameraCalib loadCameraCalib(const YamlConfig& cfg, const std::string& section);
 StereoCalib loadStereoCalib(const YamlConfig& cfg);
 ImuNoise loadImuNoise(const YamlConfig& cfg);
+// Top-level max_stamp_jump [s] (vins_core/stamp_jump.h), read by the tracker and the estimator alike.
+double loadMaxStampJump(const YamlConfig& cfg);
 
 // Top-level keys the shared YAML may hold (both packages' sections).
 const std::set<std::string>& knownTopLevelKeys();

@@ -23,6 +23,7 @@ struct InputSpec {
   int64_t pair_tolerance_ns = 3'000'000;
   CameraCalib cam0, cam1;   // sizes the images must have
   std::string config_file;  // named in size errors
+  int image_bit_depth = 16; // of mono16 images (feature_tracker.image_bit_depth)
 };
 
 // What a source hands to the pipeline, in time order.

@@ -16,8 +16,8 @@ namespace vins_core {
 
 namespace {
 // mono8 copy of an image message (empty with the reason when it cannot be converted): the copy outlives the message.
-cv::Mat ownedMono8(const sensor_msgs::Image& msg, std::string* reason) {
-  cv::Mat m = imageToMono8(msg, reason);
+cv::Mat ownedMono8(const sensor_msgs::Image& msg, std::string* reason, int bit_depth) {
+  cv::Mat m = imageToMono8(msg, reason, bit_depth);
   return !m.empty() && m.data == msg.data.data() ? m.clone() : m;
 }
 }  // namespace
@@ -71,7 +71,7 @@ void BagSource::checkFirstImages() {
     rosbag::View v(bag_, rosbag::TopicQuery(topic));
     sensor_msgs::ImageConstPtr img = v.begin()->instantiate<sensor_msgs::Image>();
     std::string reason;
-    const cv::Mat m = img ? imageToMono8(*img, &reason) : cv::Mat();
+    const cv::Mat m = img ? imageToMono8(*img, &reason, spec_.image_bit_depth) : cv::Mat();
     if (m.empty()) throw DatasetError("bag " + path_ + " topic " + topic + ": " + reason);
     checkImageSize(m, s == 0 ? spec_.cam0 : spec_.cam1, "bag " + path_ + " topic " + topic, spec_);
   }
@@ -101,7 +101,7 @@ void BagSource::run(const Sink& sink) {
       sensor_msgs::ImageConstPtr img = m.instantiate<sensor_msgs::Image>();
       if (!img) continue;
       std::string reason;
-      cv::Mat mono = ownedMono8(*img, &reason);
+      cv::Mat mono = ownedMono8(*img, &reason, spec_.image_bit_depth);
       const auto& cam = s == 0 ? spec_.cam0 : spec_.cam1;
       if (mono.empty() || mono.cols != cam.width || mono.rows != cam.height) {
         sink.skipped(topics[s], mono.empty() ? reason : "image size differs from the configuration");

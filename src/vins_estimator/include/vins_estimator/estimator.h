@@ -64,6 +64,7 @@ class Estimator {
   int keyframes() const { return keyframes_; }
   bool bridgingGap() const { return gap_.active(); }  // features lost, state carried by the IMU (feature_gap.h)
   int featureGaps() const { return feature_gaps_; }   // gaps bridged without a reset
+  int clockJumps() const { return clock_jumps_; }     // resets for a camera stamp jump (also in resets())
   Eigen::Matrix4d extrinsic(int cam) const { return window_.extrinsicMatrix(cam); }  // T_b_c (estimated or not)
   double timeOffset() const { return window_.td(); }
   int64_t timeOffsetNs() const { return std::llround(window_.td() * 1e9); }  // what a frame is re-stamped by  // td [s], camera stamp + td = IMU time (estimated or not)
@@ -96,6 +97,8 @@ class Estimator {
   // imu: the samples of the frame that failed (carry the anchor up to its stamp).
   void reset(int64_t stamp_ns, const std::string& reason, const std::vector<vins_core::ImuSample>& imu);
   void finishTiming(const vins_core::Stopwatch& sw_total);
+  // Camera stamp jumped back or past max_stamp_jump (vins_core/stamp_jump.h): window, IMU interval and anchor cleared.
+  void resetOnClockJump(int64_t stamp_ns, const std::string& reason);
 
   EstimatorConfig cfg_;
   Eigen::Vector3d g_w_;
@@ -126,6 +129,7 @@ class Estimator {
 
   vins_core::BackendTiming timing_;
   std::vector<InitAttempt> init_log_;
+  int clock_jumps_ = 0;
   int resets_ = 0, dropped_frames_ = 0, keyframes_ = 0, repropagations_ = 0, feature_gaps_ = 0, standstill_frames_ = 0;
   std::string last_reset_reason_;
 };

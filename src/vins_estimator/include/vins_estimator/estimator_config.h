@@ -44,6 +44,7 @@ struct EstimatorConfig {
   // Longest stretch without enough features (or without frames) that IMU propagation bridges while tracking;
   // the window resumes when features return, a longer loss resets [s].
   double max_feature_gap = 2.0;
+  double max_stamp_jump = 5.0;  // [s] top-level key: a frame this far after the previous one (or going back) resets
   // Gauge of the window after each solve: the position and yaw of the oldest frame are unobservable (4 DOF), so
   // the solved window is moved back rigidly onto the oldest frame's pose before the solve (VINS-Fusion does
   // this for yaw and position): kYawPosition, kFullPose (its attitude too), or kNone.

@@ -3,6 +3,8 @@
 // in time order. Out-of-order or duplicate frames and IMU samples are dropped and counted.
 #pragma once
 
+#include "vins_core/stamp_jump.h"
+
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -22,10 +24,16 @@ struct Measurement {
   std::vector<vins_core::ImuSample> imu;
 };
 
+// A frame or IMU sample more than kStampBackToleranceS before the previous one (a restarted bag,
+// vins_core/stamp_jump.h) is not dropped: what is buffered of the old timeline goes and the new one starts.
 class MeasurementBuffer {
  public:
   void addImu(const vins_core::ImuSample& s);
   void addFrame(const vins_core::FeatureFrame& f);
+  int64_t clockJumps() const {  // jumps back seen on either stream
+    std::lock_guard<std::mutex> lk(mu_);
+    return clock_jumps_;
+  }
 
   // Camera-IMU time offset td [ns] (camera stamp + td = IMU time): a frame's interval ends at stamp + td, where
   // the estimator re-stamps it (time_offset.h). Set from the estimate after each update.
@@ -52,7 +60,9 @@ class MeasurementBuffer {
   int64_t last_imu_ns_ = INT64_MIN;
   int64_t last_popped_frame_ns_ = INT64_MIN;  // on the IMU clock (stamp + td)
   int64_t td_ns_ = 0;
-  int64_t dropped_frames_ = 0, dropped_imu_ = 0;
+  int64_t dropped_frames_ = 0, dropped_imu_ = 0, clock_jumps_ = 0;
+  // IMU this far past a frame that jumped back is of the old timeline.
+  static constexpr int64_t kOldTimelineNs = static_cast<int64_t>(vins_core::kStampBackToleranceS * 1e9);
   bool closed_ = false;
 };
 

@@ -9,6 +9,7 @@
 #include "vins_estimator/gauge_anchor.h"
 #include "vins_estimator/keyframe_policy.h"
 #include "vins_estimator/time_offset.h"
+#include "vins_core/stamp_jump.h"
 
 namespace vins_estimator {
 
@@ -111,6 +112,19 @@ void Estimator::reset(int64_t stamp_ns, const std::string& reason, const std::ve
   anchor_.feed(imu, stamp_ns);
 }
 
+void Estimator::resetOnClockJump(int64_t stamp_ns, const std::string& reason) {
+  // Unlike reset(): nothing is carried across, the last state lives on another clock (no dead-reckoning anchor).
+  ++resets_;
+  ++clock_jumps_;
+  last_reset_reason_ = reason;
+  events_.add(stamp_ns, "clock_jump", reason);
+  clearWindow();
+  imu_ = ImuIntervalBuffer(cfg_.imu);
+  anchor_ = ResetAnchor(cfg_.imu.g_norm);
+  last_stamp_ = stamp_ns;
+  status_ = EstimatorStatus::kReset;
+}
+
 void Estimator::finishTiming(const Stopwatch& sw_total) {
   timing_.total_ms = sw_total.wallMs();
   timing_.total_cpu_ms = sw_total.cpuMs();
@@ -160,6 +174,11 @@ EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& camera_fr
 }
 
 bool Estimator::acceptStamp(int64_t stamp_ns) {
+  const int64_t prev = last_stamp_ == INT64_MIN ? -1 : last_stamp_;
+  if (vins_core::classifyStampJump(prev, stamp_ns, cfg_.max_stamp_jump) != vins_core::StampJump::kNone) {
+    resetOnClockJump(stamp_ns, vins_core::describeStampJump(last_stamp_, stamp_ns, cfg_.max_stamp_jump));
+    return true;
+  }
   if (stamp_ns <= last_stamp_) {
     ++dropped_frames_;
     events_.add(stamp_ns, "dropped_frame", stamp_ns == last_stamp_ ? "duplicate stamp" : "out of order");

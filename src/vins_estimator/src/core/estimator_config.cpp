@@ -76,6 +76,9 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   c.min_tracked_features = cfg.getPositiveInt(s + "min_tracked_features");
   c.max_feature_gap = cfg.getNonNegative(s + "max_feature_gap");
   if (c.max_feature_gap > 10.0) cfg.fail(s + "max_feature_gap", "must be at most 10 s (IMU-only drift)");
+  c.max_stamp_jump = vins_core::loadMaxStampJump(cfg);
+  if (c.max_stamp_jump <= c.max_feature_gap)
+    cfg.fail("max_stamp_jump", "must exceed estimator.max_feature_gap (a bridged camera outage is not a clock jump)");
   const std::string ga = cfg.getString(s + "gauge_anchor");
   if (ga == "full_pose") {
     c.gauge_anchor = EstimatorConfig::GaugeAnchor::kFullPose;

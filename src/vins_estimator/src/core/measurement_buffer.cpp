@@ -1,10 +1,18 @@
 #include "vins_estimator/measurement_buffer.h"
 
+#include "vins_core/stamp_jump.h"
+
 namespace vins_estimator {
 
 void MeasurementBuffer::addImu(const vins_core::ImuSample& s) {
   {
     std::lock_guard<std::mutex> lk(mu_);
+    if (vins_core::classifyStampJump(last_imu_ns_, s.t_ns, 1e9) == vins_core::StampJump::kBack) {
+      imu_.clear();  // a restarted bag: the buffered samples are of the old timeline
+      last_imu_ns_ = INT64_MIN;
+      last_popped_frame_ns_ = INT64_MIN;
+      ++clock_jumps_;
+    }
     if (s.t_ns <= last_imu_ns_) {
       ++dropped_imu_;
       return;
@@ -18,6 +26,13 @@ void MeasurementBuffer::addImu(const vins_core::ImuSample& s) {
 void MeasurementBuffer::addFrame(const vins_core::FeatureFrame& f) {
   {
     std::lock_guard<std::mutex> lk(mu_);
+    if (vins_core::classifyStampJump(last_frame_ns_, f.stamp_ns, 1e9) == vins_core::StampJump::kBack) {
+      // Frames and IMU samples of the old timeline go; new-clock IMU already buffered (it jumped first) stays.
+      frames_.clear();
+      while (!imu_.empty() && imu_.back().t_ns > f.stamp_ns + kOldTimelineNs) imu_.pop_back();
+      last_frame_ns_ = last_popped_frame_ns_ = INT64_MIN;
+      ++clock_jumps_;
+    }
     if (f.stamp_ns <= last_frame_ns_) {  // duplicate or out of order
       ++dropped_frames_;
       return;

@@ -4,6 +4,7 @@
 #include <nav_msgs/Odometry.h>
 
 #include "vins_core/ros/feature_msg.h"
+#include "vins_core/stamp_jump.h"
 
 namespace vins_estimator {
 
@@ -127,6 +128,20 @@ void EstimatorRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
   s.t_ns = static_cast<int64_t>(msg->header.stamp.toNSec());
   s.acc = Eigen::Vector3d(msg->linear_acceleration.x, msg->linear_acceleration.y, msg->linear_acceleration.z);
   s.gyr = Eigen::Vector3d(msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z);
+  if (s.acc.allFinite() && s.gyr.allFinite() &&
+      vins_core::classifyStampJump(last_imu_ns_, s.t_ns, 1e9) == vins_core::StampJump::kBack) {
+    // A restarted bag: the IMU timeline starts again (the buffer drops the old one; the estimator resets on the
+    // first frame of the new timeline). Until then nothing is propagated on a state of the old clock.
+    const std::string why = "IMU " + vins_core::describeStampJump(last_imu_ns_, s.t_ns, 1e9);
+    ROS_WARN("vins_estimator: %s", why.c_str());
+    {
+      std::lock_guard<std::mutex> lock(out_mutex_);
+      out_->addEvent(s.t_ns, "clock_jump", why);
+    }
+    std::lock_guard<std::mutex> lock(prop_mutex_);
+    propagator_.clear();
+    last_imu_ns_ = INT64_MIN;
+  }
   if (!s.acc.allFinite() || !s.gyr.allFinite() || s.t_ns <= last_imu_ns_) {
     std::lock_guard<std::mutex> lock(out_mutex_);
     ++summary_.dropped_imu;
