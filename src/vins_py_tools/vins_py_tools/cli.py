@@ -20,6 +20,7 @@ COMMAND_MODULES = [
     "vins_py_tools.timing",             # timing
     "vins_py_tools.init_report",        # init-report
     "vins_py_tools.bench",              # bench sim|frontend|backend|accuracy|timing
+    "vins_py_tools.bench.soak",         # soak
     "vins_py_tools.report",             # report
     "vins_py_tools.demo",               # demo
 ]

@@ -105,11 +105,30 @@ def fast(t):
     return p, _thrust_attitude(t, p, yaw)
 
 
+SOAK_LOOP_START_S, SOAK_PERIOD_S = 10.0, 20.0   # `soak_loop` repeats exactly from here on, with this period
+
+
+def soak_loop(t):
+    """2 s on the floor, take-off, then a figure-eight with one period of 20 s (<= 0.9 m/s), exactly periodic from
+    SOAK_LOOP_START_S on: `vins-tools soak` replays [10 s, 30 s) with shifted stamps for as long as it is asked to,
+    so the replayed flight and IMU stay continuous at every seam."""
+    s = _warp(t - 2.0, 2.0)  # s = t - 3 from t = 4 s on
+    w = 2 * np.pi / SOAK_PERIOD_S
+    x = 2.0 * np.sin(w * s)
+    y = 1.3 * np.sin(2 * w * s)
+    z = FLOOR_HEIGHT_M + 1.1 * _smoothstep(s / 4.0) + 0.3 * np.sin(w * s) ** 2
+    yaw = 0.8 * np.sin(w * s)
+    p = np.stack([x, y, z], axis=1)
+    return p, _thrust_attitude(t, p, yaw)
+
+
 BUILTINS: dict[str, tuple[Callable, float]] = {
     "hover_then_fly": (hover_then_fly, 65.0),
     "hover": (hover, 46.0),
     "pure_rotation": (pure_rotation, 30.0),
     "fast": (fast, 30.0),
+    # one second past the loop's end: the attitude's numerical derivative is one-sided at the last samples
+    "soak_loop": (soak_loop, SOAK_LOOP_START_S + SOAK_PERIOD_S + 1.0),
 }
 
 # Built-in stamps start here (a EuRoC-like epoch, so the ns stamps look like real ones).
