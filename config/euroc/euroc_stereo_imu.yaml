@@ -63,6 +63,7 @@ feature_tracker:
   max_mono_frames: 3           # drop a track after this many frames without a right match (0 = keep)
   stereo_aware_detection: true # skip detection in cells where stereo matching keeps failing
   publish_debug_image: true    # drawn only when /feature_tracker/feature_img has subscribers
+  max_queued_pairs: 10         # [pairs] held by the tracker node for IMU/bias; one more drops the OLDEST (counted, logged); 2..1000
   image_bit_depth: 16          # [bits] significant bits of mono16 images: 12 for a 12-bit camera scales 0..4095 to
                                # 0..255 (16 = value / 256); mono8/colour images ignore it (8..16)
 
@@ -99,3 +100,8 @@ estimator:
   zupt_noise_multiplier: 3.0   # x the IMU noise sigma (from the densities): quiet test bound and constraint sigmas
   zupt_max_disparity: 0.5      # [px] mean feature motion between consecutive frames (at least 20 common tracks)
   zupt_only_at_beginning: false  # true: only until the first motion after initialization
+  # Faults in flight (issue 15; README "Faults"): bounded queues and sensor outages
+  max_queued_frames: 10        # [frames] waiting for the back end; one more drops the OLDEST (event queue_overflow); 2..1000
+  max_queued_imu: 4000         # [samples] IMU buffer memory limit (never reached in normal use; >= (max_feature_gap + 1 s) x rate_hz)
+  imu_timeout: 0.2             # [s] a frame this far past the last IMU sample is dropped (event imu_outage); reset when the IMU is back
+  camera_timeout: 0.2          # [s] no window update this long: imu_propagate marked stale (event stale_output, covariance grows); <= 10

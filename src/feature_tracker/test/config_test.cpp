@@ -72,6 +72,9 @@ const BadValue kBadValues[] = {
     {"image_bit_depth: 16", "image_bit_depth: 17", "feature_tracker.image_bit_depth"},
     {"  image_bit_depth: 16[^\n]*\n", "", "feature_tracker.image_bit_depth"},          // missing
     {"max_stamp_jump: 5.0", "max_stamp_jump: 4000", "max_stamp_jump"},                  // 1..3600 s
+    {"max_queued_pairs: 10", "max_queued_pairs: 1", "feature_tracker.max_queued_pairs"},  // 2..1000 pairs
+    {"max_queued_pairs: 10", "max_queued_pairs: 2.5", "feature_tracker.max_queued_pairs"},
+    {"  max_queued_pairs: 10[^\n]*\n", "", "feature_tracker.max_queued_pairs"},
 };
 
 TEST(TrackerConfig, RefusesBadValuesNamingTheKey) {
@@ -122,6 +125,7 @@ TEST(TrackerConfig, LoadsAndChecksThePyramidLevelKeys) {
 // image_bit_depth [bits] of mono16 images and the top-level max_stamp_jump [s] (refusals in kBadValues).
 TEST(TrackerConfig, LoadsTheFaultKeys) {
   EXPECT_EQ(TrackerConfig::load(kConfig).image_bit_depth, 16);
+  EXPECT_EQ(TrackerConfig::load(kConfig).max_queued_pairs, 10);
   EXPECT_DOUBLE_EQ(TrackerConfig::load(kConfig).max_stamp_jump, 5.0);
   EXPECT_EQ(TrackerConfig::load(mutated("image_bit_depth: 16", "image_bit_depth: 12")).image_bit_depth, 12);
 }

@@ -4,6 +4,8 @@
 
 #include "feature_tracker/frame_gate.h"
 
+#include <vector>
+
 using feature_tracker::FrameGate;
 
 namespace {
@@ -80,4 +82,26 @@ TEST_F(FrameGateTest, ClockJumpDropsTheOldTimelinesPairs) {
   ASSERT_TRUE(g.next(0.0, &t, &item, &late));
   EXPECT_EQ(item, 2);
   EXPECT_FALSE(late);
+}
+
+// Bounded (issue 15): a pair pushed while max_held wait drops the oldest one, counted; the rest keep their order.
+TEST(FrameGateBound, FullQueueDropsTheOldestPairAndCountsIt) {
+  FrameGate<int> g(0.1, true, 3);
+  int64_t dropped = 0, t = 0;
+  int item = 0;
+  bool late = false;
+  for (int k = 1; k <= 3; ++k) EXPECT_TRUE(g.push(k * 50 * kMs, k, 0.0, &dropped));
+  EXPECT_FALSE(g.push(200 * kMs, 4, 0.0, &dropped));
+  EXPECT_EQ(dropped, 50 * kMs);
+  EXPECT_FALSE(g.push(250 * kMs, 5, 0.0, &dropped));
+  EXPECT_EQ(dropped, 100 * kMs);
+  EXPECT_EQ(g.held(), 3u);
+  EXPECT_EQ(g.overflows(), 2);
+  g.onImu(1000 * kMs);
+  std::vector<int> out;
+  while (g.next(0.0, &t, &item, &late)) {
+    out.push_back(item);
+    g.onTracked(t);
+  }
+  EXPECT_EQ(out, (std::vector<int>{3, 4, 5}));
 }

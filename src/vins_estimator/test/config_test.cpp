@@ -5,6 +5,7 @@
 
 #include "vins_core/testing/config_refusal.h"
 #include "vins_estimator/estimator_config.h"
+#include "vins_estimator/measurement_buffer.h"
 #include "vins_estimator/solver_options.h"
 
 using vins_core::ConfigError;
@@ -139,4 +140,24 @@ TEST(EstimatorConfig, MaxStampJumpKey) {
   expectRefusal(mutated("max_stamp_jump: 5.0[^\n]*\n[^\n]*\n", ""), "max_stamp_jump");
   // 2 s is not above max_feature_gap 2.0 s: a bridged camera outage would look like a clock jump.
   expectRefusal(mutated("max_stamp_jump: 5.0", "max_stamp_jump: 2.0"), "max_stamp_jump");
+}
+
+// Queue bounds and outage timeouts (issue 15, measurement_buffer.h): loaded with their units, range-checked.
+TEST(EstimatorConfig, FaultKeys) {
+  const EstimatorConfig c = EstimatorConfig::load(kConfig);
+  EXPECT_EQ(c.max_queued_frames, 10);
+  EXPECT_EQ(c.max_queued_imu, 4000);
+  EXPECT_DOUBLE_EQ(c.imu_timeout, 0.2);
+  EXPECT_DOUBLE_EQ(c.camera_timeout, 0.2);
+  const vins_estimator::BufferLimits l = vins_estimator::bufferLimits(c);
+  EXPECT_EQ(l.max_frames, 10u);
+  EXPECT_EQ(l.imu_timeout_ns, 200000000);
+  expectRefusal(mutated("max_queued_frames: 10", "max_queued_frames: 1"), "estimator.max_queued_frames");
+  expectRefusal(mutated("  max_queued_frames: 10[^\n]*\n", ""), "estimator.max_queued_frames");
+  // (max_feature_gap 2 s + 1 s) x 200 Hz = 600 samples at least: the IMU of a bridged outage is never dropped.
+  expectRefusal(mutated("max_queued_imu: 4000", "max_queued_imu: 500"), "estimator.max_queued_imu");
+  expectRefusal(mutated("imu_timeout: 0.2", "imu_timeout: 0.005"), "estimator.imu_timeout");  // < 2 IMU periods
+  expectRefusal(mutated("imu_timeout: 0.2", "imu_timeout: -1"), "estimator.imu_timeout");
+  expectRefusal(mutated("camera_timeout: 0.2", "camera_timeout: 0"), "estimator.camera_timeout");
+  expectRefusal(mutated("camera_timeout: 0.2", "camera_timeout: 11"), "estimator.camera_timeout");
 }

@@ -18,14 +18,7 @@ const std::string kConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_
 
 // The shared config with the simulator's calibration and noise. The pixel sigma is the simulated 0.5 px, and
 // the solver time cap is lifted so that results depend on the iteration limit only, not on the machine's load.
-EstimatorConfig simConfig(const vins_sim::SimOptions& so) {
-  EstimatorConfig c = EstimatorConfig::load(kConfig);
-  c.reprojection_sigma_px = so.pixel_noise;
-  c.max_solver_time = 2.0;
-  c.calib = vins_sim::simCalib();
-  c.imu = vins_sim::imuNoise(so);
-  return c;
-}
+EstimatorConfig simConfig(const vins_sim::SimOptions& so) { return vins_sim::estimatorConfig(kConfig, so); }
 
 struct RunResult {
   std::vector<Eigen::Vector3d> est, gt;

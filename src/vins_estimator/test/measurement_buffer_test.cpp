@@ -146,3 +146,103 @@ TEST(MeasurementBuffer, ClockJumpBackStartsTheNewTimeline) {
   EXPECT_GE(m.imu.front().t_ns, 10500 * 1000000LL);
   EXPECT_FALSE(b.tryPop(&m));  // the old-timeline frame at 20.9 s went with the jump
 }
+
+namespace {
+// imu_timeout 0.2 s; IMU 0..100 ms and the frame at 50 ms popped.
+void startWithImuTimeout(MeasurementBuffer* b, Measurement* m) {
+  BufferLimits l;
+  l.imu_timeout_ns = 200 * 1000000;
+  b->setLimits(l);
+  for (int t = 0; t <= 100; t += 5) b->addImu(imu(t));
+  b->addFrame(frame(50));
+  ASSERT_TRUE(b->tryPop(m));
+}
+
+int countEvents(const std::vector<EstimatorEvent>& ev, const std::string& name) {
+  int n = 0;
+  for (const auto& e : ev) n += e.event == name;
+  return n;
+}
+}  // namespace
+
+// Bounded queue (issue 15): the 4th waiting frame of a 3-frame bound drops the oldest, with an event; its IMU stays
+// and serves the next frame, so no sample is lost.
+TEST(MeasurementBuffer, FullQueueDropsTheOldestFrameAndKeepsItsImu) {
+  MeasurementBuffer b;
+  BufferLimits l;
+  l.max_frames = 3;
+  b.setLimits(l);
+  for (int t = 0; t <= 20; t += 5) b.addImu(imu(t));
+  Measurement m;
+  b.addFrame(frame(0));
+  ASSERT_TRUE(b.tryPop(&m));
+  for (int t = 50; t <= 200; t += 50) b.addFrame(frame(t));  // the back end is busy: 4 frames for 3 places
+  EXPECT_EQ(b.pendingFrames(), 3u);
+  EXPECT_EQ(b.overflowFrames(), 1);
+  EXPECT_EQ(b.droppedFrames(), 1);
+  const auto ev = b.takeEvents();
+  ASSERT_EQ(countEvents(ev, "queue_overflow"), 1);
+  EXPECT_EQ(ev[0].stamp_ns, 50 * 1000000);
+  for (int t = 25; t <= 205; t += 5) b.addImu(imu(t));
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.frame.stamp_ns, 100 * 1000000);
+  ASSERT_EQ(m.imu.size(), 20u);  // (0, 100]: 5..100 — the dropped frame's samples included
+  EXPECT_EQ(m.imu.front().t_ns, 5 * 1000000);
+  EXPECT_EQ(b.droppedImu(), 0);
+}
+
+// The IMU bound is a memory limit only: past it the oldest samples go, with one event per episode.
+TEST(MeasurementBuffer, ImuMemoryLimitDropsTheOldestSamplesWithOneEvent) {
+  MeasurementBuffer b;
+  BufferLimits l;
+  l.max_imu = 100;
+  b.setLimits(l);
+  for (int t = 0; t < 1000; t += 5) b.addImu(imu(t));  // 200 samples, no frame to take them
+  EXPECT_EQ(b.pendingImu(), 100u);
+  EXPECT_EQ(b.droppedImu(), 100);
+  EXPECT_EQ(countEvents(b.takeEvents(), "imu_overflow"), 1);
+}
+
+// IMU outage: a frame 0.25 s past the last sample (> imu_timeout 0.2 s) declares it; the frames waiting past the
+// last sample and every frame until the IMU returns are dropped with events, and the first frame after the return
+// is marked imu_restart with only the new IMU.
+TEST(MeasurementBuffer, ImuOutageDropsFramesAndMarksTheFirstFrameAfterTheReturn) {
+  MeasurementBuffer b;
+  Measurement m;
+  startWithImuTimeout(&b, &m);
+  EXPECT_FALSE(m.imu_restart);
+  for (int t = 150; t <= 550; t += 50) b.addFrame(frame(t));  // IMU stopped at 100 ms
+  EXPECT_TRUE(b.imuOut());
+  EXPECT_EQ(b.pendingFrames(), 0u);   // 150..300 waited, then went with the declaration at 350
+  EXPECT_EQ(b.outageFrames(), 9);
+  EXPECT_FALSE(b.tryPop(&m));
+  for (int t = 600; t <= 700; t += 5) b.addImu(imu(t));  // back at 600 ms
+  b.addFrame(frame(580));  // late frame from inside the hole
+  b.addFrame(frame(650));
+  EXPECT_FALSE(b.imuOut());
+  EXPECT_EQ(b.outageFrames(), 10);
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.frame.stamp_ns, 650 * 1000000);
+  EXPECT_TRUE(m.imu_restart);
+  EXPECT_GE(m.imu.front().t_ns, 600 * 1000000);  // nothing from before the hole
+  const auto ev = b.takeEvents();
+  EXPECT_EQ(countEvents(ev, "imu_outage"), 1);
+  EXPECT_EQ(countEvents(ev, "imu_outage_end"), 1);
+  EXPECT_EQ(b.imuOutages(), 1);
+  b.addFrame(frame(700));
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_FALSE(m.imu_restart);
+}
+
+// A hole longer than imu_timeout seen only when the IMU returns (no frame inside it, e.g. a paused bag) restarts too.
+TEST(MeasurementBuffer, ImuHoleWithoutFramesStillMarksTheRestart) {
+  MeasurementBuffer b;
+  Measurement m;
+  startWithImuTimeout(&b, &m);
+  for (int t = 400; t <= 500; t += 5) b.addImu(imu(t));
+  b.addFrame(frame(450));
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_TRUE(m.imu_restart);
+  EXPECT_EQ(b.imuOutages(), 1);
+  EXPECT_EQ(b.outageFrames(), 0);
+}

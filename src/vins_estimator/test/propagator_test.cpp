@@ -108,5 +108,52 @@ TEST(ImuPropagator, RejectsNonFiniteAndOutOfOrderSamples) {
   EXPECT_EQ(prop.bufferedSamples(), 0u);
 }
 
+// Faults (issue 15): no window update for camera_timeout marks the output stale and its covariance (none given:
+// pose_covariance off) becomes the dead-reckoning growth from zero; the next update ends it. An IMU hole beyond
+// the IMU timeout stops the output.
+TEST(ImuPropagator, StaleWithoutWindowUpdatesCovarianceGrowsAndAHoleStopsTheOutput) {
+  vins_core::ImuNoise n;
+  n.acc_n = 2e-3;
+  n.gyr_n = 1.7e-4;
+  n.acc_w = 3e-3;
+  n.gyr_w = 2e-5;
+  ImuPropagator p(Eigen::Vector3d(0, 0, 9.81));
+  p.setNoise(n);
+  p.setFaultLimits(0.2, 0.2);
+  NavState s;
+  s.t_ns = 0;
+  p.reset(s);
+  const Eigen::Vector3d acc(0, 0, 9.81), gyr(0, 0, 0);
+  double sigma_at_300 = 0;
+  for (int t = 5; t <= 1000; t += 5) {
+    p.addImu(t * 1000000LL, acc, gyr);
+    if (t == 150) {
+      EXPECT_FALSE(p.stale());
+      EXPECT_FALSE(p.covariance().valid);  // not stale: unknown, as before
+    }
+    if (t == 300) sigma_at_300 = std::sqrt(p.covariance().P.topLeftCorner<3, 3>().trace());
+  }
+  EXPECT_TRUE(p.stale());
+  ASSERT_TRUE(p.covariance().valid);
+  const double sigma_at_1000 = std::sqrt(p.covariance().P.topLeftCorner<3, 3>().trace());
+  std::printf("stale output: position sigma %.2e m at 0.3 s, %.2e m at 1.0 s\n", sigma_at_300, sigma_at_1000);
+  EXPECT_GT(sigma_at_300, 0.0);
+  EXPECT_GT(sigma_at_1000, 3.0 * sigma_at_300);  // grows (~t^1.5 for white acceleration noise)
+  auto ev = p.takeEvents();
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].event, "stale_output");
+  EXPECT_EQ(ev[0].stamp_ns, 205 * 1000000LL);
+  s.t_ns = 1000 * 1000000LL;
+  p.reset(s);
+  EXPECT_FALSE(p.stale());
+  EXPECT_FALSE(p.covariance().valid);
+  ev = p.takeEvents();
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].event, "stale_output_end");
+  p.addImu(1500 * 1000000LL, acc, gyr);  // 0.5 s hole
+  EXPECT_FALSE(p.initialized());
+  EXPECT_EQ(p.takeEvents().at(0).event, "propagation_stopped");
+}
+
 }  // namespace
 }  // namespace vins_estimator

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <random>
 #include <set>
+#include <string>
 #include <vector>
 
 #include "vins_core/calibration.h"
@@ -122,6 +123,17 @@ struct SimData {
 };
 
 // Points on the floor, ceiling and walls of a 12 x 12 x 4 m room centred on the flight volume.
+// The estimator config of `yaml` with the simulator's calibration and noise: the pixel sigma is the simulated one
+// and the solver time cap is lifted, so that results depend on the iteration limit only, not on the machine's load.
+inline vins_estimator::EstimatorConfig estimatorConfig(const std::string& yaml, const SimOptions& so) {
+  vins_estimator::EstimatorConfig c = vins_estimator::EstimatorConfig::load(yaml);
+  c.reprojection_sigma_px = so.pixel_noise;
+  c.max_solver_time = 2.0;
+  c.calib = simCalib();
+  c.imu = imuNoise(so);
+  return c;
+}
+
 inline std::vector<Eigen::Vector3d> roomLandmarks(int n, std::mt19937& rng) {
   std::uniform_real_distribution<double> ux(-6, 6), uz(0, 4), uf(0, 1);
   std::vector<Eigen::Vector3d> pts;

@@ -102,8 +102,10 @@ class OfflinePipeline {
       : tracker_(tcfg), estimator_(ecfg), propagator_(Eigen::Vector3d(0, 0, ecfg.imu.g_norm)), out_(out),
         summary_(summary), quiet_(quiet) {
     propagator_.setNoise(ecfg.imu);
+    propagator_.setFaultLimits(ecfg.camera_timeout, ecfg.imu_timeout);
     tracker_.setTimeOffset(ecfg.td);
     buffer_.setTimeOffsetNs(estimator_.timeOffsetNs());
+    buffer_.setLimits(vins_estimator::bufferLimits(ecfg));
   }
 
   void imu(int64_t t, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr) {
@@ -122,6 +124,7 @@ class OfflinePipeline {
     buffer_.addImu({t, acc, gyr});
     propagator_.addImu(t, acc, gyr);
     if (propagator_.initialized()) out_->addImuPropagate(propagator_.state());
+    takeFaultEvents();
     // A pair's gyro interval ends at stamp + td on the IMU clock (camera stamp + td = IMU time).
     while (!pending_.empty() && pending_.front().t + tracker_.timeOffsetNs() < t) {
       trackPair(pending_.front());
@@ -141,7 +144,7 @@ class OfflinePipeline {
 
   // An externally tracked frame (--features): straight into the buffer, through the same float32 message encoding.
   void features(const vins_core::FeatureFrame& frame) {
-    buffer_.addFrame(vins_core::decode(vins_core::encode(frame)));
+    buffer_.addFrame(vins_core::decode(vins_core::encode(frame)), vins_estimator::steadyNowNs());
     drain();
   }
 
@@ -155,7 +158,13 @@ class OfflinePipeline {
     for (const Pair& p : pending_) trackPair(p);
     pending_.clear();
     drain();
+    takeFaultEvents();
     summary_->dropped_frames += buffer_.droppedFrames();
+    summary_->dropped_imu += buffer_.droppedImu();
+    summary_->queue_overflow_frames = buffer_.overflowFrames();
+    summary_->imu_outage_frames = buffer_.outageFrames();
+    summary_->imu_outages = buffer_.imuOutages();
+    summary_->stale_outputs = propagator_.staleEpisodes();
   }
 
   const vins_estimator::Estimator& estimator() const { return estimator_; }
@@ -177,7 +186,14 @@ class OfflinePipeline {
     last_imu_ns_ = INT64_MIN;
   }
 
+  // Overflow and outage events of the buffer and the propagator, into events.jsonl.
+  void takeFaultEvents() {
+    out_->addEvents(buffer_.takeEvents());
+    out_->addEvents(propagator_.takeEvents());
+  }
+
   void trackPair(const Pair& p) {
+    const int64_t arrival = vins_estimator::steadyNowNs();  // latency from the pair entering the pipeline
     vins_core::FeatureFrame frame;
     try {
       frame = tracker_.track(p.t, p.left, p.right);
@@ -188,17 +204,18 @@ class OfflinePipeline {
     out_->addFrontendTiming(p.t, tracker_.lastTiming());
     // Through the feature message's float32 encoding, as the nodelets exchange it: same input, same numbers, so
     // the offline trajectory equals the pipeline's instead of drifting apart from rounding at 1e-8.
-    buffer_.addFrame(vins_core::decode(vins_core::encode(frame)));
+    buffer_.addFrame(vins_core::decode(vins_core::encode(frame)), arrival);
   }
 
   void drain() {
     vins_estimator::Measurement m;
     while (buffer_.tryPop(&m)) {
-      const vins_estimator::EstimatorStatus st = estimator_.processFrame(m.frame, m.imu);
-      out_->recordUpdate(m.frame, st, estimator_, summary_);
+      takeFaultEvents();
+      const vins_estimator::EstimatorStatus st = estimator_.process(m);
+      out_->recordUpdate(m.frame, st, estimator_, summary_, 1e-6 * (vins_estimator::steadyNowNs() - m.arrival_ns));
       if (st == vins_estimator::EstimatorStatus::kTracking) {
         const vins_estimator::NavState s = estimator_.latestState();
-        propagator_.reset(s, estimator_.latestCovariance());
+        propagator_.reset(s, estimator_.latestCovariance(), !estimator_.bridgingGap());
         tracker_.setGyroBias(s.b_g);  // the bias feedback of /vins_estimator/bias
         tracker_.setTimeOffset(estimator_.timeOffset());  // and of /vins_estimator/td
         buffer_.setTimeOffsetNs(estimator_.timeOffsetNs());  // the next frames' intervals end at stamp + td

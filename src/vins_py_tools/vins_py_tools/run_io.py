@@ -18,6 +18,8 @@ FRONTEND_COLUMNS = ("stamp_ns", "prediction_ms", "tracking_ms", "stereo_ms", "de
                     "total_ms", "detected", "num_features", "num_stereo")
 BACKEND_COLUMNS = ("stamp_ns", "triangulation_ms", "local_ba_ms", "marginalization_ms", "total_ms", "keyframe",
                    "num_landmarks")
+# Since issue 15: wall time from the frame's arrival at the back end to its odometry publish (queue + solve).
+BACKEND_OPTIONAL = ("latency_ms",)
 
 # file names inside a run folder (output_path)
 TRAJECTORY = "trajectory.tum"
@@ -44,8 +46,9 @@ class Table:
         return len(self.columns["stamp_ns"]) if "stamp_ns" in self.columns else 0
 
 
-def read_csv(path: str | Path, required: tuple[str, ...]) -> Table:
-    """Read a header + numeric rows CSV; every column of `required` must be in the header."""
+def read_csv(path: str | Path, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> Table:
+    """Read a header + numeric rows CSV; every column of `required` must be in the header, those of `optional`
+    are read when they are."""
     path = Path(path)
     if not path.is_file():
         raise ToolError(f"{path}: no such file")
@@ -59,6 +62,7 @@ def read_csv(path: str | Path, required: tuple[str, ...]) -> Table:
     header_line, header = numbered[0]
     names = [h.strip().lstrip("#").strip() for h in header.split(",")]
     missing = [c for c in required if c not in names]
+    required = tuple(required) + tuple(c for c in optional if c in names and c not in required)
     if missing:
         raise ToolError(f"{path}:{header_line}: header lacks column(s) {', '.join(missing)} "
                         f"(header: {header!r})")
@@ -150,7 +154,8 @@ def csv_kind(path: str | Path) -> str:
 def read_timing(path: str | Path) -> tuple[str, Table]:
     """A timing CSV, checked: times >= 0 and flags 0/1 (a shifted column shows up here, not as a silly table)."""
     kind = csv_kind(path)
-    table = read_csv(path, FRONTEND_COLUMNS if kind == "frontend" else BACKEND_COLUMNS)
+    table = (read_csv(path, FRONTEND_COLUMNS) if kind == "frontend" else
+             read_csv(path, BACKEND_COLUMNS, BACKEND_OPTIONAL))
     flag = "detected" if kind == "frontend" else "keyframe"
     lines = _data_line_numbers(Path(path))
     for name, values in table.columns.items():

@@ -3,7 +3,9 @@
 Input: timing_frontend.csv and/or timing_backend.csv of a run (docs/architecture.md). Per module: mean, median and
 95th percentile of its wall time [ms] over the updates in which it ran, and its update rate [Hz] from the stamps.
 
-Which rows count for a module: feature detection the rows with `detected` = 1 (it runs at ~10 Hz, paper 3.1); every
+The back end's latency row (latency_ms, issue 15) is the wall time from a frame's arrival at the back end to its
+odometry publish: queue wait plus solve, what grows when the back end falls behind (bounded by
+estimator.max_queued_frames). Which rows count for a module: feature detection the rows with `detected` = 1 (it runs at ~10 Hz, paper 3.1); every
 other module, totals included, the rows where its time is > 0 (marginalization is skipped on some updates, tracking
 on the first frame, the back end's modules before initialization). Rate = runs / observed time, observed time = stamp span + one median frame interval,
 so that N frames at 20 Hz give exactly 20 Hz and detection on every other frame exactly 10 Hz.
@@ -33,6 +35,8 @@ BACKEND_MODULES = [
     ("Local BA", "local_ba_ms", "positive"),
     ("Marginalization", "marginalization_ms", "positive"),
     ("Back-end total", "total_ms", "positive"),
+    # Not a module: arrival at the back end to the odometry publish (queue wait + solve), runs since issue 15.
+    ("Latency (arrival to publish)", "latency_ms", "positive"),
 ]
 
 
@@ -59,6 +63,8 @@ def module_stats(table: Table, kind: str) -> list[ModuleStats]:
     seconds = observed_seconds(table["stamp_ns"])
     out = []
     for label, column, rule in modules:
+        if column not in table.columns:  # latency_ms: absent in runs before issue 15
+            continue
         values = table[column]
         if rule == "all":
             mask = np.ones(len(values), dtype=bool)

@@ -2,11 +2,14 @@
 // pipeline and vins_offline give the same trajectory (issue 6): a pair is tracked once the IMU has passed its stamp
 // (the eq. 1-3 integration up to the frame is complete) and, once the estimator publishes its bias, once the bias of
 // the previously tracked pair has arrived (the offline runner feeds the bias back after every update). A pair held
-// longer than max_wait_s is released anyway and counted: a stalled IMU or estimator costs latency, never frames.
+// longer than max_wait_s is released anyway and counted: a stalled IMU or estimator costs latency. The queue is
+// bounded (issue 15): a pair pushed while max_held wait drops the OLDEST one, counted (overflows()), so the
+// latency stays bounded when the back end falls behind for longer.
 #pragma once
 
 #include <algorithm>
 #include <cstdint>
+#include <cstddef>
 #include <deque>
 #include <utility>
 
@@ -15,9 +18,21 @@ namespace feature_tracker {
 template <class T>
 class FrameGate {
  public:
-  FrameGate(double max_wait_s, bool wait_for_imu) : max_wait_s_(max_wait_s), wait_for_imu_(wait_for_imu) {}
+  FrameGate(double max_wait_s, bool wait_for_imu, size_t max_held = SIZE_MAX)
+      : max_wait_s_(max_wait_s), wait_for_imu_(wait_for_imu), max_held_(max_held < 1 ? 1 : max_held) {}
 
-  void push(int64_t stamp_ns, T item, double now_s) { queue_.push_back({stamp_ns, now_s, std::move(item)}); }
+  // False when the queue was full and its oldest pair was dropped to make room (stamp in *dropped_ns).
+  bool push(int64_t stamp_ns, T item, double now_s, int64_t* dropped_ns = nullptr) {
+    bool room = true;
+    if (queue_.size() >= max_held_) {
+      if (dropped_ns) *dropped_ns = queue_.front().stamp_ns;
+      queue_.pop_front();
+      ++overflows_;
+      room = false;
+    }
+    queue_.push_back({stamp_ns, now_s, std::move(item)});
+    return room;
+  }
   void onImu(int64_t t_ns) { last_imu_ns_ = t_ns > last_imu_ns_ ? t_ns : last_imu_ns_; }
   void onBias(int64_t stamp_ns) {
     bias_seen_ = true;
@@ -53,6 +68,7 @@ class FrameGate {
 
   size_t held() const { return queue_.size(); }
   int64_t timeouts() const { return timeouts_; }
+  int64_t overflows() const { return overflows_; }  // pairs dropped for a full queue
 
  private:
   struct Held {
@@ -62,10 +78,11 @@ class FrameGate {
   };
   double max_wait_s_;
   bool wait_for_imu_;
+  size_t max_held_;
   std::deque<Held> queue_;
   int64_t last_imu_ns_ = INT64_MIN, last_bias_ns_ = INT64_MIN, last_tracked_ns_ = -1;
   bool bias_seen_ = false;
-  int64_t timeouts_ = 0;
+  int64_t timeouts_ = 0, overflows_ = 0;
 };
 
 }  // namespace feature_tracker

@@ -36,6 +36,8 @@ struct TrackerConfig {
   int max_mono_frames = 3;
   bool stereo_aware_detection = true;  // scale the right image by the median-intensity ratio before stereo KLT
   bool publish_debug_image = true;
+  // Stereo pairs the node holds for the IMU or the bias (frame_gate.h); one more drops the oldest (issue 15).
+  int max_queued_pairs = 10;
   int image_bit_depth = 16;  // significant bits of mono16 images (12 for a 12-bit camera); 8-bit images ignore it
   double max_stamp_jump = 5.0;  // [s] (top-level key) a pair this far after the previous one, or a stamp going back, resets
 

@@ -39,7 +39,8 @@ TrackerRos::TrackerRos(ros::NodeHandle nh, ros::NodeHandle pnh) {
   pairer_ = std::make_unique<StereoPairer<sensor_msgs::ImageConstPtr>>(
       static_cast<int64_t>(std::llround(cfg_.stereo_sync_tolerance_ms * 1e6)));
   imu_gate_ = std::make_unique<ImuGate>(tracker_->imuMaxGapNs());
-  gate_ = std::make_unique<FrameGate<ImagePair>>(kGateMaxWaitS, cfg_.use_imu_prediction);
+  gate_ = std::make_unique<FrameGate<ImagePair>>(kGateMaxWaitS, cfg_.use_imu_prediction,
+                                                 static_cast<size_t>(cfg_.max_queued_pairs));
   topics_[0] = cfg_.image0_topic;
   topics_[1] = cfg_.image1_topic;
 
@@ -83,6 +84,7 @@ ShellCounters TrackerRos::counters() const {
   c.imu_gaps = imu_gate_->gaps();
   c.no_prediction = imu_watch_.framesWithoutPrediction();
   c.late = gate_->timeouts();
+  c.overflow = gate_->overflows();
   return c;
 }
 
@@ -95,11 +97,12 @@ void TrackerRos::logSummary() {
   const ShellCounters c = counters();
   ROS_INFO("feature_tracker: %lld stereo pairs tracked (%lld without prediction); skipped %lld unpaired images, "
            "%lld bad images, %lld out-of-order images, %lld IMU samples; %lld IMU gaps; %lld pairs tracked late "
-           "(IMU or bias held them %.0f ms)",
+           "(IMU or bias held them %.0f ms); %lld pairs dropped for a full queue (max_queued_pairs %d)",
            static_cast<long long>(c.pairs), static_cast<long long>(c.no_prediction),
            static_cast<long long>(c.unpaired), static_cast<long long>(c.bad_images),
            static_cast<long long>(c.out_of_order), static_cast<long long>(c.imu_rejected),
-           static_cast<long long>(c.imu_gaps), static_cast<long long>(c.late), 1e3 * kGateMaxWaitS);
+           static_cast<long long>(c.imu_gaps), static_cast<long long>(c.late), 1e3 * kGateMaxWaitS,
+           static_cast<long long>(c.overflow), cfg_.max_queued_pairs);
 }
 
 void TrackerRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
@@ -173,7 +176,13 @@ void TrackerRos::imageCallback(const sensor_msgs::ImageConstPtr& msg, int stream
     else ROS_WARN_THROTTLE(5.0, "feature_tracker: %s", n.c_str());
     logged_unpaired_ = true;
   }
-  for (const auto& p : pairs) gate_->push(p.stamp_ns, ImagePair(p.left, p.right), ros::WallTime::now().toSec());
+  for (const auto& p : pairs) {
+    int64_t dropped = 0;
+    if (!gate_->push(p.stamp_ns, ImagePair(p.left, p.right), ros::WallTime::now().toSec(), &dropped))
+      ROS_WARN_THROTTLE(5.0, "feature_tracker: %zu stereo pairs waiting (max_queued_pairs): dropped the oldest, at "
+                        "%.3f s (%lld dropped so far)", gate_->held(), 1e-9 * dropped,
+                        static_cast<long long>(gate_->overflows()));
+  }
   drainGate();
 }
 

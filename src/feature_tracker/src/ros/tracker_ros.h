@@ -30,6 +30,7 @@ struct ShellCounters {
   int64_t imu_gaps = 0;          // holes longer than the predictor's max gap
   int64_t no_prediction = 0;     // pairs tracked without prediction although it is on
   int64_t late = 0;              // pairs released by the FrameGate after waiting max_wait for IMU or bias
+  int64_t overflow = 0;          // pairs dropped by the FrameGate for a full queue (oldest first)
 };
 
 class TrackerRos {

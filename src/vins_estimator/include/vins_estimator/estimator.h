@@ -22,6 +22,7 @@
 #include "vins_estimator/init_log.h"
 #include "vins_estimator/initializer.h"
 #include "vins_estimator/local_ba.h"
+#include "vins_estimator/measurement_buffer.h"
 #include "vins_estimator/nav_state.h"
 #include "vins_estimator/pose_covariance.h"
 #include "vins_estimator/reset_anchor.h"
@@ -44,6 +45,9 @@ class Estimator {
   // MeasurementBuffer hands them over (with the first sample past that time, used to interpolate to it). Returns
   // kReset for the frame that triggered a reset.
   EstimatorStatus processFrame(const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu);
+  // A frame of MeasurementBuffer: the first one after an IMU outage (imu_restart) first resets the estimator
+  // (nothing is carried over the hole: no IMU to dead-reckon it), then processFrame().
+  EstimatorStatus process(const Measurement& m);
   EstimatorStatus status() const { return status_; }
   // Newest frame of the window (valid when kTracking); while a feature gap is bridged, its IMU dead reckoning.
   NavState latestState() const;
@@ -65,6 +69,7 @@ class Estimator {
   bool bridgingGap() const { return gap_.active(); }  // features lost, state carried by the IMU (feature_gap.h)
   int featureGaps() const { return feature_gaps_; }   // gaps bridged without a reset
   int clockJumps() const { return clock_jumps_; }     // resets for a camera stamp jump (also in resets())
+  int imuOutageResets() const { return imu_outage_resets_; }  // resets after an IMU outage (also in resets())
   Eigen::Matrix4d extrinsic(int cam) const { return window_.extrinsicMatrix(cam); }  // T_b_c (estimated or not)
   double timeOffset() const { return window_.td(); }
   int64_t timeOffsetNs() const { return std::llround(window_.td() * 1e9); }  // what a frame is re-stamped by  // td [s], camera stamp + td = IMU time (estimated or not)
@@ -97,8 +102,9 @@ class Estimator {
   // imu: the samples of the frame that failed (carry the anchor up to its stamp).
   void reset(int64_t stamp_ns, const std::string& reason, const std::vector<vins_core::ImuSample>& imu);
   void finishTiming(const vins_core::Stopwatch& sw_total);
-  // Camera stamp jumped back or past max_stamp_jump (vins_core/stamp_jump.h): window, IMU interval and anchor cleared.
-  void resetOnClockJump(int64_t stamp_ns, const std::string& reason);
+  // Camera stamp jumped back or past max_stamp_jump (vins_core/stamp_jump.h), or the IMU was out: window, IMU
+  // interval and anchor cleared, event `event`.
+  void restart(int64_t stamp_ns, const std::string& event, const std::string& reason);
 
   EstimatorConfig cfg_;
   Eigen::Vector3d g_w_;
@@ -129,7 +135,7 @@ class Estimator {
 
   vins_core::BackendTiming timing_;
   std::vector<InitAttempt> init_log_;
-  int clock_jumps_ = 0;
+  int clock_jumps_ = 0, imu_outage_resets_ = 0;
   int resets_ = 0, dropped_frames_ = 0, keyframes_ = 0, repropagations_ = 0, feature_gaps_ = 0, standstill_frames_ = 0;
   std::string last_reset_reason_;
 };

@@ -44,6 +44,14 @@ struct EstimatorConfig {
   // Longest stretch without enough features (or without frames) that IMU propagation bridges while tracking;
   // the window resumes when features return, a longer loss resets [s].
   double max_feature_gap = 2.0;
+  // Fault handling of the runners (issue 15, measurement_buffer.h, propagator.h): frames waiting for the back end
+  // beyond max_queued_frames drop the oldest; IMU samples are kept up to max_queued_imu (memory limit only); a frame
+  // more than imu_timeout [s] past the last IMU sample is dropped (IMU outage; the estimator resets when the IMU is
+  // back); no window update for camera_timeout [s] marks the IMU-rate output stale (its covariance grows).
+  int max_queued_frames = 10;
+  int max_queued_imu = 4000;
+  double imu_timeout = 0.2;
+  double camera_timeout = 0.2;
   double max_stamp_jump = 5.0;  // [s] top-level key: a frame this far after the previous one (or going back) resets
   // Gauge of the window after each solve: the position and yaw of the oldest frame are unobservable (4 DOF), so
   // the solved window is moved back rigidly onto the oldest frame's pose before the solve (VINS-Fusion does

@@ -26,7 +26,12 @@ struct RunSummary {
   int64_t resets = 0;
   int64_t imu_samples = 0;
   int64_t dropped_frames = 0;      // images or feature frames skipped (unpaired, bad, out of order)
-  int64_t dropped_imu = 0;         // IMU samples skipped (out of order, non-finite)
+  int64_t dropped_imu = 0;         // IMU samples skipped (out of order, non-finite, memory limit)
+  // Faults (issue 15), also in dropped_frames: oldest frames dropped for a full queue, frames without IMU.
+  int64_t queue_overflow_frames = 0, imu_outage_frames = 0;
+  int64_t imu_outages = 0;         // IMU outages (each ends in a reset once the IMU is back)
+  int64_t stale_outputs = 0;       // episodes of imu_propagate marked stale (no window update for camera_timeout)
+  double latency_max_ms = 0.0;     // largest latency_ms of timing_backend.csv
   double first_frame_s = -1.0;     // stamp of the first frame [s]
   double init_time_s = -1.0;       // first successful initialization minus first frame [s]
   double data_s = 0.0;             // span of the data processed [s]
@@ -60,7 +65,8 @@ class RunOutputs {
   // (covarianceHeader()).
   void addCovariance(int64_t stamp_ns, const StateCovariance& c);
   void addFrontendTiming(int64_t stamp_ns, const vins_core::FrontendTiming& t);
-  void addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t);
+  // latency_ms: wall time from the frame's arrival (MeasurementBuffer) to the end of its update and publish.
+  void addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t, double latency_ms);
   void addInitAttempt(const InitAttempt& a);
   void addEvent(int64_t stamp_ns, const std::string& event, const std::string& reason);
   void writeSummary(const RunSummary& s);    // summary.json (rewritten each call)
@@ -75,9 +81,10 @@ class RunOutputs {
   static std::string covarianceHeader();
 
   // After each Estimator::processFrame: backend timing, the trajectory line (when tracking), the new init attempts
-  // and the estimator's events; keeps the counters of `summary` (frames, keyframes, resets, init time).
+  // and the estimator's events; keeps the counters of `summary` (frames, keyframes, resets, init time, latency).
   void recordUpdate(const vins_core::FeatureFrame& frame, EstimatorStatus status, Estimator& est,
-                    RunSummary* summary);
+                    RunSummary* summary, double latency_ms);
+  void addEvents(const std::vector<EstimatorEvent>& events);
 
  private:
   struct File;

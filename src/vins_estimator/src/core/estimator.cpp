@@ -112,12 +112,12 @@ void Estimator::reset(int64_t stamp_ns, const std::string& reason, const std::ve
   anchor_.feed(imu, stamp_ns);
 }
 
-void Estimator::resetOnClockJump(int64_t stamp_ns, const std::string& reason) {
-  // Unlike reset(): nothing is carried across, the last state lives on another clock (no dead-reckoning anchor).
+void Estimator::restart(int64_t stamp_ns, const std::string& event, const std::string& reason) {
+  // Unlike reset(): nothing is carried across, the last state lives on another clock or no IMU spans the hole
+  // (no dead-reckoning anchor).
   ++resets_;
-  ++clock_jumps_;
   last_reset_reason_ = reason;
-  events_.add(stamp_ns, "clock_jump", reason);
+  events_.add(stamp_ns, event, reason);
   clearWindow();
   imu_ = ImuIntervalBuffer(cfg_.imu);
   anchor_ = ResetAnchor(cfg_.imu.g_norm);
@@ -173,10 +173,22 @@ EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& camera_fr
   return status_;
 }
 
+EstimatorStatus Estimator::process(const Measurement& m) {
+  if (m.imu_restart && last_stamp_ != INT64_MIN) {
+    ++imu_outage_resets_;
+    restart(m.frame.stamp_ns + timeOffsetNs(), "reset", "IMU outage: no IMU over the hole, window restarted");
+    last_stamp_ = INT64_MIN;  // this frame opens the new window
+    const EstimatorStatus st = processFrame(m.frame, m.imu);
+    return st == EstimatorStatus::kTracking ? st : EstimatorStatus::kReset;  // the runners drop their output state
+  }
+  return processFrame(m.frame, m.imu);
+}
+
 bool Estimator::acceptStamp(int64_t stamp_ns) {
   const int64_t prev = last_stamp_ == INT64_MIN ? -1 : last_stamp_;
   if (vins_core::classifyStampJump(prev, stamp_ns, cfg_.max_stamp_jump) != vins_core::StampJump::kNone) {
-    resetOnClockJump(stamp_ns, vins_core::describeStampJump(last_stamp_, stamp_ns, cfg_.max_stamp_jump));
+    ++clock_jumps_;
+    restart(stamp_ns, "clock_jump", vins_core::describeStampJump(last_stamp_, stamp_ns, cfg_.max_stamp_jump));
     return true;
   }
   if (stamp_ns <= last_stamp_) {

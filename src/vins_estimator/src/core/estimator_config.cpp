@@ -20,6 +20,24 @@ void loadStandstillKeys(const YamlConfig& cfg, EstimatorConfig* c) {
   c->init_bias_acc_sigma = cfg.getPositive(s + "init_bias_acc_sigma");
   c->init_bias_gyr_sigma = cfg.getPositive(s + "init_bias_gyr_sigma");
 }
+// Queue bounds and outage timeouts (issue 15, measurement_buffer.h).
+void loadFaultKeys(const YamlConfig& cfg, EstimatorConfig* c) {
+  const std::string s = "estimator.";
+  c->max_queued_frames = cfg.getPositiveInt(s + "max_queued_frames");
+  if (c->max_queued_frames < 2 || c->max_queued_frames > 1000)
+    cfg.fail(s + "max_queued_frames", "must be 2..1000 frames");
+  c->max_queued_imu = cfg.getPositiveInt(s + "max_queued_imu");
+  // A memory limit only: it must hold the IMU of the longest bridged camera outage with a second to spare.
+  const double need = (c->max_feature_gap + 1.0) * c->imu.rate_hz;
+  if (c->max_queued_imu < need)
+    cfg.fail(s + "max_queued_imu", "must hold (estimator.max_feature_gap + 1 s) x imu.rate_hz = " +
+                                       std::to_string(static_cast<int>(std::ceil(need))) + " samples at least");
+  c->imu_timeout = cfg.getPositive(s + "imu_timeout");
+  if (c->imu_timeout < 2.0 / c->imu.rate_hz || c->imu_timeout > 5.0)
+    cfg.fail(s + "imu_timeout", "must be between two IMU periods (2 / imu.rate_hz) and 5 s");
+  c->camera_timeout = cfg.getPositive(s + "camera_timeout");
+  if (c->camera_timeout > 10.0) cfg.fail(s + "camera_timeout", "must be at most 10 s");
+}
 }  // namespace
 
 EstimatorConfig EstimatorConfig::load(const std::string& path) {
@@ -34,7 +52,8 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
                          "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor",
                          "keyframe_max_interval", "try_zupt", "zupt_max_velocity", "zupt_noise_multiplier",
                          "zupt_max_disparity", "zupt_only_at_beginning", "pose_covariance",
-                         "init_bias_acc_sigma", "init_bias_gyr_sigma"});
+                         "init_bias_acc_sigma", "init_bias_gyr_sigma", "max_queued_frames", "max_queued_imu",
+                         "imu_timeout", "camera_timeout"});
   EstimatorConfig c;
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");
@@ -91,6 +110,7 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   }
   c.pose_covariance = cfg.getBool(s + "pose_covariance");
   loadStandstillKeys(cfg, &c);
+  loadFaultKeys(cfg, &c);
   return c;
 }
 

@@ -1,8 +1,20 @@
 #include "vins_estimator/measurement_buffer.h"
 
+#include <sstream>
+
 #include "vins_core/stamp_jump.h"
 
 namespace vins_estimator {
+
+int64_t steadyNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+void MeasurementBuffer::setLimits(const BufferLimits& limits) {
+  std::lock_guard<std::mutex> lk(mu_);
+  limits_ = limits;
+}
 
 void MeasurementBuffer::addImu(const vins_core::ImuSample& s) {
   {
@@ -10,27 +22,98 @@ void MeasurementBuffer::addImu(const vins_core::ImuSample& s) {
     if (vins_core::classifyStampJump(last_imu_ns_, s.t_ns, 1e9) == vins_core::StampJump::kBack) {
       imu_.clear();  // a restarted bag: the buffered samples are of the old timeline
       last_imu_ns_ = INT64_MIN;
-      last_popped_frame_ns_ = INT64_MIN;
+      last_popped_frame_ns_ = hole_end_ns_ = INT64_MIN;
+      imu_out_ = false;
       ++clock_jumps_;
     }
     if (s.t_ns <= last_imu_ns_) {
       ++dropped_imu_;
       return;
     }
+    // A sample after a hole longer than imu_timeout (declared by a frame or not): the IMU is back.
+    if (last_imu_ns_ != INT64_MIN && (imu_out_ || s.t_ns - last_imu_ns_ > limits_.imu_timeout_ns))
+      imuReturnedLocked(s.t_ns);
     last_imu_ns_ = s.t_ns;
+    if (imu_.size() >= limits_.max_imu) {  // memory limit: the oldest sample goes (header comment)
+      imu_.pop_front();
+      ++dropped_imu_;
+      if (!imu_overflowing_) {
+        std::ostringstream r;
+        r << "IMU buffer full (" << limits_.max_imu << " samples without a frame to take them): oldest samples "
+          << "dropped (" << dropped_imu_ << " IMU samples dropped so far)";
+        events_.add(s.t_ns, "imu_overflow", r.str());
+      }
+      imu_overflowing_ = true;
+    }
     imu_.push_back(s);
   }
   cv_.notify_one();
 }
 
-void MeasurementBuffer::addFrame(const vins_core::FeatureFrame& f) {
+size_t MeasurementBuffer::dropWaitingLocked(int64_t after_ns, int64_t before_ns) {
+  size_t n = 0;
+  for (auto it = frames_.begin(); it != frames_.end();) {
+    const int64_t t = it->frame.stamp_ns + td_ns_;
+    if (t > after_ns && t < before_ns) {
+      it = frames_.erase(it);
+      ++n;
+    } else {
+      ++it;
+    }
+  }
+  dropped_frames_ += static_cast<int64_t>(n);
+  outage_frames_ += static_cast<int64_t>(n);
+  return n;
+}
+
+void MeasurementBuffer::imuReturnedLocked(int64_t t_ns) {
+  if (!imu_out_) ++imu_outages_;  // a hole seen only now (no frame arrived inside it)
+  const size_t n = dropWaitingLocked(INT64_MIN, t_ns);  // inside the hole: no IMU start for them
+  std::ostringstream r;
+  r << "IMU back after " << (t_ns - last_imu_ns_) * 1e-9 << " s without samples (" << last_imu_ns_ << " ns to "
+    << t_ns << " ns); " << outage_frames_ << " frames dropped in IMU outages so far (" << n
+    << " now); the estimator resets";
+  events_.add(t_ns, "imu_outage_end", r.str());
+  // The samples before the hole serve no frame any more: the next frame opens a new window.
+  imu_.clear();
+  last_popped_frame_ns_ = INT64_MIN;
+  hole_end_ns_ = t_ns;
+  imu_out_ = false;
+  imu_restart_ = last_frame_ns_ != INT64_MIN;
+}
+
+bool MeasurementBuffer::imuOutageLocked(const vins_core::FeatureFrame& f) {
+  const int64_t t = f.stamp_ns + td_ns_;
+  if (hole_end_ns_ != INT64_MIN && t < hole_end_ns_) {  // a late frame from inside the last hole
+    ++dropped_frames_;
+    ++outage_frames_;
+    return true;
+  }
+  if (last_imu_ns_ == INT64_MIN) return false;  // no IMU yet (start-up): frames wait, within max_frames
+  if (!imu_out_ && t - last_imu_ns_ > limits_.imu_timeout_ns) {
+    imu_out_ = true;
+    ++imu_outages_;
+    // Waiting frames past the last sample cannot be completed either: the IMU can only return after a hole.
+    const size_t n = dropWaitingLocked(last_imu_ns_, INT64_MAX);
+    std::ostringstream r;
+    r << "no IMU for " << (t - last_imu_ns_) * 1e-9 << " s (last sample at " << last_imu_ns_ << " ns; > imu_timeout "
+      << limits_.imu_timeout_ns * 1e-9 << " s): frames dropped until it returns (" << n << " waiting frames dropped)";
+    events_.add(f.stamp_ns, "imu_outage", r.str());
+  }
+  if (!imu_out_) return false;
+  ++dropped_frames_;
+  ++outage_frames_;
+  return true;
+}
+
+void MeasurementBuffer::addFrame(const vins_core::FeatureFrame& f, int64_t arrival_ns) {
   {
     std::lock_guard<std::mutex> lk(mu_);
     if (vins_core::classifyStampJump(last_frame_ns_, f.stamp_ns, 1e9) == vins_core::StampJump::kBack) {
       // Frames and IMU samples of the old timeline go; new-clock IMU already buffered (it jumped first) stays.
       frames_.clear();
       while (!imu_.empty() && imu_.back().t_ns > f.stamp_ns + kOldTimelineNs) imu_.pop_back();
-      last_frame_ns_ = last_popped_frame_ns_ = INT64_MIN;
+      last_frame_ns_ = last_popped_frame_ns_ = hole_end_ns_ = INT64_MIN;
       ++clock_jumps_;
     }
     if (f.stamp_ns <= last_frame_ns_) {  // duplicate or out of order
@@ -38,7 +121,19 @@ void MeasurementBuffer::addFrame(const vins_core::FeatureFrame& f) {
       return;
     }
     last_frame_ns_ = f.stamp_ns;
-    frames_.push_back(f);
+    if (imuOutageLocked(f)) return;
+    if (frames_.size() >= limits_.max_frames) {  // the back end fell behind: the oldest waiting frame goes
+      const int64_t oldest = frames_.front().frame.stamp_ns;
+      frames_.pop_front();
+      ++dropped_frames_;
+      ++overflow_frames_;
+      std::ostringstream r;
+      r << "frame queue full (" << limits_.max_frames << " frames waiting for the back end): dropped the oldest, at "
+        << oldest << " ns (" << overflow_frames_ << " dropped for a full queue so far)";
+      events_.add(oldest, "queue_overflow", r.str());
+    }
+    frames_.push_back({f, arrival_ns});
+    max_pending_ = std::max(max_pending_, frames_.size());
   }
   cv_.notify_one();
 }
@@ -52,12 +147,15 @@ void MeasurementBuffer::setTimeOffsetNs(int64_t td_ns) {
 }
 
 bool MeasurementBuffer::readyLocked() const {
-  return !frames_.empty() && !imu_.empty() && imu_.back().t_ns >= frames_.front().stamp_ns + td_ns_;
+  return !frames_.empty() && !imu_.empty() && imu_.back().t_ns >= frames_.front().frame.stamp_ns + td_ns_;
 }
 
 void MeasurementBuffer::popLocked(Measurement* out) {
-  out->frame = std::move(frames_.front());
+  out->frame = std::move(frames_.front().frame);
+  out->arrival_ns = frames_.front().arrival_ns;
   frames_.pop_front();
+  out->imu_restart = imu_restart_;
+  imu_restart_ = imu_overflowing_ = false;
   const int64_t t = out->frame.stamp_ns + td_ns_;  // the frame's time on the IMU clock
   out->imu.clear();
   // Samples at or before the previous frame were consumed by it (or predate the first frame).
@@ -95,17 +193,25 @@ void MeasurementBuffer::close() {
   cv_.notify_all();
 }
 
-int64_t MeasurementBuffer::droppedFrames() const {
+std::vector<EstimatorEvent> MeasurementBuffer::takeEvents() {
   std::lock_guard<std::mutex> lk(mu_);
-  return dropped_frames_;
+  return events_.take();
 }
-int64_t MeasurementBuffer::droppedImu() const {
-  std::lock_guard<std::mutex> lk(mu_);
-  return dropped_imu_;
-}
-size_t MeasurementBuffer::pendingFrames() const {
-  std::lock_guard<std::mutex> lk(mu_);
-  return frames_.size();
-}
+
+#define VINS_LOCKED_GETTER(type, name, expr) \
+  type MeasurementBuffer::name() const {     \
+    std::lock_guard<std::mutex> lk(mu_);     \
+    return expr;                             \
+  }
+VINS_LOCKED_GETTER(int64_t, droppedFrames, dropped_frames_)
+VINS_LOCKED_GETTER(int64_t, droppedImu, dropped_imu_)
+VINS_LOCKED_GETTER(int64_t, overflowFrames, overflow_frames_)
+VINS_LOCKED_GETTER(int64_t, outageFrames, outage_frames_)
+VINS_LOCKED_GETTER(int64_t, imuOutages, imu_outages_)
+VINS_LOCKED_GETTER(bool, imuOut, imu_out_)
+VINS_LOCKED_GETTER(size_t, pendingFrames, frames_.size())
+VINS_LOCKED_GETTER(size_t, pendingImu, imu_.size())
+VINS_LOCKED_GETTER(size_t, maxPendingFrames, max_pending_)
+#undef VINS_LOCKED_GETTER
 
 }  // namespace vins_estimator

@@ -2,6 +2,7 @@
 #include "vins_estimator/propagator.h"
 
 #include <cmath>
+#include <sstream>
 
 #include "vins_estimator/imu_covariance.h"
 #include "vins_estimator/math_utils.h"
@@ -11,12 +12,24 @@ namespace vins_estimator {
 ImuPropagator::ImuPropagator(const Eigen::Vector3d& g_w, double buffer_seconds)
     : g_w_(g_w), buffer_ns_(static_cast<int64_t>(buffer_seconds * 1e9)) {}
 
+void ImuPropagator::setFaultLimits(double stale_after_s, double max_imu_gap_s) {
+  stale_after_ns_ = static_cast<int64_t>(stale_after_s * 1e9);
+  max_gap_ns_ = static_cast<int64_t>(max_imu_gap_s * 1e9);
+}
+
 void ImuPropagator::addImu(int64_t t_ns, const Eigen::Vector3d& acc, const Eigen::Vector3d& gyr) {
   if (!acc.allFinite() || !gyr.allFinite() || (!buffer_.empty() && t_ns <= buffer_.back().t_ns)) {
     ++rejected_;
     return;
   }
   const Sample s{t_ns, acc, gyr};
+  if (initialized_ && !buffer_.empty() && t_ns - buffer_.back().t_ns > max_gap_ns_) {
+    std::ostringstream r;
+    r << "IMU hole of " << (t_ns - buffer_.back().t_ns) * 1e-9 << " s: imu_propagate stops until the next window "
+      << "state";
+    events_.add(t_ns, "propagation_stopped", r.str());
+    clear();
+  }
   buffer_.push_back(s);
   while (buffer_.size() > 2 && buffer_.front().t_ns < t_ns - buffer_ns_) buffer_.pop_front();
   if (!initialized_ || t_ns <= state_.t_ns) return;
@@ -26,11 +39,36 @@ void ImuPropagator::addImu(int64_t t_ns, const Eigen::Vector3d& acc, const Eigen
   }
   step(last_, s);
   last_ = s;
+  if (!stale_ && state_.t_ns - updated_ns_ > stale_after_ns_) {
+    stale_ = true;
+    ++stale_episodes_;
+    std::ostringstream r;
+    r << "no window update for " << (state_.t_ns - updated_ns_) * 1e-9 << " s (> camera_timeout "
+      << stale_after_ns_ * 1e-9 << " s): imu_propagate dead-reckons from the state at " << updated_ns_
+      << " ns, its covariance grows";
+    events_.add(t_ns, "stale_output", r.str());
+  }
 }
 
-void ImuPropagator::reset(const NavState& optimized, const StateCovariance& cov) {
+void ImuPropagator::reset(const NavState& optimized, const StateCovariance& cov, bool window_update) {
+  if (!initialized_) updated_ns_ = optimized.t_ns;
+  if (window_update) {
+    if (stale_) {
+      std::ostringstream r;
+      r << "window update after " << (optimized.t_ns - updated_ns_) * 1e-9 << " s without one";
+      events_.add(optimized.t_ns, "stale_output_end", r.str());
+    }
+    stale_ = false;
+    updated_ns_ = optimized.t_ns;
+  }
+  const bool keep_growth = !window_update && !cov.valid && stale_;  // the outage's growth goes on
   state_ = optimized;
-  cov_ = cov;
+  cov_known_ = cov.valid;
+  if (!keep_growth) cov_ = cov;
+  if (!cov_known_ && !keep_growth) {  // dead-reckoning growth from the state (reported only while stale)
+    cov_ = StateCovariance();
+    cov_.valid = true;
+  }
   state_.q.normalize();
   initialized_ = true;
   has_last_ = false;
@@ -61,6 +99,7 @@ void ImuPropagator::clear() {
   has_last_ = false;
   state_ = NavState();
   cov_ = StateCovariance();
+  cov_known_ = stale_ = false;
 }
 
 void ImuPropagator::step(const Sample& from, const Sample& to) {

@@ -4,6 +4,7 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -58,7 +59,7 @@ RunOutputs::RunOutputs(const std::string& dir) : dir_(dir) {
                                "detected,num_features,num_stereo\n");
   be_ = std::make_unique<File>(p("timing_backend.csv"),
                                "stamp_ns,triangulation_ms,local_ba_ms,marginalization_ms,total_ms,keyframe,"
-                               "num_landmarks\n");
+                               "num_landmarks,latency_ms\n");
   init_ = std::make_unique<File>(p("init_log.jsonl"), nullptr);
   events_ = std::make_unique<File>(p("events.jsonl"), nullptr);
   ext_ = std::make_unique<File>(p("extrinsics.csv"), "stamp_ns,camera,px,py,pz,qx,qy,qz,qw\n");
@@ -127,11 +128,11 @@ void RunOutputs::addFrontendTiming(int64_t stamp_ns, const vins_core::FrontendTi
   fe_->line(buf);
 }
 
-void RunOutputs::addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t) {
+void RunOutputs::addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t, double latency_ms) {
   char buf[256];
-  std::snprintf(buf, sizeof(buf), "%lld,%.4f,%.4f,%.4f,%.4f,%d,%d", static_cast<long long>(stamp_ns),
+  std::snprintf(buf, sizeof(buf), "%lld,%.4f,%.4f,%.4f,%.4f,%d,%d,%.4f", static_cast<long long>(stamp_ns),
                 t.triangulation_ms, t.local_ba_ms, t.marginalization_ms, t.total_ms, t.keyframe ? 1 : 0,
-                t.num_landmarks);
+                t.num_landmarks, latency_ms);
   be_->line(buf);
 }
 
@@ -140,6 +141,10 @@ void RunOutputs::addInitAttempt(const InitAttempt& a) { init_->line(toJson(a)); 
 void RunOutputs::addEvent(int64_t stamp_ns, const std::string& event, const std::string& reason) {
   events_->line("{\"stamp_ns\": " + std::to_string(stamp_ns) + ", \"event\": \"" + vins_core::jsonEscape(event) +
                 "\", \"reason\": \"" + vins_core::jsonEscape(reason) + "\"}");
+}
+
+void RunOutputs::addEvents(const std::vector<EstimatorEvent>& events) {
+  for (const EstimatorEvent& e : events) addEvent(e.stamp_ns, e.event, e.reason);
 }
 
 void RunOutputs::writeSummary(const RunSummary& s) {
@@ -157,6 +162,11 @@ void RunOutputs::writeSummary(const RunSummary& s) {
         << "  \"imu_samples\": " << s.imu_samples << ",\n"
         << "  \"dropped_frames\": " << s.dropped_frames << ",\n"
         << "  \"dropped_imu\": " << s.dropped_imu << ",\n"
+        << "  \"queue_overflow_frames\": " << s.queue_overflow_frames << ",\n"
+        << "  \"imu_outage_frames\": " << s.imu_outage_frames << ",\n"
+        << "  \"imu_outages\": " << s.imu_outages << ",\n"
+        << "  \"stale_outputs\": " << s.stale_outputs << ",\n"
+        << "  \"latency_max_ms\": " << vins_core::jsonNumber(s.latency_max_ms) << ",\n"
         << "  \"initialized\": " << (s.init_time_s >= 0 ? "true" : "false") << ",\n"
         << "  \"first_frame_s\": " << (s.first_frame_s >= 0 ? jsonFixed(s.first_frame_s) : "null") << ",\n"
         << "  \"init_time_s\": " << (s.init_time_s >= 0 ? vins_core::jsonNumber(s.init_time_s) : "null") << ",\n"
@@ -197,11 +207,12 @@ void RunOutputs::writeConfigUsed(const std::string& source_yaml,
 }
 
 void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorStatus status, Estimator& est,
-                              RunSummary* summary) {
+                              RunSummary* summary, double latency_ms) {
   ++summary->frames;
+  summary->latency_max_ms = std::max(summary->latency_max_ms, latency_ms);
   if (summary->first_frame_s < 0) summary->first_frame_s = 1e-9 * static_cast<double>(frame.stamp_ns);
   summary->data_s = 1e-9 * static_cast<double>(frame.stamp_ns) - summary->first_frame_s;
-  addBackendTiming(frame.stamp_ns, est.lastTiming());
+  addBackendTiming(frame.stamp_ns, est.lastTiming(), latency_ms);
   if (status == EstimatorStatus::kTracking) {
     addTrajectory(est.latestState());
     addExtrinsics(frame.stamp_ns, est.extrinsic(0), est.extrinsic(1));
@@ -219,7 +230,7 @@ void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorSta
     if (a.result == InitResult::kSuccess && summary->init_time_s < 0)
       summary->init_time_s = 1e-9 * static_cast<double>(a.stamp_ns) - summary->first_frame_s;
   }
-  for (const EstimatorEvent& e : est.takeEvents()) addEvent(e.stamp_ns, e.event, e.reason);
+  addEvents(est.takeEvents());
   summary->resets = est.resetCount();
   summary->keyframes = est.keyframes();
 }

@@ -67,6 +67,8 @@ const char* kBackendTimingLabel =
 EstimatorRos::EstimatorRos(ros::NodeHandle nh, ros::NodeHandle pnh, const std::string& runner)
     : cfg_(loadConfig(pnh, &config_file_)), runner_(runner), propagator_(Eigen::Vector3d(0, 0, cfg_.imu.g_norm)) {
   propagator_.setNoise(cfg_.imu);
+  propagator_.setFaultLimits(cfg_.camera_timeout, cfg_.imu_timeout);
+  buffer_.setLimits(bufferLimits(cfg_));
   pnh.param<std::string>("output_dir", output_dir_, "");
   if (output_dir_.empty()) output_dir_ = cfg_.output_path;
   if (output_dir_.empty())
@@ -155,20 +157,33 @@ void EstimatorRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
   NavState st;
   StateCovariance st_cov;
   bool have = false;
+  std::vector<EstimatorEvent> events;
   {
     std::lock_guard<std::mutex> lock(prop_mutex_);
     propagator_.addImu(s.t_ns, s.acc, s.gyr);
     if (propagator_.initialized()) {
       st = propagator_.state();
-      st_cov = propagator_.covariance();
+      st_cov = propagator_.covariance();  // grows while stale (propagator.h)
       have = true;
     }
+    events = propagator_.takeEvents();
   }
   std::lock_guard<std::mutex> lock(out_mutex_);
+  logFaultEvents(events);
   ++summary_.imu_samples;
   if (!have) return;
   out_->addImuPropagate(st);
   pub_imu_prop_.publish(toOdometry(st, st_cov, frame_world_, frame_body_));
+}
+
+void EstimatorRos::logFaultEvents(const std::vector<EstimatorEvent>& events) {
+  for (const EstimatorEvent& e : events) {
+    if (e.event == "queue_overflow")  // one per dropped frame while the back end is behind: every event, few lines
+      ROS_WARN_THROTTLE(5.0, "vins_estimator: %s: %s", e.event.c_str(), e.reason.c_str());
+    else
+      ROS_WARN("vins_estimator: %s: %s", e.event.c_str(), e.reason.c_str());
+    out_->addEvent(e.stamp_ns, e.event, e.reason);
+  }
 }
 
 void EstimatorRos::featureCallback(const sensor_msgs::PointCloudConstPtr& msg) {
@@ -213,7 +228,12 @@ void EstimatorRos::processLoop() {
   for (;;) {
     // On shutdown (running_ false, buffer closed) the frames already buffered are still solved, for at most 10 s
     // (roslaunch escalates to SIGTERM after 15 s), so that a bag run ends with complete outputs.
-    if (!buffer_.waitPop(&m, std::chrono::milliseconds(100))) {
+    const bool popped = buffer_.waitPop(&m, std::chrono::milliseconds(100));
+    {
+      std::lock_guard<std::mutex> lock(out_mutex_);
+      logFaultEvents(buffer_.takeEvents());  // overflow and IMU outage, also while no frame is ready
+    }
+    if (!popped) {
       if (!running_) break;
       continue;
     }
@@ -224,21 +244,17 @@ void EstimatorRos::processLoop() {
         break;
     }
     const int gaps_before = estimator_->imuGaps(), dropped_before = estimator_->droppedFrames();
-    const EstimatorStatus st = estimator_->processFrame(m.frame, m.imu);
+    const EstimatorStatus st = estimator_->process(m);
     if (estimator_->imuGaps() > gaps_before)
       ROS_WARN("vins_estimator: %s: IMU gap over 50 ms before the frame at %.3f s (marked; %d gaps so far)",
                cfg_.imu_topic.c_str(), 1e-9 * m.frame.stamp_ns, estimator_->imuGaps());
     if (estimator_->droppedFrames() > dropped_before)
       ROS_WARN_THROTTLE(5.0, "vins_estimator: /feature_tracker/feature: frame at %.3f s dropped (duplicate or out of "
                         "order; %d so far)", 1e-9 * m.frame.stamp_ns, estimator_->droppedFrames());
-    {
-      std::lock_guard<std::mutex> lock(out_mutex_);
-      out_->recordUpdate(m.frame, st, *estimator_, &summary_);
-    }
     buffer_.setTimeOffsetNs(estimator_->timeOffsetNs());  // the next frames' intervals end at stamp + td
     if (st == EstimatorStatus::kTracking) {
       std::lock_guard<std::mutex> lock(prop_mutex_);
-      propagator_.reset(estimator_->latestState(), estimator_->latestCovariance());
+      propagator_.reset(estimator_->latestState(), estimator_->latestCovariance(), !estimator_->bridgingGap());
     } else if (st == EstimatorStatus::kReset) {
       std::lock_guard<std::mutex> lock(prop_mutex_);
       propagator_.clear();
@@ -249,6 +265,11 @@ void EstimatorRos::processLoop() {
     header.stamp.fromNSec(static_cast<uint64_t>(m.frame.stamp_ns));
     header.frame_id = frame_world_;
     publishUpdate(header, st);
+    {
+      // Latency: the frame's arrival in the buffer to its odometry publish (queue wait + solve + publish).
+      std::lock_guard<std::mutex> lock(out_mutex_);
+      out_->recordUpdate(m.frame, st, *estimator_, &summary_, 1e-6 * (steadyNowNs() - m.arrival_ns));
+    }
     if (summary_.frames % 20 == 0) writeSummary();
   }
 }
@@ -336,6 +357,13 @@ void EstimatorRos::writeSummary() {
   RunSummary s = summary_;
   s.dropped_frames += buffer_.droppedFrames();
   s.dropped_imu += buffer_.droppedImu();
+  s.queue_overflow_frames = buffer_.overflowFrames();
+  s.imu_outage_frames = buffer_.outageFrames();
+  s.imu_outages = buffer_.imuOutages();
+  {
+    std::lock_guard<std::mutex> plock(prop_mutex_);
+    s.stale_outputs = propagator_.staleEpisodes();
+  }
   out_->writeSummary(s);
 }
 

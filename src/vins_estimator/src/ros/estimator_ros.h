@@ -39,6 +39,7 @@ class EstimatorRos {
   void processLoop();
   void publishUpdate(const std_msgs::Header& header, EstimatorStatus st);
   void writeSummary();
+  void logFaultEvents(const std::vector<EstimatorEvent>& events);  // ROS_WARN + events.jsonl (out_mutex_ held)
 
   std::string config_file_;  // declared before cfg_: the initializer list reads the parameter into it first
   EstimatorConfig cfg_;
