@@ -71,8 +71,8 @@ void MeasurementBuffer::imuReturnedLocked(int64_t t_ns) {
   const size_t n = dropWaitingLocked(INT64_MIN, t_ns);  // inside the hole: no IMU start for them
   std::ostringstream r;
   r << "IMU back after " << (t_ns - last_imu_ns_) * 1e-9 << " s without samples (" << last_imu_ns_ << " ns to "
-    << t_ns << " ns); " << outage_frames_ << " frames dropped in IMU outages so far (" << n
-    << " now); the estimator resets";
+    << t_ns << " ns): frames inside the hole are dropped (" << n << " waiting, " << outage_frames_
+    << " in IMU outages so far); the estimator resets";
   events_.add(t_ns, "imu_outage_end", r.str());
   // The samples before the hole serve no frame any more: the next frame opens a new window.
   imu_.clear();

@@ -1,0 +1,149 @@
+"""Issue 15, faults in flight, through the whole offline pipeline (tracker on rendered images -> bounded buffer ->
+estimator, IMU-rate output): 22 s of the rendered V1_02 fixture rewritten with its IMU removed for 1 s and, later,
+its camera images removed for 0.4 s (rosbags rewrites the bag, no ROS needed). The process must finish with exit 0
+and complete outputs, report each fault as an event, reset once after the IMU outage and re-initialize, keep
+imu_propagate going (marked stale) through the camera outage and resume the window without a reset; each tracked
+span is checked against the ground truth. The gtests (vins_estimator fault_test) cover the same faults on the cores,
+and the back end starved by a slowed solve.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.rosbag1 import Reader, Writer
+
+from conftest import require
+from vins_py_tools.eval.metrics import evaluate
+from vins_py_tools.paths import REPO_ROOT, offline_runner
+
+CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
+LENGTH_S = 22.0
+NO_IMU_S = (6.0, 7.0)      # 5x imu_timeout
+NO_CAMERA_S = (14.0, 14.4)  # 2x camera_timeout, well inside max_feature_gap
+
+
+def rewrite(src: Path, dst: Path) -> int:
+    """Copy the first LENGTH_S of `src` without the IMU in NO_IMU_S and the images in NO_CAMERA_S; returns t0 [ns]."""
+    with Reader(src) as r, Writer(dst) as w:
+        t0 = r.start_time
+        out = {c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, md5sum=c.digest) for c in r.connections}
+        for conn, t, raw in r.messages():
+            s = (t - t0) * 1e-9
+            if s >= LENGTH_S:
+                break
+            if conn.topic == "/imu0" and NO_IMU_S[0] <= s < NO_IMU_S[1]:
+                continue
+            if conn.topic.startswith("/cam") and NO_CAMERA_S[0] <= s < NO_CAMERA_S[1]:
+                continue
+            w.write(out[conn.id], t, raw)
+    return t0
+
+
+def tum_rows(path: Path) -> np.ndarray:
+    return np.array([[float(x) for x in line.split()] for line in path.read_text().splitlines()
+                     if line.strip() and not line.startswith("#")])
+
+
+def span_ate(rows: np.ndarray, t0_s: float, begin: float, end: float, gt: Path, tmp: Path) -> tuple[float, int]:
+    """Posyaw ATE [m] of the trajectory rows with stamps in [begin, end) s after t0, and their count."""
+    t = rows[:, 0] - t0_s
+    sel = rows[(t >= begin) & (t < end)]
+    path = tmp / f"span_{begin:.1f}_{end:.1f}.tum"
+    path.write_text("".join(f"{r[0]:.9f} " + " ".join(f"{v:.9f}" for v in r[1:]) + "\n" for r in sel))
+    return float(evaluate(gt, path, align="posyaw")["ate_trans_rmse_m"]), len(sel)
+
+
+@pytest.fixture(scope="module")
+def faulted_run(tmp_path_factory) -> dict:
+    fixtures = os.environ.get("VINS_TEST_FIXTURES", "")
+    folder = Path(fixtures) / "v1_02_synth"
+    require(bool(fixtures) and (folder / "sim.bag").is_file(),
+            f"{folder}/sim.bag (scripts/run_tests.sh renders it; set VINS_TEST_FIXTURES)")
+    exe = offline_runner()
+    require(exe.is_file(), f"{exe} (colcon build of vins_offline)")
+    tmp = tmp_path_factory.mktemp("faults")
+    t0 = rewrite(folder / "sim.bag", tmp / "faulted.bag")
+    env = {k: v for k, v in os.environ.items() if k != "LD_LIBRARY_PATH"}
+    r = subprocess.run([str(exe), "--config", str(CONFIG), "--bag", str(tmp / "faulted.bag"), "--output",
+                        str(tmp / "out")], capture_output=True, text=True, timeout=600, env=env)
+    out = tmp / "out"
+    events = [json.loads(line) for line in (out / "events.jsonl").read_text().splitlines() if line.strip()]
+    for e in events:
+        if e["event"] not in ("init", "standstill", "standstill_end"):
+            print(f"  {e['event']} at {(e['stamp_ns'] - t0) * 1e-9:.3f} s: {e['reason']}")
+    return {"rc": r.returncode, "stderr": r.stderr, "out": out, "t0": t0, "events": events, "tmp": tmp,
+            "gt": folder / "sim.gt.tum", "summary": json.loads((out / "summary.json").read_text())}
+
+
+def at(run: dict, name: str, begin: float, end: float) -> list[dict]:
+    return [e for e in run["events"] if e["event"] == name and begin <= (e["stamp_ns"] - run["t0"]) * 1e-9 < end]
+
+
+def test_process_survives_both_outages_with_complete_outputs(faulted_run: dict) -> None:
+    s = faulted_run["summary"]
+    print(f"exit {faulted_run['rc']}; {s['frames']} frames, resets {s['resets']}, imu_outages {s['imu_outages']}, "
+          f"imu_outage_frames {s['imu_outage_frames']}, stale_outputs {s['stale_outputs']}, latency max "
+          f"{s['latency_max_ms']:.0f} ms, data {s['data_s']:.1f} s")
+    assert faulted_run["rc"] == 0, faulted_run["stderr"][-2000:]
+    assert s["data_s"] > LENGTH_S - 0.5  # it ran to the end of the input
+    assert s["imu_outages"] == 1
+    assert 18 <= s["imu_outage_frames"] <= 21  # the 20 frames of the 1 s hole (20 Hz)
+    assert s["queue_overflow_frames"] == 0
+    for name in ("trajectory.tum", "imu_propagate.tum", "timing_backend.csv", "timing_frontend.csv"):
+        assert (faulted_run["out"] / name).stat().st_size > 0, name
+
+
+def test_imu_outage_drops_frames_resets_once_and_reinitializes(faulted_run: dict) -> None:
+    run = faulted_run
+    a, b = NO_IMU_S
+    rows = tum_rows(run["out"] / "trajectory.tum")
+    t = rows[:, 0] - run["t0"] * 1e-9
+    back = float(t[t >= b].min())
+    ate_before, n_before = span_ate(rows, run["t0"] * 1e-9, 0.0, a, run["gt"], run["tmp"])
+    ate_after, n_after = span_ate(rows, run["t0"] * 1e-9, b, NO_CAMERA_S[0], run["gt"], run["tmp"])
+    resets = [e for e in run["events"] if e["event"] == "reset"]
+    print(f"IMU outage {a}-{b} s: tracking again at {back:.2f} s; ATE posyaw {ate_before * 100:.2f} cm before "
+          f"({n_before} poses), {ate_after * 100:.2f} cm after ({n_after} poses); resets: "
+          f"{[r['reason'] for r in resets]}")
+    assert len(at(run, "imu_outage_end", b, b + 0.05)) == 1
+    assert len(resets) == 1 and "IMU outage" in resets[0]["reason"]
+    assert not np.any((t > a) & (t < b))  # nothing published from inside the hole
+    assert back < b + 1.0
+    imu_prop = tum_rows(run["out"] / "imu_propagate.tum")[:, 0] - run["t0"] * 1e-9
+    assert not np.any((imu_prop > a + 0.01) & (imu_prop < b)), "imu_propagate went on without IMU"
+    assert ate_before < 0.05
+    assert ate_after < 0.05
+    assert n_after > 15 * (NO_CAMERA_S[0] - b - 1.0)
+
+
+def test_camera_outage_keeps_imu_propagate_stale_and_resumes_the_window(faulted_run: dict) -> None:
+    run = faulted_run
+    a, b = NO_CAMERA_S
+    stale = at(run, "stale_output", a, b)
+    ended = at(run, "stale_output_end", b, b + 0.1)
+    imu_prop = tum_rows(run["out"] / "imu_propagate.tum")[:, 0] - run["t0"] * 1e-9
+    during = int(np.sum((imu_prop >= a) & (imu_prop < b)))
+    rows = tum_rows(run["out"] / "trajectory.tum")
+    # The same world before and after (no reset): one alignment over the whole span from the re-initialization.
+    ate_span, n_span = span_ate(rows, run["t0"] * 1e-9, NO_IMU_S[1], LENGTH_S, run["gt"], run["tmp"])
+    ate_after, n_after = span_ate(rows, run["t0"] * 1e-9, b, LENGTH_S, run["gt"], run["tmp"])
+    print(f"camera outage {a}-{b} s: {during} imu_propagate poses inside it, stale events {len(stale)}, ended "
+          f"{len(ended)}; ATE posyaw {ate_span * 100:.2f} cm over {NO_IMU_S[1]}-{LENGTH_S} s ({n_span} poses), "
+          f"{ate_after * 100:.2f} cm after the outage ({n_after} poses)")
+    assert len(stale) == 1, stale
+    assert "covariance grows" in stale[0]["reason"]
+    assert len(ended) == 1, ended
+    assert during >= 0.9 * 200 * (b - a)  # the IMU-rate output went on (200 Hz)
+    assert not at(run, "reset", a, LENGTH_S)
+    t = rows[:, 0] - run["t0"] * 1e-9
+    first_back = float(t[t >= b].min())
+    # The first frame back (20 Hz) is tracked on the 0.45 s IMU interval: the window resumed, no re-initialization.
+    assert first_back < b + 0.06, f"first tracked pose after the outage at {first_back:.3f} s"
+    assert ate_span < 0.05
+    assert ate_after < 0.05
+    assert n_after > 15 * (LENGTH_S - b - 0.5)
