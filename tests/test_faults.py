@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 from pathlib import Path
 
@@ -147,3 +148,48 @@ def test_camera_outage_keeps_imu_propagate_stale_and_resumes_the_window(faulted_
     assert ate_span < 0.05
     assert ate_after < 0.05
     assert n_after > 15 * (LENGTH_S - b - 0.5)
+
+
+# The ROS pipeline (nodelets, rosbag play at rate 1) on the real static EuRoC excerpt (micro.bag, 4.2 s) with its
+# images removed 0.9-1.2 s and its IMU 1.6-2.6 s: live, the frames keep coming during the IMU outage, so the buffer
+# declares it (event imu_outage) rather than finding the hole afterwards as vins_offline does.
+MICRO_NO_CAMERA_S = (0.9, 1.2)
+MICRO_NO_IMU_S = (1.6, 2.6)
+
+
+def test_ros_pipeline_survives_camera_and_imu_outages(tmp_path: Path) -> None:
+    from test_launch_outputs import micro_bag, roslaunch
+
+    global NO_IMU_S, NO_CAMERA_S, LENGTH_S
+    saved = NO_IMU_S, NO_CAMERA_S, LENGTH_S
+    NO_IMU_S, NO_CAMERA_S, LENGTH_S = MICRO_NO_IMU_S, MICRO_NO_CAMERA_S, 1e9
+    try:
+        t0 = rewrite(micro_bag(), tmp_path / "faulted.bag")
+    finally:
+        NO_IMU_S, NO_CAMERA_S, LENGTH_S = saved
+    out = tmp_path / "out"
+    code, log = roslaunch(tmp_path, tmp_path / "faulted.bag", out)
+    events = [json.loads(line) for line in (out / "events.jsonl").read_text().splitlines() if line.strip()]
+    rel = lambda e: (e["stamp_ns"] - t0) * 1e-9  # noqa: E731
+    for e in events:
+        print(f"  {e['event']} at {rel(e):.3f} s: {e['reason']}")
+    s = json.loads((out / "summary.json").read_text())
+    rows = tum_rows(out / "trajectory.tum")
+    t = rows[:, 0] - t0 * 1e-9
+    after = rows[t >= MICRO_NO_IMU_S[1]]
+    drift = float(np.linalg.norm(after[:, 1:4] - after[0, 1:4], axis=1).max()) if len(after) else float("nan")
+    print(f"roslaunch exit {code}; frames {s['frames']}, resets {s['resets']}, imu_outage_frames "
+          f"{s['imu_outage_frames']}, stale_outputs {s['stale_outputs']}; {len(after)} poses after the IMU returned "
+          f"(first at {float(t[t >= MICRO_NO_IMU_S[1]].min()) if len(after) else float('nan'):.2f} s), static "
+          f"drift {drift * 100:.2f} cm")
+    # The player ends the launch when the bag is over (a required node); any other death is a failure.
+    died = [m for m in re.findall(r"process \[([^\]]+)\] has died", log) if not m.startswith("player")]
+    assert code == 0 and not died, log[-3000:]
+    names = [e["event"] for e in events]
+    assert "imu_outage" in names and "imu_outage_end" in names
+    assert [e for e in events if e["event"] == "reset" and "IMU outage" in e["reason"]]
+    assert s["resets"] == 1
+    assert s["imu_outage_frames"] >= 15  # 20 frames of the 1 s hole (rosbag play may clip the first ones)
+    assert [e for e in events if e["event"] == "stale_output" and MICRO_NO_CAMERA_S[0] <= rel(e) < 1.3]
+    assert len(after) >= 10, "no re-initialization after the IMU returned"
+    assert drift < 0.03  # the excerpt is static: the re-initialized estimate holds still
