@@ -84,8 +84,9 @@ TEST_F(FrameGateTest, ClockJumpDropsTheOldTimelinesPairs) {
   EXPECT_FALSE(late);
 }
 
-// Bounded (issue 15): a pair pushed while max_held wait drops the oldest one, counted; the rest keep their order.
-TEST(FrameGateBound, FullQueueDropsTheOldestPairAndCountsIt) {
+// Bounded (issue 15): a pair pushed while max_held wait drops the oldest one, counted; a full queue releases its
+// oldest pair without waiting for IMU or bias; the rest keep their order.
+TEST(FrameGateBound, FullQueueDropsTheOldestOnPushAndReleasesItWithoutWaiting) {
   FrameGate<int> g(0.1, true, 3);
   int64_t dropped = 0, t = 0;
   int item = 0;
@@ -97,11 +98,23 @@ TEST(FrameGateBound, FullQueueDropsTheOldestPairAndCountsIt) {
   EXPECT_EQ(dropped, 100 * kMs);
   EXPECT_EQ(g.held(), 3u);
   EXPECT_EQ(g.overflows(), 2);
+  // Full: the oldest pair stops waiting for the bias (none will come for a dropped one) and goes at once, late.
+  g.onBias(0);
+  g.onTracked(10 * kMs);  // a tracked pair whose bias never arrives
+  ASSERT_TRUE(g.next(0.0, &t, &item, &late));
+  EXPECT_EQ(item, 3);
+  EXPECT_TRUE(late);
+  EXPECT_FALSE(g.next(0.0, &t, &item, &late));  // 2 held: they wait again, up to max_wait
+  ASSERT_TRUE(g.next(0.2, &t, &item, &late));
+  EXPECT_EQ(item, 4);
+  g.push(300 * kMs, 6, 0.2, &dropped);
   g.onImu(1000 * kMs);
+  g.onBias(1000 * kMs);
   std::vector<int> out;
   while (g.next(0.0, &t, &item, &late)) {
     out.push_back(item);
     g.onTracked(t);
   }
-  EXPECT_EQ(out, (std::vector<int>{3, 4, 5}));
+  EXPECT_EQ(out, (std::vector<int>{5, 6}));
+  EXPECT_EQ(g.timeouts(), 2);
 }

@@ -155,5 +155,31 @@ TEST(ImuPropagator, StaleWithoutWindowUpdatesCovarianceGrowsAndAHoleStopsTheOutp
   EXPECT_EQ(p.takeEvents().at(0).event, "propagation_stopped");
 }
 
+// A back end far behind (its states older than camera_timeout by the time they arrive) keeps one stale episode
+// going instead of ending and restarting it at every update; catching up ends it.
+TEST(ImuPropagator, UpdatesStillBehindTheImuContinueTheStaleEpisode) {
+  ImuPropagator p(Eigen::Vector3d(0, 0, 9.81));
+  p.setFaultLimits(0.2, 0.2);
+  NavState s;
+  p.reset(s);
+  const Eigen::Vector3d acc(0, 0, 9.81), gyr(0, 0, 0);
+  for (int t = 5; t <= 1000; t += 5) {
+    p.addImu(t * 1000000LL, acc, gyr);
+    if (t % 50 == 0 && t >= 300) {  // an update every 50 ms, for the state 300 ms before the newest IMU
+      s.t_ns = (t - 300) * 1000000LL;
+      p.reset(s);
+      EXPECT_TRUE(p.stale()) << t;
+    }
+  }
+  s.t_ns = 990 * 1000000LL;  // caught up
+  p.reset(s);
+  EXPECT_FALSE(p.stale());
+  const auto ev = p.takeEvents();
+  ASSERT_EQ(ev.size(), 2u);
+  EXPECT_EQ(ev[0].event, "stale_output");
+  EXPECT_EQ(ev[1].event, "stale_output_end");
+  EXPECT_EQ(p.staleEpisodes(), 1);
+}
+
 }  // namespace
 }  // namespace vins_estimator

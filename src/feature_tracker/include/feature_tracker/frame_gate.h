@@ -4,7 +4,9 @@
 // the previously tracked pair has arrived (the offline runner feeds the bias back after every update). A pair held
 // longer than max_wait_s is released anyway and counted: a stalled IMU or estimator costs latency. The queue is
 // bounded (issue 15): a pair pushed while max_held wait drops the OLDEST one, counted (overflows()), so the
-// latency stays bounded when the back end falls behind for longer.
+// latency stays bounded when the back end falls behind for longer. And a full queue stops waiting: its oldest pair
+// is released at once (counted as late), so that a bias that never comes (the estimator dropped or is behind on
+// the previous pair) cannot make every pair age out of the queue before its max_wait, tracking none.
 #pragma once
 
 #include <algorithm>
@@ -58,7 +60,7 @@ class FrameGate {
     const bool imu_ok = !wait_for_imu_ || last_imu_ns_ > h.stamp_ns;
     const bool bias_ok = !bias_seen_ || last_tracked_ns_ < 0 || last_bias_ns_ >= last_tracked_ns_;
     *timed_out = !(imu_ok && bias_ok);
-    if (*timed_out && now_s - h.since_s < max_wait_s_) return false;
+    if (*timed_out && now_s - h.since_s < max_wait_s_ && queue_.size() < max_held_) return false;
     if (*timed_out) ++timeouts_;
     *stamp_ns = h.stamp_ns;
     *item = std::move(h.item);

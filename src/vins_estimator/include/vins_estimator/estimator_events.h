@@ -9,7 +9,10 @@ namespace vins_estimator {
 
 struct EstimatorEvent {
   int64_t stamp_ns = 0;
-  std::string event;   // "reset", "dropped_frame", "imu_gap", "imu_invalid", "imu_short", "init"
+  // "reset", "dropped_frame", "imu_gap", "imu_invalid", "imu_short", "init", "clock_jump", ...; from the runners'
+  // MeasurementBuffer and ImuPropagator: "queue_overflow", "imu_overflow", "imu_outage", "imu_outage_end",
+  // "propagation_stopped", "stale_output", "stale_output_end" (issue 15).
+  std::string event;
   std::string reason;
 };
 

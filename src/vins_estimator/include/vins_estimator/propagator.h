@@ -6,7 +6,8 @@
 // goes on from the last state and is marked stale: event "stale_output", and covariance() becomes valid even
 // when the window gave none (pose_covariance off): the dead-reckoning covariance since the last window state,
 // started at zero and grown with the IMU noise, so a reader of nav_msgs/Odometry sees the uncertainty grow with
-// the outage (OpenVINS users read it there). The next reset() ends it ("stale_output_end"). An IMU hole longer
+// the outage (OpenVINS users read it there). A window update that brings the output within stale_after of the
+// newest IMU sample ends it ("stale_output_end"); one still further behind continues the episode. An IMU hole longer
 // than max_imu_gap stops the output (nothing to propagate across) until the next reset().
 #pragma once
 
@@ -64,6 +65,7 @@ class ImuPropagator {
     Eigen::Vector3d acc, gyr;
   };
   void step(const Sample& from, const Sample& to);  // midpoint from state_.t_ns == from.t_ns to to.t_ns
+  void updateStale();  // stale_ from the age of the last window state, with the transition's event
 
   Eigen::Vector3d g_w_;
   int64_t buffer_ns_;
@@ -79,6 +81,7 @@ class ImuPropagator {
   bool stale_ = false;
   int stale_episodes_ = 0;
   int64_t updated_ns_ = 0;  // stamp of the last window state (reset())
+  int64_t stale_since_ns_ = 0;  // updated_ns_ when the current stale episode began
   int64_t stale_after_ns_ = INT64_MAX, max_gap_ns_ = INT64_MAX;
   EventLog events_;
 };

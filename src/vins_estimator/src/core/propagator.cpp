@@ -39,28 +39,31 @@ void ImuPropagator::addImu(int64_t t_ns, const Eigen::Vector3d& acc, const Eigen
   }
   step(last_, s);
   last_ = s;
-  if (!stale_ && state_.t_ns - updated_ns_ > stale_after_ns_) {
-    stale_ = true;
+  updateStale();
+}
+
+void ImuPropagator::updateStale() {
+  const bool stale = initialized_ && state_.t_ns - updated_ns_ > stale_after_ns_;
+  if (stale == stale_) return;
+  std::ostringstream r;
+  if (stale) {
     ++stale_episodes_;
-    std::ostringstream r;
     r << "no window update for " << (state_.t_ns - updated_ns_) * 1e-9 << " s (> camera_timeout "
       << stale_after_ns_ * 1e-9 << " s): imu_propagate dead-reckons from the state at " << updated_ns_
       << " ns, its covariance grows";
-    events_.add(t_ns, "stale_output", r.str());
+  } else {
+    r << "window update at " << updated_ns_ << " ns, " << (updated_ns_ - stale_since_ns_) * 1e-9
+      << " s after the stale one";
   }
+  events_.add(state_.t_ns, stale ? "stale_output" : "stale_output_end", r.str());
+  if (stale) stale_since_ns_ = updated_ns_;
+  stale_ = stale;
 }
 
 void ImuPropagator::reset(const NavState& optimized, const StateCovariance& cov, bool window_update) {
-  if (!initialized_) updated_ns_ = optimized.t_ns;
-  if (window_update) {
-    if (stale_) {
-      std::ostringstream r;
-      r << "window update after " << (optimized.t_ns - updated_ns_) * 1e-9 << " s without one";
-      events_.add(optimized.t_ns, "stale_output_end", r.str());
-    }
-    stale_ = false;
-    updated_ns_ = optimized.t_ns;
-  }
+  // Staleness is judged after the buffered samples are re-applied below: a window update still further behind the
+  // IMU than camera_timeout (a back end far behind) continues the episode instead of ending and restarting it.
+  if (!initialized_ || window_update) updated_ns_ = optimized.t_ns;
   const bool keep_growth = !window_update && !cov.valid && stale_;  // the outage's growth goes on
   state_ = optimized;
   cov_known_ = cov.valid;
@@ -72,7 +75,7 @@ void ImuPropagator::reset(const NavState& optimized, const StateCovariance& cov,
   state_.q.normalize();
   initialized_ = true;
   has_last_ = false;
-  if (buffer_.empty()) return;
+  if (buffer_.empty()) return updateStale();
   // Raw sample at the state's stamp: linear interpolation between the bracketing samples.
   size_t k = 0;
   while (k < buffer_.size() && buffer_[k].t_ns <= state_.t_ns) ++k;
@@ -91,6 +94,7 @@ void ImuPropagator::reset(const NavState& optimized, const StateCovariance& cov,
     step(last_, buffer_[k]);
     last_ = buffer_[k];
   }
+  updateStale();
 }
 
 void ImuPropagator::clear() {

@@ -117,12 +117,13 @@ EstimatorRos::~EstimatorRos() {
   writeSummary();
   std::lock_guard<std::mutex> lock(out_mutex_);
   out_->flush();
-  ROS_INFO("vins_estimator: %lld frames, %lld keyframes, %lld resets; dropped %lld frames, %lld IMU samples, %lld "
-           "bad feature messages; outputs in %s",
+  ROS_INFO("vins_estimator: %lld frames, %lld keyframes, %lld resets; dropped %lld frames (%lld for a full queue, "
+           "%lld in IMU outages), %lld IMU samples, %lld bad feature messages; latency max %.0f ms; outputs in %s",
            static_cast<long long>(summary_.frames), static_cast<long long>(summary_.keyframes),
            static_cast<long long>(summary_.resets), static_cast<long long>(summary_.dropped_frames),
+           static_cast<long long>(buffer_.overflowFrames()), static_cast<long long>(buffer_.outageFrames()),
            static_cast<long long>(summary_.dropped_imu), static_cast<long long>(bad_feature_msgs_),
-           output_dir_.c_str());
+           summary_.latency_max_ms, output_dir_.c_str());
 }
 
 void EstimatorRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
