@@ -193,3 +193,32 @@ def test_ros_pipeline_survives_camera_and_imu_outages(tmp_path: Path) -> None:
     assert [e for e in events if e["event"] == "stale_output" and MICRO_NO_CAMERA_S[0] <= rel(e) < 1.3]
     assert len(after) >= 10, "no re-initialization after the IMU returned"
     assert drift < 0.03  # the excerpt is static: the re-initialized estimate holds still
+
+
+def test_ros_pipeline_overloaded_drops_oldest_frames_and_survives(tmp_path: Path) -> None:
+    """The rendered V1_02 bag played 8x faster than real time (160 stereo pairs/s: no back end keeps up): the
+    estimator's queue drops its oldest frames, latency stays bounded by the queue, no IMU sample is lost, tracking
+    goes on (before the gate's full-queue release the tracker stalled here) and no node dies."""
+    from test_launch_outputs import roslaunch
+
+    fixtures = os.environ.get("VINS_TEST_FIXTURES", "")
+    bag = Path(fixtures) / "v1_02_synth" / "sim.bag"
+    require(bool(fixtures) and bag.is_file(), f"{bag} (scripts/run_tests.sh renders it; set VINS_TEST_FIXTURES)")
+    out = tmp_path / "out"
+    code, log = roslaunch(tmp_path, bag, out, rate=8)
+    s = json.loads((out / "summary.json").read_text())
+    events = [json.loads(line) for line in (out / "events.jsonl").read_text().splitlines() if line.strip()]
+    overflow = [e for e in events if e["event"] == "queue_overflow"]
+    lines = (out / "timing_backend.csv").read_text().splitlines()[1:]
+    worst_update = max(float(x.split(",")[4]) for x in lines)  # total_ms
+    bound = (10 + 2) * worst_update  # estimator.max_queued_frames 10, one in progress, one publishing
+    died = [m for m in re.findall(r"process \[([^\]]+)\] has died", log) if not m.startswith("player")]
+    print(f"rate 8: exit {code}, frames {s['frames']}, queue_overflow_frames {s['queue_overflow_frames']} "
+          f"({len(overflow)} events), dropped_imu {s['dropped_imu']}, latency max {s['latency_max_ms']:.0f} ms "
+          f"(bound {bound:.0f} ms from the slowest update {worst_update:.0f} ms), resets {s['resets']}")
+    assert code == 0 and not died, log[-3000:]
+    assert s["queue_overflow_frames"] > 0
+    assert len(overflow) == s["queue_overflow_frames"]
+    assert s["dropped_imu"] == 0
+    assert s["frames"] > 60  # of 801 (128-207 measured; the stalled tracker gave 25)
+    assert s["latency_max_ms"] < bound

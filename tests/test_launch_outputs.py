@@ -32,11 +32,11 @@ def micro_bag() -> Path:
     return bag
 
 
-def roslaunch(tmp_path: Path, bag: Path, out_dir: Path) -> tuple[int, str]:
+def roslaunch(tmp_path: Path, bag: Path, out_dir: Path, rate: float = 1) -> tuple[int, str]:
     """The README's command line (plus a private port), run to its end; (exit code, screen output)."""
     port = free_port()
     script = (f'source "{REPO_ROOT / "install" / "setup.bash"}" && exec roslaunch -p {port} '
-              f'launch/vins_stereo_bag.launch bag:={bag} rate:=1 output_dir:={out_dir}')
+              f'launch/vins_stereo_bag.launch bag:={bag} rate:={rate:g} output_dir:={out_dir}')
     sup = Supervisor()
     log = tmp_path / "roslaunch.log"
     proc = sup.start(["bash", "-c", script], log, env=ros_env(tmp_path / "ros_home", port), cwd=REPO_ROOT)
