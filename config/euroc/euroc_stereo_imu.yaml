@@ -72,6 +72,7 @@ estimator:
   max_num_iterations: 5        # Ceres Dogleg iterations (paper 3.1)
   max_solver_time: 0.04        # [s]
   trust_region: dogleg         # dogleg | levenberg_marquardt
+  ba_solver: schur             # schur | ceres: local BA solver; schur = hand-written Ceres steps on the depth-eliminated system (same result, less CPU)
   cauchy_scale: 1.0            # eq. 19, in pixel-normalized units (sqrt_info scaled)
   reprojection_sigma_px: 1.5   # visual measurement standard deviation [px]
   min_depth: 0.1               # [m]

@@ -6,6 +6,7 @@
 #include "vins_core/testing/config_refusal.h"
 #include "vins_estimator/estimator_config.h"
 #include "vins_estimator/solver_options.h"
+#include "vins_estimator/window_solver.h"
 
 using vins_core::ConfigError;
 using vins_estimator::EstimatorConfig;
@@ -29,6 +30,7 @@ TEST(EstimatorConfig, LoadsTheEurocConfig) {
   EXPECT_EQ(c.window_size, 10);
   EXPECT_EQ(c.max_num_iterations, 5);
   EXPECT_EQ(c.trust_region, vins_estimator::TrustRegion::kDogleg);
+  EXPECT_EQ(c.ba_solver, vins_estimator::BaSolver::kSchur);
   EXPECT_DOUBLE_EQ(c.imu.acc_w, 3.0e-3);
   EXPECT_FALSE(c.pose_covariance);
   EXPECT_NEAR(c.calib.cam1.T_b_c(1, 3), 0.0453689425024, 1e-12);
@@ -61,6 +63,8 @@ TEST(EstimatorConfig, RefusesZeroImageSize) { expectRefusal(mutated("image_heigh
 TEST(EstimatorConfig, RefusesUnknownKeyAndStrategy) {
   expectRefusal(mutated("  window_size: 10", "  window_size: 10\n  windowsize: 11"), "estimator.windowsize");
   expectRefusal(mutated("trust_region: dogleg", "trust_region: newton"), "estimator.trust_region");
+  expectRefusal(mutated("ba_solver: schur", "ba_solver: lapack"), "estimator.ba_solver");
+  expectRefusal(mutated("  ba_solver: schur[^\n]*\n", ""), "estimator.ba_solver");
 }
 
 // Paper 3.1 solver settings as the local BA receives them: Dogleg, at most 5 iterations, the time cap, a Schur solver.
@@ -89,6 +93,33 @@ TEST(EstimatorConfig, LocalBaSolverOptionsFollowTheConfig) {
   EXPECT_EQ(o.trust_region_strategy_type, ceres::LEVENBERG_MARQUARDT);
   EXPECT_EQ(o.max_num_iterations, 3);
   EXPECT_DOUBLE_EQ(o.max_solver_time_in_seconds, 0.01);
+}
+
+// ba_solver: schur gets the same settings (window_solver.h), and Ceres' defaults for the tolerances it leaves.
+TEST(EstimatorConfig, WindowSolverOptionsEqualTheCeresOnes) {
+  EstimatorConfig c = EstimatorConfig::load(kConfig);
+  vins_estimator::SmallGainStop stop(c.ba_small_gain);
+  const ceres::Solver::Options o = vins_estimator::localBaSolverOptions(c, &stop);
+  vins_estimator::WindowSolverOptions w = vins_estimator::windowSolverOptions(c, &stop);
+  EXPECT_EQ(w.strategy, vins_estimator::TrustRegion::kDogleg);
+  EXPECT_EQ(w.max_num_iterations, o.max_num_iterations);
+  EXPECT_DOUBLE_EQ(w.max_solver_time_s, o.max_solver_time_in_seconds);
+  EXPECT_DOUBLE_EQ(w.function_tolerance, o.function_tolerance);
+  EXPECT_DOUBLE_EQ(w.parameter_tolerance, o.parameter_tolerance);
+  EXPECT_DOUBLE_EQ(w.gradient_tolerance, o.gradient_tolerance);
+  EXPECT_DOUBLE_EQ(o.min_relative_decrease, 1e-3);  // window_solver.cpp's constants are these defaults
+  EXPECT_DOUBLE_EQ(o.initial_trust_region_radius, 1e4);
+  EXPECT_DOUBLE_EQ(o.max_trust_region_radius, 1e16);
+  EXPECT_DOUBLE_EQ(o.min_lm_diagonal, 1e-6);
+  EXPECT_DOUBLE_EQ(o.max_lm_diagonal, 1e32);
+  EXPECT_EQ(o.max_num_consecutive_invalid_steps, 5);
+  EXPECT_EQ(o.dogleg_type, ceres::TRADITIONAL_DOGLEG);
+  EXPECT_EQ(w.callback, &stop);
+  c.ba_small_gain = 0.0;
+  c.trust_region = vins_estimator::TrustRegion::kLevenbergMarquardt;
+  w = vins_estimator::windowSolverOptions(c, &stop);
+  EXPECT_EQ(w.callback, nullptr);
+  EXPECT_EQ(w.strategy, vins_estimator::TrustRegion::kLevenbergMarquardt);
 }
 
 // SmallGainStop ends the solve after an accepted step that gained less than its threshold of the cost before it,

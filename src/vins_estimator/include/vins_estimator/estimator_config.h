@@ -8,6 +8,8 @@
 namespace vins_estimator {
 
 enum class TrustRegion { kDogleg, kLevenbergMarquardt };
+// Solver of the local BA: Ceres (DENSE_SCHUR) or the hand-written window solver (window_solver.h), same steps.
+enum class BaSolver { kCeres, kSchur };
 
 struct EstimatorConfig {
   std::string source_file;
@@ -32,6 +34,7 @@ struct EstimatorConfig {
   // `vins_backend_bench --small-gain` varies it to weigh speed against accuracy (docs/benchmarks.md).
   double ba_small_gain = 3e-3;
   TrustRegion trust_region = TrustRegion::kDogleg;
+  BaSolver ba_solver = BaSolver::kSchur;
   double cauchy_scale = 1.0;          // eq. 19
   double reprojection_sigma_px = 1.5;
   double min_depth = 0.1, max_depth = 40.0;  // [m]

@@ -23,6 +23,7 @@
 #include "vins_estimator/solver_options.h"
 #include "vins_estimator/time_offset.h"
 #include "vins_estimator/window_prior.h"
+#include "vins_estimator/window_solver.h"
 
 namespace vins_estimator {
 
@@ -47,6 +48,9 @@ class LocalBa {
   void addVisualFactors(ceres::Problem* problem, SlidingWindow& w);
   void addObservation(ceres::Problem* problem, SlidingWindow& w, const Landmark& lm, size_t o, double* depth);
   std::shared_ptr<ceres::ParameterBlockOrdering> ordering(SlidingWindow& w, int idx);
+  // The solve itself, by the configured solver; fills the iteration and time fields of `timing`.
+  void solveCeres(ceres::Problem* problem, SlidingWindow& w, int idx, bool keyframe, vins_core::BackendTiming* timing);
+  void solveSchur(const ceres::Problem& problem, bool keyframe, vins_core::BackendTiming* timing);
 
   EstimatorConfig cfg_;
   double sqrt_info_;  // focal / sigma_px: the reprojection residuals' weight on the normalized plane
@@ -68,6 +72,8 @@ class LocalBa {
   const InitialBiasPrior* bias_prior_ = nullptr;
   std::vector<double> ba_depths_;        // their inverse depths during the solve (contiguous: see collectLandmarks)
   StateCovariance covariance_;
+  WindowSolver window_solver_;           // ba_solver: schur; keeps its buffers across updates
+  std::vector<double*> depth_blocks_;    // &ba_depths_[u], the blocks it eliminates
 };
 
 }  // namespace vins_estimator

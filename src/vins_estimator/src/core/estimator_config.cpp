@@ -1,12 +1,27 @@
 #include "vins_estimator/estimator_config.h"
 
 #include <cmath>
+#include <initializer_list>
+#include <string>
+#include <utility>
 
 namespace vins_estimator {
 
 using vins_core::YamlConfig;
 
 namespace {
+// One of a fixed set of names; anything else is refused naming the key and the accepted names.
+template <class E>
+E choice(const YamlConfig& cfg, const std::string& key, std::initializer_list<std::pair<const char*, E>> options) {
+  const std::string value = cfg.getString(key);
+  std::string names;
+  for (const auto& [name, e] : options) {
+    if (value == name) return e;
+    names += (names.empty() ? "" : " | ") + std::string(name);
+  }
+  cfg.fail(key, "unknown value '" + value + "' (" + names + ")");
+}
+
 // Keyframe bound and zero-velocity update (issue 12, hover and standstill).
 void loadStandstillKeys(const YamlConfig& cfg, EstimatorConfig* c) {
   const std::string s = "estimator.";
@@ -28,7 +43,7 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   cfg.rejectUnknownKeys("estimator",
                         {"window_size", "estimate_extrinsic", "estimate_td", "td", "keyframe_parallax",
                          "min_tracked_for_keyframe",
-                         "max_num_iterations", "max_solver_time", "trust_region", "cauchy_scale",
+                         "max_num_iterations", "max_solver_time", "trust_region", "ba_solver", "cauchy_scale",
                          "reprojection_sigma_px", "min_depth", "max_depth", "init_min_features",
                          "init_max_gravity_error", "max_bias_acc", "max_bias_gyr", "max_position_jump",
                          "max_rotation_jump_deg", "min_tracked_features", "max_feature_gap", "gauge_anchor",
@@ -54,14 +69,10 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   c.min_tracked_for_keyframe = cfg.getPositiveInt(s + "min_tracked_for_keyframe");
   c.max_num_iterations = cfg.getPositiveInt(s + "max_num_iterations");
   c.max_solver_time = cfg.getPositive(s + "max_solver_time");
-  const std::string tr = cfg.getString(s + "trust_region");
-  if (tr == "dogleg") {
-    c.trust_region = TrustRegion::kDogleg;
-  } else if (tr == "levenberg_marquardt") {
-    c.trust_region = TrustRegion::kLevenbergMarquardt;
-  } else {
-    cfg.fail(s + "trust_region", "unknown strategy '" + tr + "' (dogleg | levenberg_marquardt)");
-  }
+  c.trust_region = choice<TrustRegion>(
+      cfg, s + "trust_region",
+      {{"dogleg", TrustRegion::kDogleg}, {"levenberg_marquardt", TrustRegion::kLevenbergMarquardt}});
+  c.ba_solver = choice<BaSolver>(cfg, s + "ba_solver", {{"schur", BaSolver::kSchur}, {"ceres", BaSolver::kCeres}});
   c.cauchy_scale = cfg.getPositive(s + "cauchy_scale");
   c.reprojection_sigma_px = cfg.getPositive(s + "reprojection_sigma_px");
   c.min_depth = cfg.getPositive(s + "min_depth");
@@ -76,16 +87,11 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   c.min_tracked_features = cfg.getPositiveInt(s + "min_tracked_features");
   c.max_feature_gap = cfg.getNonNegative(s + "max_feature_gap");
   if (c.max_feature_gap > 10.0) cfg.fail(s + "max_feature_gap", "must be at most 10 s (IMU-only drift)");
-  const std::string ga = cfg.getString(s + "gauge_anchor");
-  if (ga == "full_pose") {
-    c.gauge_anchor = EstimatorConfig::GaugeAnchor::kFullPose;
-  } else if (ga == "yaw_position") {
-    c.gauge_anchor = EstimatorConfig::GaugeAnchor::kYawPosition;
-  } else if (ga == "none") {
-    c.gauge_anchor = EstimatorConfig::GaugeAnchor::kNone;
-  } else {
-    cfg.fail(s + "gauge_anchor", "unknown anchor '" + ga + "' (full_pose | yaw_position | none)");
-  }
+  using GaugeAnchor = EstimatorConfig::GaugeAnchor;
+  c.gauge_anchor = choice<GaugeAnchor>(cfg, s + "gauge_anchor",
+                                       {{"full_pose", GaugeAnchor::kFullPose},
+                                        {"yaw_position", GaugeAnchor::kYawPosition},
+                                        {"none", GaugeAnchor::kNone}});
   c.pose_covariance = cfg.getBool(s + "pose_covariance");
   loadStandstillKeys(cfg, &c);
   return c;

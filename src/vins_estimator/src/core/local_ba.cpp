@@ -105,6 +105,48 @@ std::shared_ptr<ceres::ParameterBlockOrdering> LocalBa::ordering(SlidingWindow& 
   return ordering;
 }
 
+// The small-gain stop only on a non-keyframe update: its frame's observations are dropped after the solve and
+// nothing is linearized at this estimate (the prior is only re-marginalized), so the next update finishes the
+// convergence; a keyframe update fixes its estimate in the prior of the oldest frame and runs to convergence.
+void LocalBa::solveCeres(ceres::Problem* problem, SlidingWindow& w, int idx, bool keyframe,
+                         vins_core::BackendTiming* timing) {
+  ceres::Solver::Options opt = localBaSolverOptions(cfg_, keyframe ? nullptr : &small_gain_stop_);
+  opt.linear_solver_ordering = ordering(w, idx);
+  ceres::Solver::Summary summary;
+  ceres::Solve(opt, problem, &summary);
+  timing->ceres_preprocessor_ms = 1e3 * summary.preprocessor_time_in_seconds;
+  timing->ceres_minimizer_ms = 1e3 * summary.minimizer_time_in_seconds;
+  timing->ceres_postprocessor_ms = 1e3 * summary.postprocessor_time_in_seconds;
+  timing->ceres_linear_solver_ms = 1e3 * summary.linear_solver_time_in_seconds;
+  timing->ceres_residual_ms = 1e3 * summary.residual_evaluation_time_in_seconds;
+  timing->ceres_jacobian_ms = 1e3 * summary.jacobian_evaluation_time_in_seconds;
+  // iterations[0] is the evaluation at the start point, not a step.
+  timing->ba_iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
+  timing->ba_jacobian_evals = summary.num_jacobian_evaluations;
+  // Ceres ends a capped solve with NO_CONVERGENCE and "Maximum solver time reached."
+  timing->ba_time_capped = summary.termination_type == ceres::NO_CONVERGENCE &&
+                           summary.message.find("Maximum solver time") != std::string::npos;
+}
+
+// The same steps on the reduced camera system (window_solver.h). Its split goes into the ceres_* fields: setup as
+// the preprocessor, the rest as the minimizer.
+void LocalBa::solveSchur(const ceres::Problem& problem, bool keyframe, vins_core::BackendTiming* timing) {
+  depth_blocks_.resize(ba_depths_.size());
+  for (size_t u = 0; u < ba_depths_.size(); ++u) depth_blocks_[u] = &ba_depths_[u];
+  WindowSolverSummary summary;
+  window_solver_.solve(problem, depth_blocks_, windowSolverOptions(cfg_, keyframe ? nullptr : &small_gain_stop_),
+                       &summary);
+  timing->ceres_preprocessor_ms = summary.setup_ms;
+  timing->ceres_minimizer_ms = summary.total_ms - summary.setup_ms;
+  timing->ceres_postprocessor_ms = 0.0;
+  timing->ceres_linear_solver_ms = summary.linear_solver_ms;
+  timing->ceres_residual_ms = summary.residual_ms;
+  timing->ceres_jacobian_ms = summary.jacobian_ms;
+  timing->ba_iterations = summary.iterations;
+  timing->ba_jacobian_evals = summary.jacobian_evals;
+  timing->ba_time_capped = summary.time_capped;
+}
+
 void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowPrior& prior, bool keyframe,
                     const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing) {
   const double build_cpu0 = threadCpuMs();
@@ -159,29 +201,15 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
   const int used = collectLandmarks(fm, idx);
   addVisualFactors(&problem, w);
   timing->num_landmarks = used;
-  // The small-gain stop only on a non-keyframe update: its frame's observations are dropped after the solve and
-  // nothing is linearized at this estimate (the prior is only re-marginalized), so the next update finishes the
-  // convergence; a keyframe update fixes its estimate in the prior of the oldest frame and runs to convergence.
-  ceres::Solver::Options opt = localBaSolverOptions(cfg_, keyframe ? nullptr : &small_gain_stop_);
-  opt.linear_solver_ordering = ordering(w, idx);
   timing->num_residual_blocks = problem.NumResidualBlocks();
   const double solve_cpu0 = threadCpuMs();
   timing->ba_build_cpu_ms = solve_cpu0 - build_cpu0;
-  ceres::Solver::Summary summary;
-  ceres::Solve(opt, &problem, &summary);
+  if (cfg_.ba_solver == BaSolver::kSchur) {
+    solveSchur(problem, keyframe, timing);
+  } else {
+    solveCeres(&problem, w, idx, keyframe, timing);
+  }
   timing->ba_solve_cpu_ms = threadCpuMs() - solve_cpu0;
-  timing->ceres_preprocessor_ms = 1e3 * summary.preprocessor_time_in_seconds;
-  timing->ceres_minimizer_ms = 1e3 * summary.minimizer_time_in_seconds;
-  timing->ceres_postprocessor_ms = 1e3 * summary.postprocessor_time_in_seconds;
-  timing->ceres_linear_solver_ms = 1e3 * summary.linear_solver_time_in_seconds;
-  timing->ceres_residual_ms = 1e3 * summary.residual_evaluation_time_in_seconds;
-  timing->ceres_jacobian_ms = 1e3 * summary.jacobian_evaluation_time_in_seconds;
-  // iterations[0] is the evaluation at the start point, not a step.
-  timing->ba_iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
-  timing->ba_jacobian_evals = summary.num_jacobian_evaluations;
-  // Ceres ends a capped solve with NO_CONVERGENCE and "Maximum solver time reached."
-  timing->ba_time_capped = summary.termination_type == ceres::NO_CONVERGENCE &&
-                           summary.message.find("Maximum solver time") != std::string::npos;
   const double cov_cpu0 = threadCpuMs();
   covariance_ = cfg_.pose_covariance ? newestStateCovariance(problem, w.pose(0), w.pose(idx), w.speedBias(idx))
                                      : StateCovariance();

@@ -11,6 +11,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "vins_estimator/factors/pose_manifold.h"
+#include "vins_estimator/robust_loss.h"
 
 namespace vins_estimator {
 
@@ -72,22 +73,9 @@ void ResidualBlockInfo::evaluate(const std::unordered_set<double*>& constant) {
   }
   if (!loss_function) return;
   // Same robust rescaling as Ceres' Corrector, so the prior matches what the solver saw.
-  const double sq_norm = residuals.squaredNorm();
-  double rho[3];
-  loss_function->Evaluate(sq_norm, rho);
-  const double sqrt_rho1 = std::sqrt(rho[1]);
-  double residual_scaling, alpha_sq_norm;
-  if (sq_norm == 0.0 || rho[2] <= 0.0) {
-    residual_scaling = sqrt_rho1;
-    alpha_sq_norm = 0.0;
-  } else {
-    const double D = 1.0 + 2.0 * sq_norm * rho[2] / rho[1];
-    const double alpha = 1.0 - std::sqrt(D);
-    residual_scaling = sqrt_rho1 / (1.0 - alpha);
-    alpha_sq_norm = alpha / sq_norm;
-  }
-  for (auto& J : jacobians) J = sqrt_rho1 * (J - alpha_sq_norm * residuals * (residuals.transpose() * J));
-  residuals *= residual_scaling;
+  const RobustCorrector corrector(loss_function, residuals.squaredNorm());
+  for (auto& J : jacobians) corrector.correctJacobian(residuals, J);
+  corrector.correctResiduals(residuals);
 }
 
 void MarginalizationInfo::addResidualBlock(ResidualBlockInfo info) {

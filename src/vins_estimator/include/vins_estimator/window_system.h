@@ -1,0 +1,100 @@
+// The local BA's Gauss-Newton system (eq. 18) with the landmarks' inverse depths eliminated in closed form: each
+// depth is a 1-dim block that shares residuals only with the camera-side blocks (poses, extrinsics, td), so its
+// part of H is a scalar and the reduced camera system over poses and speed-biases is
+//   S = H_cc - sum_l w_l w_l^T / h_l,   w_l = H_cl,  h_l = H_ll
+// (the Schur complement that Ceres' DENSE_SCHUR forms on its generic path), assembled densely and solved by
+// Cholesky. The structure is read from a built ceres::Problem, so both solvers see the same residual blocks,
+// cost functions, losses and manifolds; the state is a copy (written back by the solver), as in Ceres.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <ceres/problem.h>
+
+namespace vins_estimator {
+
+class WindowSystem {
+ public:
+  struct NonZero { int row, col; double value; };  // of a PlusJacobian
+  // Reads the problem's residual and parameter blocks. `eliminate`: the 1-dim blocks (inverse depths) eliminated
+  // per landmark; each residual block may touch at most one of them (std::invalid_argument otherwise). Blocks no
+  // residual uses and constant blocks get no column (as Ceres' preprocessor drops them).
+  void setup(const ceres::Problem& problem, const std::vector<double*>& eliminate);
+
+  int ambientSize() const { return num_ambient_; }
+  int cameraSize() const { return num_camera_; }        // tangent columns of the reduced system
+  int tangentSize() const { return num_camera_ + num_landmarks_; }  // camera columns, then one per landmark
+  // The user's values of the free blocks, in the state layout, and back.
+  void readState(Eigen::VectorXd* x) const;
+  void writeState(const Eigen::VectorXd& x) const;
+  // x [+] delta (tangent) by each block's manifold; false if a manifold fails.
+  bool plus(const Eigen::VectorXd& x, const Eigen::VectorXd& delta, Eigen::VectorXd* out) const;
+
+  // Cost sum rho/2 of the free residual blocks at x; with linearize, also g = J^T r and H = J^T J (robustly
+  // corrected as Ceres does) for gradient(), diagonal(), quadraticForm() and solve(). False if a block fails.
+  bool evaluate(const Eigen::VectorXd& x, bool linearize, double* cost);
+  // Cost of the residual blocks with constant blocks only (Ceres' fixed cost).
+  double fixedCost() const { return fixed_cost_; }
+  const Eigen::VectorXd& gradient() const { return g_; }  // tangent layout
+  Eigen::VectorXd diagonal() const;                        // diag(J^T J)
+  double quadraticForm(const Eigen::VectorXd& v) const;    // |J v|^2 = v^T H v
+  // Solves (H + diag(reg)) y = g by eliminating the depths, Cholesky of the reduced camera system and back
+  // substitution. False if the reduced system is not positive definite.
+  bool solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y);
+
+ private:
+  struct Block {  // a free parameter block
+    double* user = nullptr;
+    const ceres::Manifold* manifold = nullptr;
+    int size = 0, tangent = 0, x_off = 0;
+    int t_off = 0;  // camera column offset, or for an eliminated block its landmark index
+    int pj_off = -1;  // its PlusJacobian in plus_jac_ (manifold blocks), its non-zeros in plus_nz_
+    int nz_off = 0, nz_count = 0;
+    bool eliminated = false;
+  };
+  struct Param {     // one parameter of a residual block
+    int block = -1;  // free block index, -1: constant
+    double* user = nullptr;
+    int size = 0;
+    int w_off = -1;  // offset in its landmark's w_l (camera blocks of a landmark's residuals)
+  };
+  struct Residual {
+    const ceres::CostFunction* cost = nullptr;
+    const ceres::LossFunction* loss = nullptr;
+    int num_residuals = 0, first_param = 0, num_params = 0;
+    int landmark = -1;
+  };
+  struct Segment { int t_off, w_off, len; };  // a contiguous run of a landmark's camera columns
+  struct Landmark { int w_off = 0, w_len = 0, first_seg = 0, num_segs = 0; };
+
+  void layoutLandmarks(const std::vector<std::vector<int>>& cams_of_landmark);
+  bool evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho);
+  void accumulate(const Residual& res, int width);
+
+  std::vector<Block> blocks_;
+  std::vector<Param> params_;
+  std::vector<Residual> residuals_;
+  std::vector<Landmark> landmarks_;
+  std::vector<Segment> segments_;
+  int num_ambient_ = 0, num_camera_ = 0, num_landmarks_ = 0;
+  double fixed_cost_ = 0.0;
+
+  // Linearization: H_cc (upper triangle), g, the depths' h_l and the w_l (all landmarks in one buffer).
+  Eigen::MatrixXd Hcc_;
+  Eigen::VectorXd g_, h_, w_;
+  // Scratch reused across blocks and updates.
+  std::vector<double> jac_ambient_, plus_jac_;
+  std::vector<NonZero> plus_nz_;
+  std::vector<const double*> ptrs_;
+  std::vector<double*> jac_ptrs_;
+  std::vector<int> col_off_;
+  Eigen::VectorXd r_;  // one block's residuals
+  Eigen::MatrixXd Jt_;
+  Eigen::MatrixXd S_;
+  Eigen::VectorXd rhs_;
+  Eigen::LLT<Eigen::MatrixXd, Eigen::Upper> llt_;
+};
+
+}  // namespace vins_estimator

@@ -1,0 +1,405 @@
+// Gauss-Newton system of the local BA with the inverse depths eliminated per landmark (window_system.h).
+#include "vins_estimator/window_system.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <ceres/cost_function.h>
+#include <ceres/manifold.h>
+
+#include "vins_estimator/robust_loss.h"
+
+namespace vins_estimator {
+
+namespace {
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+// Residual blocks with at most this many rows (the visual ones: 2 or 4) take the plain loops below: Eigen's
+// dynamic-size products cost more in dispatch than in arithmetic at these sizes (measured with perf).
+constexpr int kSmallRows = 4;
+
+// C(m x n, column-major, ldc) += A^T B with A (k x m) and B (k x n) column-major.
+// A == B (a diagonal block): the upper triangle only, which is all the system reads.
+template <int K>
+void addAtB(const double* A, int lda, const double* B, int ldb, int m, int n, double* C, int ldc) {
+  const bool upper = A == B;
+  for (int j = 0; j < n; ++j) {
+    const double* b = B + j * ldb;
+    for (int i = 0; i < (upper ? j + 1 : m); ++i) {
+      const double* a = A + i * lda;
+      double sum = 0.0;
+      for (int r = 0; r < K; ++r) sum += a[r] * b[r];
+      C[j * ldc + i] += sum;
+    }
+  }
+}
+void addAtBSmall(int k, const double* A, int lda, const double* B, int ldb, int m, int n, double* C, int ldc) {
+  switch (k) {
+    case 1: addAtB<1>(A, lda, B, ldb, m, n, C, ldc); break;
+    case 2: addAtB<2>(A, lda, B, ldb, m, n, C, ldc); break;
+    case 3: addAtB<3>(A, lda, B, ldb, m, n, C, ldc); break;
+    default: addAtB<4>(A, lda, B, ldb, m, n, C, ldc); break;
+  }
+}
+// Out (k x n, column-major, ldo) = A (k x m, row-major) * P, P given by its non-zeros (a pose's PlusJacobian
+// has 15 of 42), k <= kSmallRows.
+void rowTimesSparse(const double* A, int k, int m, const WindowSystem::NonZero* nz, int count, int n, double* out,
+                    int ldo) {
+  for (int j = 0; j < n; ++j)
+    for (int r = 0; r < k; ++r) out[j * ldo + r] = 0.0;
+  for (int e = 0; e < count; ++e)
+    for (int r = 0; r < k; ++r) out[nz[e].col * ldo + r] += A[r * m + nz[e].row] * nz[e].value;
+}
+}  // namespace
+
+void WindowSystem::setup(const ceres::Problem& problem, const std::vector<double*>& eliminate) {
+  blocks_.clear();
+  params_.clear();
+  residuals_.clear();
+  fixed_cost_ = 0.0;
+  std::unordered_set<const double*> elim(eliminate.begin(), eliminate.end());
+  std::unordered_map<const double*, int> index;  // free block address -> blocks_ index
+  std::vector<ceres::ResidualBlockId> ids;
+  problem.GetResidualBlocks(&ids);
+  std::vector<double*> ptrs;
+  std::vector<bool> touched_by_landmark;
+  size_t max_jac = 0, max_res = 0, max_width = 0, max_params = 0;
+  for (ceres::ResidualBlockId id : ids) {
+    problem.GetParameterBlocksForResidualBlock(id, &ptrs);
+    Residual res;
+    res.cost = problem.GetCostFunctionForResidualBlock(id);
+    res.loss = problem.GetLossFunctionForResidualBlock(id);
+    res.num_residuals = res.cost->num_residuals();
+    res.first_param = static_cast<int>(params_.size());
+    res.num_params = static_cast<int>(ptrs.size());
+    size_t jac = 0, width = 0;
+    int depth_block = -1;
+    for (size_t p = 0; p < ptrs.size(); ++p) {
+      Param par;
+      par.user = ptrs[p];
+      par.size = res.cost->parameter_block_sizes()[p];
+      if (!problem.IsParameterBlockConstant(ptrs[p])) {
+        auto it = index.find(ptrs[p]);
+        if (it == index.end()) {
+          Block b;
+          b.user = ptrs[p];
+          b.size = par.size;
+          b.manifold = problem.GetManifold(ptrs[p]);
+          b.tangent = b.manifold ? b.manifold->TangentSize() : b.size;
+          b.eliminated = elim.count(ptrs[p]) > 0;
+          it = index.emplace(ptrs[p], static_cast<int>(blocks_.size())).first;
+          blocks_.push_back(b);
+          touched_by_landmark.push_back(false);
+        }
+        par.block = it->second;
+        jac += static_cast<size_t>(res.num_residuals) * par.size;
+        width += blocks_[par.block].tangent;
+        if (blocks_[par.block].eliminated) {
+          if (depth_block >= 0) throw std::invalid_argument("WindowSystem: a residual touches two eliminated blocks");
+          depth_block = par.block;
+        }
+      }
+      params_.push_back(par);
+    }
+    if (width == 0) {  // constant blocks only: Ceres' fixed cost, never linearized
+      Eigen::VectorXd r(res.num_residuals);
+      std::vector<const double*> cptrs(ptrs.begin(), ptrs.end());
+      if (res.cost->Evaluate(cptrs.data(), r.data(), nullptr))
+        fixed_cost_ += 0.5 * RobustCorrector(res.loss, r.squaredNorm()).rho0;
+      params_.resize(res.first_param);
+      continue;
+    }
+    res.landmark = depth_block;  // block index for now, landmark index after the layout
+    if (depth_block >= 0)
+      for (int p = res.first_param; p < res.first_param + res.num_params; ++p)
+        if (params_[p].block >= 0) touched_by_landmark[params_[p].block] = true;
+    residuals_.push_back(res);
+    max_jac = std::max(max_jac, jac);
+    max_res = std::max(max_res, static_cast<size_t>(res.num_residuals));
+    max_width = std::max(max_width, width);
+    max_params = std::max(max_params, ptrs.size());
+  }
+  // Columns: camera blocks that landmarks touch first (their Schur updates stay in few contiguous runs), then the
+  // rest; ambient state in block order; the landmarks in the order of `eliminate`.
+  num_ambient_ = num_camera_ = 0;
+  int plus_jac = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (size_t b = 0; b < blocks_.size(); ++b) {
+      if (blocks_[b].eliminated || touched_by_landmark[b] != (pass == 0)) continue;
+      blocks_[b].t_off = num_camera_;
+      num_camera_ += blocks_[b].tangent;
+    }
+  }
+  std::unordered_map<const double*, int> landmark_of;
+  for (double* d : eliminate) {
+    auto it = index.find(d);
+    if (it == index.end() || landmark_of.count(d)) continue;  // unused (no residual) or listed twice
+    blocks_[it->second].t_off = static_cast<int>(landmark_of.size());
+    landmark_of.emplace(d, blocks_[it->second].t_off);
+  }
+  num_landmarks_ = static_cast<int>(landmark_of.size());
+  for (Block& b : blocks_) {
+    b.x_off = num_ambient_;
+    num_ambient_ += b.size;
+    if (b.manifold) {
+      b.pj_off = plus_jac;
+      plus_jac += b.size * b.tangent;
+    }
+  }
+  std::vector<std::vector<int>> cams(num_landmarks_);
+  for (Residual& res : residuals_) {
+    if (res.landmark < 0) continue;
+    res.landmark = blocks_[res.landmark].t_off;
+    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
+      const int b = params_[p].block;
+      if (b >= 0 && !blocks_[b].eliminated) cams[res.landmark].push_back(b);
+    }
+  }
+  layoutLandmarks(cams);
+  jac_ambient_.resize(max_jac);
+  plus_jac_.resize(plus_jac);
+  ptrs_.resize(max_params);
+  jac_ptrs_.resize(max_params);
+  col_off_.resize(max_params);
+  r_.resize(max_res);
+  Jt_.resize(max_res, max_width);
+}
+
+// Each landmark's camera blocks sorted by column and merged into contiguous runs (segments); every parameter of
+// its residuals gets its offset in w.
+void WindowSystem::layoutLandmarks(const std::vector<std::vector<int>>& cams_of_landmark) {
+  landmarks_.assign(num_landmarks_, Landmark());
+  segments_.clear();
+  std::vector<std::unordered_map<int, int>> w_offsets(num_landmarks_);  // block -> offset in w
+  int w_total = 0;
+  for (int l = 0; l < num_landmarks_; ++l) {
+    std::vector<int> cams = cams_of_landmark[l];
+    std::sort(cams.begin(), cams.end(), [this](int a, int b) { return blocks_[a].t_off < blocks_[b].t_off; });
+    cams.erase(std::unique(cams.begin(), cams.end()), cams.end());
+    Landmark& lm = landmarks_[l];
+    lm.w_off = w_total;
+    lm.first_seg = static_cast<int>(segments_.size());
+    for (int b : cams) {
+      const Block& blk = blocks_[b];
+      if (lm.num_segs > 0 && segments_.back().t_off + segments_.back().len == blk.t_off) {
+        segments_.back().len += blk.tangent;
+      } else {
+        segments_.push_back({blk.t_off, w_total, blk.tangent});
+        ++lm.num_segs;
+      }
+      w_offsets[l][b] = w_total;
+      w_total += blk.tangent;
+    }
+    lm.w_len = w_total - lm.w_off;
+  }
+  for (const Residual& res : residuals_) {
+    if (res.landmark < 0) continue;
+    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
+      const int b = params_[p].block;
+      if (b >= 0 && !blocks_[b].eliminated) params_[p].w_off = w_offsets[res.landmark].at(b);
+    }
+  }
+  w_.resize(w_total);
+}
+
+void WindowSystem::readState(Eigen::VectorXd* x) const {
+  x->resize(num_ambient_);
+  for (const Block& b : blocks_) std::copy(b.user, b.user + b.size, x->data() + b.x_off);
+}
+
+void WindowSystem::writeState(const Eigen::VectorXd& x) const {
+  for (const Block& b : blocks_) std::copy(x.data() + b.x_off, x.data() + b.x_off + b.size, b.user);
+}
+
+bool WindowSystem::plus(const Eigen::VectorXd& x, const Eigen::VectorXd& delta, Eigen::VectorXd* out) const {
+  out->resize(num_ambient_);
+  for (const Block& b : blocks_) {
+    const int t = b.eliminated ? num_camera_ + b.t_off : b.t_off;
+    if (b.manifold) {
+      if (!b.manifold->Plus(x.data() + b.x_off, delta.data() + t, out->data() + b.x_off)) return false;
+    } else {
+      out->segment(b.x_off, b.size) = x.segment(b.x_off, b.size) + delta.segment(t, b.size);
+    }
+  }
+  return true;
+}
+
+bool WindowSystem::evaluate(const Eigen::VectorXd& x, bool linearize, double* cost) {
+  if (linearize) {
+    plus_nz_.clear();
+    for (Block& b : blocks_) {
+      if (!b.manifold) continue;
+      double* P = plus_jac_.data() + b.pj_off;
+      if (!b.manifold->PlusJacobian(x.data() + b.x_off, P)) return false;
+      b.nz_off = static_cast<int>(plus_nz_.size());
+      for (int i = 0; i < b.size; ++i)
+        for (int j = 0; j < b.tangent; ++j)
+          if (P[i * b.tangent + j] != 0.0) plus_nz_.push_back({i, j, P[i * b.tangent + j]});
+      b.nz_count = static_cast<int>(plus_nz_.size()) - b.nz_off;
+    }
+    Hcc_.setZero(num_camera_, num_camera_);
+    g_.setZero(tangentSize());
+    h_.setZero(num_landmarks_);
+    w_.setZero();
+  }
+  double sum = 0.0;
+  for (const Residual& res : residuals_) {
+    double rho = 0.0;
+    if (!evaluateResidual(res, x, linearize, &rho)) return false;
+    sum += rho;
+  }
+  *cost = 0.5 * sum;
+  return std::isfinite(*cost);
+}
+
+// One residual block: Evaluate, the ambient Jacobians mapped to the tangent by PlusJacobian, the loss applied
+// (Ceres' Corrector), then added to the system.
+bool WindowSystem::evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho) {
+  const int nr = res.num_residuals;
+  size_t jac = 0;
+  int width = 0;
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    ptrs_[p] = par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
+    jac_ptrs_[p] = par.block >= 0 ? jac_ambient_.data() + jac : nullptr;
+    col_off_[p] = width;
+    if (par.block >= 0) {
+      jac += static_cast<size_t>(nr) * par.size;
+      width += blocks_[par.block].tangent;
+    }
+  }
+  auto r = r_.head(nr);
+  if (!res.cost->Evaluate(ptrs_.data(), r.data(), linearize ? jac_ptrs_.data() : nullptr)) return false;
+  const RobustCorrector corrector(res.loss, r.squaredNorm());
+  *rho = corrector.rho0;
+  if (!linearize) return true;
+  auto J = Jt_.topLeftCorner(nr, width);
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    if (par.block < 0) continue;
+    const Block& b = blocks_[par.block];
+    const Eigen::Map<const RowMat> Ja(jac_ptrs_[p], nr, b.size);
+    if (b.manifold && nr <= kSmallRows) {
+      rowTimesSparse(jac_ptrs_[p], nr, b.size, plus_nz_.data() + b.nz_off, b.nz_count, b.tangent,
+                     Jt_.data() + col_off_[p] * Jt_.rows(), static_cast<int>(Jt_.rows()));
+    } else if (b.manifold) {
+      J.middleCols(col_off_[p], b.tangent).noalias() =
+          Ja * Eigen::Map<const RowMat>(plus_jac_.data() + b.pj_off, b.size, b.tangent);
+    } else {
+      J.middleCols(col_off_[p], b.size) = Ja;
+    }
+  }
+  corrector.correctJacobian(r, J);
+  corrector.correctResiduals(r);
+  accumulate(res, width);
+  return true;
+}
+
+// J^T J and J^T r of one block into H_cc (upper blocks), h_l, w_l and g.
+void WindowSystem::accumulate(const Residual& res, int width) {
+  const int nr = res.num_residuals;
+  const auto J = Jt_.topLeftCorner(nr, width);
+  const auto r = r_.head(nr);
+  for (int a = 0; a < res.num_params; ++a) {
+    const Param& pa = params_[res.first_param + a];
+    if (pa.block < 0) continue;
+    const Block& ba = blocks_[pa.block];
+    const auto Ja = J.middleCols(col_off_[a], ba.tangent);
+    if (ba.eliminated) {
+      const int l = ba.t_off;
+      h_(l) += Ja.col(0).squaredNorm();
+      g_(num_camera_ + l) += Ja.col(0).dot(r);
+      for (int b = 0; b < res.num_params; ++b) {
+        const Param& pb = params_[res.first_param + b];
+        if (pb.block < 0 || blocks_[pb.block].eliminated) continue;
+        const int tb = blocks_[pb.block].tangent, ld = static_cast<int>(Jt_.rows());
+        if (nr <= kSmallRows) {
+          addAtBSmall(nr, Jt_.data() + col_off_[b] * ld, ld, Jt_.data() + col_off_[a] * ld, ld, tb, 1,
+                      w_.data() + pb.w_off, tb);
+        } else {
+          w_.segment(pb.w_off, tb).noalias() += J.middleCols(col_off_[b], tb).transpose() * Ja.col(0);
+        }
+      }
+      continue;
+    }
+    g_.segment(ba.t_off, ba.tangent).noalias() += Ja.transpose() * r;
+    const int ld = static_cast<int>(Jt_.rows()), ldh = static_cast<int>(Hcc_.rows());
+    for (int b = 0; b < res.num_params; ++b) {
+      const Param& pb = params_[res.first_param + b];
+      if (pb.block < 0 || blocks_[pb.block].eliminated || blocks_[pb.block].t_off < ba.t_off) continue;
+      const Block& bb = blocks_[pb.block];
+      if (nr <= kSmallRows) {
+        addAtBSmall(nr, Jt_.data() + col_off_[a] * ld, ld, Jt_.data() + col_off_[b] * ld, ld, ba.tangent,
+                    bb.tangent, Hcc_.data() + bb.t_off * ldh + ba.t_off, ldh);
+      } else {
+        Hcc_.block(ba.t_off, bb.t_off, ba.tangent, bb.tangent).noalias() +=
+            Ja.transpose() * J.middleCols(col_off_[b], bb.tangent);
+      }
+    }
+  }
+}
+
+Eigen::VectorXd WindowSystem::diagonal() const {
+  Eigen::VectorXd d(tangentSize());
+  d << Hcc_.diagonal(), h_;
+  return d;
+}
+
+double WindowSystem::quadraticForm(const Eigen::VectorXd& v) const {
+  const auto vc = v.head(num_camera_);
+  double q = vc.dot(Hcc_.selfadjointView<Eigen::Upper>() * vc);
+  for (int l = 0; l < num_landmarks_; ++l) {
+    const Landmark& lm = landmarks_[l];
+    const double vl = v(num_camera_ + l);
+    double wv = 0.0;
+    for (int s = lm.first_seg; s < lm.first_seg + lm.num_segs; ++s) {
+      const Segment& seg = segments_[s];
+      wv += w_.segment(seg.w_off, seg.len).dot(vc.segment(seg.t_off, seg.len));
+    }
+    q += h_(l) * vl * vl + 2.0 * vl * wv;
+  }
+  return q;
+}
+
+bool WindowSystem::solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y) {
+  S_ = Hcc_;
+  S_.diagonal() += reg.head(num_camera_);
+  rhs_ = g_.head(num_camera_);
+  // S = H_cc - sum_l w_l w_l^T / e_l (upper triangle), rhs = g_c - sum_l w_l g_l / e_l, e_l = h_l + reg_l.
+  for (int l = 0; l < num_landmarks_; ++l) {
+    const Landmark& lm = landmarks_[l];
+    const double e = h_(l) + reg(num_camera_ + l);
+    if (!(e > 0.0)) return false;
+    const double inv = 1.0 / e, gl = g_(num_camera_ + l);
+    for (int s1 = lm.first_seg; s1 < lm.first_seg + lm.num_segs; ++s1) {
+      const Segment& a = segments_[s1];
+      const auto wa = w_.segment(a.w_off, a.len);
+      rhs_.segment(a.t_off, a.len).noalias() -= (inv * gl) * wa;
+      S_.block(a.t_off, a.t_off, a.len, a.len).selfadjointView<Eigen::Upper>().rankUpdate(wa, -inv);
+      for (int s2 = s1 + 1; s2 < lm.first_seg + lm.num_segs; ++s2) {
+        const Segment& b = segments_[s2];
+        S_.block(a.t_off, b.t_off, a.len, b.len).noalias() -= (inv * wa) * w_.segment(b.w_off, b.len).transpose();
+      }
+    }
+  }
+  // Cholesky, as Ceres' dense Schur solver: a failure (not positive definite) makes Dogleg raise its mu.
+  llt_.compute(S_);
+  if (llt_.info() != Eigen::Success) return false;
+  y->resize(tangentSize());
+  y->head(num_camera_) = llt_.solve(rhs_);
+  // Back substitution: y_l = (g_l - w_l^T y_c) / e_l.
+  for (int l = 0; l < num_landmarks_; ++l) {
+    const Landmark& lm = landmarks_[l];
+    double wy = 0.0;
+    for (int s = lm.first_seg; s < lm.first_seg + lm.num_segs; ++s) {
+      const Segment& seg = segments_[s];
+      wy += w_.segment(seg.w_off, seg.len).dot(y->segment(seg.t_off, seg.len));
+    }
+    (*y)(num_camera_ + l) = (g_(num_camera_ + l) - wy) / (h_(l) + reg(num_camera_ + l));
+  }
+  return y->allFinite();
+}
+
+}  // namespace vins_estimator
