@@ -34,7 +34,7 @@ struct EstimatorConfig {
   // `vins_backend_bench --small-gain` varies it to weigh speed against accuracy (docs/benchmarks.md).
   double ba_small_gain = 3e-3;
   TrustRegion trust_region = TrustRegion::kDogleg;
-  BaSolver ba_solver = BaSolver::kSchur;
+  BaSolver ba_solver = BaSolver::kCeres;
   double cauchy_scale = 1.0;          // eq. 19
   double reprojection_sigma_px = 1.5;
   double min_depth = 0.1, max_depth = 40.0;  // [m]
