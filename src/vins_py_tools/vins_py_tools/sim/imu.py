@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.signal import lfilter
 
 from ..errors import ToolError
 from .trajectory import SplineTrajectory
@@ -102,3 +103,79 @@ def load_real_imu(path: str | Path, t_begin_ns: int, t_end_ns: int) -> ImuStream
         raise ToolError(f"{path}:{lines[i]}: IMU gap over 50 ms before this row")
     nan = np.full((int(keep.sum()), 3), np.nan)
     return ImuStream(kt, v[keep, 0:3], v[keep, 3:6], nan, nan.copy())
+
+
+@dataclass
+class ImuErrors:
+    """What the realistic preset adds to a synthetic IMU beyond the estimator's model (presets.py: units)."""
+    gyr_bias_instability: float = 0.0
+    acc_bias_instability: float = 0.0
+    bias_tau_s: float = 100.0
+    scale_ppm: float = 0.0
+    misalign_mrad: float = 0.0
+    vibration_acc: float = 0.0
+    vibration_gyr: float = 0.0
+    rotor_hz: tuple = ()
+
+    @property
+    def active(self) -> bool:
+        return any(v > 0 for v in (self.gyr_bias_instability, self.acc_bias_instability, self.scale_ppm,
+                                   self.misalign_mrad, self.vibration_acc, self.vibration_gyr))
+
+
+def gauss_markov(n: int, sigma: float, tau_s: float, dt: float, rng: np.random.Generator) -> np.ndarray:
+    """First-order Gauss-Markov (bias instability), stationary from the start: b_{k+1} = phi b_k + w_k,
+    phi = exp(-dt / tau), Var(w) = sigma^2 (1 - phi^2)."""
+    phi = np.exp(-dt / tau_s)
+    drive = rng.normal(size=(n, 3)) * sigma * np.sqrt(1.0 - phi * phi)
+    drive[0] = rng.normal(size=3) * sigma
+    return lfilter([1.0], [1.0, -phi], drive, axis=0)
+
+
+def sensor_matrix(scale_ppm: float, misalign_mrad: float, rng: np.random.Generator) -> np.ndarray:
+    """M = I + diag(s) + off-diagonal misalignment: measured = M * true (non-orthogonal, unscaled axes)."""
+    m = np.eye(3) + np.diag(rng.normal(0.0, scale_ppm * 1e-6, 3))
+    off = rng.normal(0.0, misalign_mrad * 1e-3, (3, 3))
+    return m + off - np.diag(np.diag(off))
+
+
+def vibration(t: np.ndarray, airborne: np.ndarray, amplitude: float, rotor_hz, rng: np.random.Generator):
+    """Rotor vibration: one sinusoid per rotor frequency and axis, frequency wandering +-2 %, random phase; sampled
+    at the IMU stamps (so the 87-121 Hz lines alias below 100 Hz, as an unfiltered 200 Hz IMU shows them)."""
+    out = np.zeros((len(t), 3))
+    if amplitude <= 0:
+        return out
+    for f in rotor_hz:
+        period = rng.uniform(3.0, 8.0)
+        wander = 0.02 * f * period / (2 * np.pi) * (1.0 - np.cos(2 * np.pi * t / period))
+        phase = 2 * np.pi * (f * t + wander)
+        weights = rng.uniform(0.5, 1.0, 3) * amplitude / np.sqrt(len(rotor_hz))
+        out += weights * np.sin(phase[:, None] + rng.uniform(0, 2 * np.pi, 3))
+    return out * airborne[:, None]
+
+
+def add_errors(imu: ImuStream, traj: SplineTrajectory, err: ImuErrors, rate_hz: float,
+               rng: np.random.Generator) -> dict:
+    """Bias instability, scale/misalignment and vibration on top of `synthesize` (in place); returns the true
+    sensor matrices for the manifest. The ground-truth bias columns include the Gauss-Markov part."""
+    t = (imu.t_ns - traj.t0_ns).astype(np.float64) * 1e-9
+    n, dt = len(t), 1.0 / rate_hz
+    w, f = traj.gyro(t), traj.specific_force(t)
+    M_g = sensor_matrix(err.scale_ppm, err.misalign_mrad, rng)
+    M_a = sensor_matrix(err.scale_ppm, err.misalign_mrad, rng)
+    imu.gyr += w @ (M_g - np.eye(3)).T
+    imu.acc += f @ (M_a - np.eye(3)).T
+    for sigma, meas, bias in ((err.gyr_bias_instability, imu.gyr, imu.b_g),
+                              (err.acc_bias_instability, imu.acc, imu.b_a)):
+        if sigma > 0:
+            gm = gauss_markov(n, sigma, err.bias_tau_s, dt, rng)
+            meas += gm
+            bias += gm
+    # airborne: more than 5 cm above the lowest point of the segment (rotors idle while resting on the floor)
+    z = traj.position(t)[:, 2]
+    x = np.clip((z - z.min() - 0.05) / 0.1, 0.0, 1.0)
+    airborne = x * x * (3 - 2 * x)
+    imu.gyr += vibration(t, airborne, err.vibration_gyr, err.rotor_hz, rng)
+    imu.acc += vibration(t, airborne, err.vibration_acc, err.rotor_hz, rng)
+    return {"M_gyro": np.round(M_g, 8).tolist(), "M_acc": np.round(M_a, 8).tolist(),
+            "airborne_share": round(float(airborne.mean()), 4), "rotor_hz": list(err.rotor_hz)}

@@ -23,9 +23,13 @@ from ..errors import ToolError
 from ..paths import default_config, shared_data_dir
 from . import writer
 from .builtins import BUILTINS, builtin_samples
-from .imu import ImuNoise, load_real_imu, synthesize
+from .calibration import calibration_summary, perturb_camera
+from .imu import ImuErrors, ImuNoise, add_errors, load_real_imu, synthesize
+from .photometry import Photometry
 from .render import StereoRenderer, load_cameras
+from .presets import PRESETS, ROTOR_HZ
 from .scene import build_scene
+from .scene_euroc import build_euroc_scene
 from .trajectory import SplineTrajectory, load_groundtruth, select_segment
 
 CAM_PERIOD_NS = 50_000_000    # 20 Hz
@@ -57,6 +61,30 @@ class SimOptions:
     config: str | None = None
     knot_dt: float = 0.1               # spline knot spacing [s]
     quiet: bool = False
+    # --preset: the effects below (presets.py holds the meaning and units of each; defaults = ideal)
+    preset: str = "ideal"
+    scene: str = "procedural"          # procedural | euroc
+    shot_noise: float = 0.0
+    auto_exposure: float = 0.0
+    ae_tau_s: float = 0.6
+    vignetting: float = 0.0
+    dark_stretches: float = 0.0
+    dark_level: float = 0.3
+    stamp_jitter_ms: float = 0.0
+    drop_rate: float = 0.0
+    imu_noise_scale: float = 1.0
+    imu_walk_scale: float = 1.0
+    gyr_bias_instability: float = 0.0
+    acc_bias_instability: float = 0.0
+    bias_tau_s: float = 100.0
+    imu_scale_ppm: float = 0.0
+    imu_misalign_mrad: float = 0.0
+    vibration_acc: float = 0.0
+    vibration_gyr: float = 0.0
+    calib_rot_deg: float = 0.0
+    calib_trans_mm: float = 0.0
+    calib_focal_pct: float = 0.0
+    calib_center_px: float = 0.0
 
 
 def _check_options(o: SimOptions) -> None:
@@ -70,6 +98,29 @@ def _check_options(o: SimOptions) -> None:
         raise ToolError("--pixel-noise must be >= 0, --exposure-ms and --right-gain > 0")
     if not abs(o.time_offset) <= MAX_TIME_OFFSET_S:
         raise ToolError(f"--time-offset must be within +-{MAX_TIME_OFFSET_S} s, got {o.time_offset}")
+    _check_effects(o)
+
+
+def _check_effects(o: SimOptions) -> None:
+    if o.scene not in ("procedural", "euroc"):
+        raise ToolError(f"--scene must be procedural or euroc, got {o.scene}")
+    bounded = {"vignetting": (0.0, 0.9), "dark_stretches": (0.0, 0.8), "dark_level": (0.02, 1.0),
+               "drop_rate": (0.0, 0.5), "auto_exposure": (0.0, 250.0)}
+    for key, (lo, hi) in bounded.items():
+        if not lo <= getattr(o, key) <= hi:
+            raise ToolError(f"--{key.replace('_', '-')} must be within [{lo:g}, {hi:g}], got {getattr(o, key)}")
+    positive = ("ae_tau_s", "bias_tau_s", "imu_noise_scale", "imu_walk_scale")
+    non_negative = ("shot_noise", "stamp_jitter_ms", "gyr_bias_instability", "acc_bias_instability",
+                    "imu_scale_ppm", "imu_misalign_mrad", "vibration_acc", "vibration_gyr", "calib_rot_deg",
+                    "calib_trans_mm", "calib_focal_pct", "calib_center_px")
+    for key in positive:
+        if not getattr(o, key) > 0:
+            raise ToolError(f"--{key.replace('_', '-')} must be > 0, got {getattr(o, key)}")
+    for key in non_negative:
+        if not getattr(o, key) >= 0:
+            raise ToolError(f"--{key.replace('_', '-')} must be >= 0, got {getattr(o, key)}")
+    if o.stamp_jitter_ms > 5.0:
+        raise ToolError(f"--stamp-jitter-ms must be <= 5 (stamps stay ordered), got {o.stamp_jitter_ms}")
 
 
 def _default_real_imu(trajectory: str) -> Path:
@@ -83,38 +134,42 @@ def _default_real_imu(trajectory: str) -> Path:
 
 
 @numba.njit(cache=True, nogil=True)
-def _to_uint8_kernel(img, gain, offset, sigma, seed, out):
+def _to_uint8_kernel(img, vmap, gain, offset, sigma, shot2, seed, out):
     """Noise: xorshift64* per pixel, its four 16-bit parts summed (Irwin-Hall n = 4, unit variance after
-    scaling): near-Gaussian at ~2 ns a pixel, where numba's normal generator cost 26 ms a frame."""
+    scaling): near-Gaussian at ~2 ns a pixel, where numba's normal generator cost 26 ms a frame.
+    shot2 > 0 adds photon noise, variance shot2 * gray (photometry.py); vmap is the vignetting (ones: none)."""
     state = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15) + np.uint64(1)
     m16 = np.uint64(0xFFFF)
     norm = 1.0 / 65536.0
-    scale = sigma * 1.7320508075688772   # sum of 4 U(0,1) has variance 1/3
     H, W = img.shape
     for v in range(H):
         for u in range(W):
-            x = img[v, u] * gain + offset
-            if sigma > 0.0:
+            x = (img[v, u] * vmap[v, u]) * gain + offset
+            sd = sigma if shot2 == 0.0 else np.sqrt(sigma * sigma + shot2 * max(x, 0.0))
+            if sd > 0.0:
                 state ^= state >> np.uint64(12)
                 state ^= state << np.uint64(25)
                 state ^= state >> np.uint64(27)
                 r = state * np.uint64(0x2545F4914F6CDD1D)
                 s4 = (np.float64(r & m16) + np.float64((r >> np.uint64(16)) & m16)
                       + np.float64((r >> np.uint64(32)) & m16) + np.float64(r >> np.uint64(48))) * norm
-                x += scale * (s4 - 2.0)
+                x += sd * 1.7320508075688772 * (s4 - 2.0)   # sum of 4 U(0,1) has variance 1/3
             x = np.floor(x + 0.5)
             out[v, u] = 0 if x < 0.0 else (255 if x > 255.0 else np.uint8(x))
 
 
-def _to_uint8(img: np.ndarray, gain: float, offset: float, sigma: float, seed: int) -> np.ndarray:
-    """Radiance [0, 1] -> gray = round(255 gain I + offset + N(0, sigma^2)), clipped."""
+def _to_uint8(img: np.ndarray, gain: float, offset: float, sigma: float, seed: int, vmap: np.ndarray | None = None,
+              shot: float = 0.0) -> np.ndarray:
+    """Radiance [0, 1] -> gray = round(255 gain V I + offset + N(0, sigma^2 + shot^2 gray)), clipped."""
     out = np.empty(img.shape, np.uint8)
-    _to_uint8_kernel(img, 255.0 * gain, offset, sigma, seed, out)
+    if vmap is None:
+        vmap = np.ones(img.shape, np.float32)
+    _to_uint8_kernel(img, vmap, 255.0 * gain, offset, sigma, shot * shot, seed, out)
     return out
 
 
 class FrameSource:
-    """Renders the stereo pair at a stamp (with optional motion blur) from the trajectory and the scene."""
+    """Renders the stereo pair at a stamp (with optional motion blur and photometry) from the trajectory and scene."""
 
     def __init__(self, traj: SplineTrajectory, renderer: StereoRenderer, opts: SimOptions):
         self.traj = traj
@@ -122,6 +177,7 @@ class FrameSource:
         self.opts = opts
         self.T_b_c = [c.cam.T_b_c for c in renderer.cams]
         self.pool = ThreadPoolExecutor(2)
+        self.photometry = Photometry(opts, [c.cam for c in renderer.cams], traj.t_max - traj.t_min)
 
     def camera_pose(self, t: float, cam: int) -> tuple[np.ndarray, np.ndarray]:
         """T_w_c = T_w_b(t) * T_b_c."""
@@ -130,10 +186,10 @@ class FrameSource:
         T = self.T_b_c[cam]
         return R_wb @ T[:3, :3], p_wb + R_wb @ T[:3, 3]
 
-    def _radiance(self, t: float, cam: int) -> np.ndarray:
+    def _radiance(self, t: float, cam: int, exposure_ms: float) -> np.ndarray:
         if not self.opts.motion_blur:
             return self.renderer.render(cam, *self.camera_pose(t, cam))
-        e = self.opts.exposure_ms * 1e-3
+        e = exposure_ms * 1e-3
         ts = t + e * (np.arange(BLUR_SUBFRAMES) / (BLUR_SUBFRAMES - 1) - 0.5)
         ts = np.clip(ts, self.traj.t_min, self.traj.t_max)
         acc = np.zeros((self.renderer.cams[cam].cam.height, self.renderer.cams[cam].cam.width), np.float32)
@@ -143,18 +199,76 @@ class FrameSource:
 
     def pair(self, index: int, t: float) -> tuple[np.ndarray, np.ndarray]:
         o = self.opts
-        futs = [self.pool.submit(self._radiance, t, c) for c in (0, 1)]
+        ph = self.photometry
+        exposure = ph.exposure_ms() if ph.active else o.exposure_ms
+        futs = [self.pool.submit(self._radiance, t, c, exposure) for c in (0, 1)]
         rad = [f.result() for f in futs]
+        if ph.active:
+            e, light, analog = ph.frame_factors(t, float(np.mean(rad[0] * ph.vmaps[0])))
+            ph.log.append((t, e, light))
         out = []
         for c in (0, 1):
             # one 31-bit seed per image from (seed, frame, camera)
             seed = int(np.random.default_rng([o.seed, 3, index, c]).integers(0, 2**31 - 1))
             gain, offset = (o.right_gain, o.right_offset) if c == 1 else (1.0, 0.0)
-            out.append(_to_uint8(rad[c], gain, offset, o.pixel_noise, seed))
+            if ph.active:
+                out.append(_to_uint8(rad[c], gain * e * light, offset, o.pixel_noise * analog, seed,
+                                     ph.vmaps[c], o.shot_noise * analog))
+            else:
+                out.append(_to_uint8(rad[c], gain, offset, o.pixel_noise, seed))
         return out[0], out[1]
 
     def close(self) -> None:
         self.pool.shutdown()
+
+
+def _camera_stamps(opts: SimOptions, t_begin: int, t_end: int, td_ns: int) -> tuple[np.ndarray, np.ndarray]:
+    """(render stamps, written stamps) [ns]. --time-offset: the pair stamped s (camera clock) is rendered at IMU
+    time s + td; stamps whose render time leaves the trajectory's span are dropped. --drop-rate removes pairs at
+    random; --stamp-jitter-ms moves the written stamp (not the render time) by N(0, sigma^2), clipped to 3 sigma."""
+    cam_ns = t_begin + np.arange((t_end - t_begin) // CAM_PERIOD_NS + 1, dtype=np.int64) * CAM_PERIOD_NS
+    cam_ns = cam_ns[(cam_ns + td_ns >= t_begin) & (cam_ns + td_ns <= t_end)]
+    if opts.drop_rate > 0:
+        keep = np.random.default_rng([opts.seed, 31]).uniform(size=len(cam_ns)) >= opts.drop_rate
+        keep[:2] = True   # the first pairs stay: the sequence starts with an image
+        cam_ns = cam_ns[keep]
+    stamp_ns = cam_ns.copy()
+    if opts.stamp_jitter_ms > 0:
+        sigma = opts.stamp_jitter_ms * 1e6
+        jitter = np.clip(np.random.default_rng([opts.seed, 32]).normal(0.0, sigma, len(cam_ns)), -3 * sigma, 3 * sigma)
+        stamp_ns = cam_ns + np.round(jitter).astype(np.int64)
+    return cam_ns + td_ns, stamp_ns
+
+
+def _imu_stream(opts: SimOptions, imu_cfg: dict, seg, traj, t_begin: int, t_end: int):
+    noise = ImuNoise(imu_cfg["acc_n"] * opts.imu_noise_scale, imu_cfg["gyr_n"] * opts.imu_noise_scale,
+                     imu_cfg["acc_w"] * opts.imu_walk_scale, imu_cfg["gyr_w"] * opts.imu_walk_scale,
+                     imu_cfg["rate_hz"])
+    if opts.imu == "real":
+        path = Path(opts.real_imu) if opts.real_imu else _default_real_imu(opts.trajectory)
+        imu = load_real_imu(path, t_begin, t_end)
+        if seg.bias is not None:   # the recorded sequence's own bias estimates, if the file has them
+            ts = (seg.t_ns - t_begin) * 1e-9
+            ti = (imu.t_ns - t_begin) * 1e-9
+            b = np.stack([np.interp(ti, ts, seg.bias[:, j]) for j in range(6)], axis=1)
+            imu.b_g, imu.b_a = b[:, 0:3], b[:, 3:6]
+        return imu, None
+    imu_ns = t_begin + np.arange((t_end - t_begin) // IMU_PERIOD_NS + 1, dtype=np.int64) * IMU_PERIOD_NS
+    rng = None if opts.noise_free_imu else np.random.default_rng([opts.seed, 1])
+    imu = synthesize(traj, imu_ns, noise, rng, opts.noise_free_imu)
+    err = ImuErrors(opts.gyr_bias_instability, opts.acc_bias_instability, opts.bias_tau_s, opts.imu_scale_ppm,
+                    opts.imu_misalign_mrad, opts.vibration_acc, opts.vibration_gyr, ROTOR_HZ)
+    if opts.noise_free_imu or not err.active:
+        return imu, None
+    return imu, add_errors(imu, traj, err, noise.rate_hz, np.random.default_rng([opts.seed, 21]))
+
+
+def _true_cameras(opts: SimOptions, cam0, cam1):
+    if not any(v > 0 for v in (opts.calib_rot_deg, opts.calib_trans_mm, opts.calib_focal_pct, opts.calib_center_px)):
+        return cam0, cam1
+    rng = np.random.default_rng([opts.seed, 41])
+    return tuple(perturb_camera(c, opts.calib_rot_deg, opts.calib_trans_mm, opts.calib_focal_pct,
+                                opts.calib_center_px, rng) for c in (cam0, cam1))
 
 
 def prepare(opts: SimOptions):
@@ -172,25 +286,9 @@ def prepare(opts: SimOptions):
         duration = opts.duration
     seg, t_begin, t_end = select_segment(samples, opts.start, duration)
     traj = SplineTrajectory.fit(seg, t_begin, opts.knot_dt)
-    span_ns = t_end - t_begin
-    cam_ns = t_begin + np.arange(span_ns // CAM_PERIOD_NS + 1, dtype=np.int64) * CAM_PERIOD_NS
-    # --time-offset: the pair stamped s (camera clock) is rendered at IMU time s + td; stamps whose render time
-    # leaves the trajectory's span are dropped.
     td_ns = int(round(opts.time_offset * 1e9))
-    cam_ns = cam_ns[(cam_ns + td_ns >= t_begin) & (cam_ns + td_ns <= t_end)]
-    noise = ImuNoise(imu_cfg["acc_n"], imu_cfg["gyr_n"], imu_cfg["acc_w"], imu_cfg["gyr_w"], imu_cfg["rate_hz"])
-    if opts.imu == "real":
-        path = Path(opts.real_imu) if opts.real_imu else _default_real_imu(opts.trajectory)
-        imu = load_real_imu(path, t_begin, t_end)
-        if seg.bias is not None:   # the recorded sequence's own bias estimates, if the file has them
-            ts = (seg.t_ns - t_begin) * 1e-9
-            ti = (imu.t_ns - t_begin) * 1e-9
-            b = np.stack([np.interp(ti, ts, seg.bias[:, j]) for j in range(6)], axis=1)
-            imu.b_g, imu.b_a = b[:, 0:3], b[:, 3:6]
-    else:
-        imu_ns = t_begin + np.arange(span_ns // IMU_PERIOD_NS + 1, dtype=np.int64) * IMU_PERIOD_NS
-        rng = None if opts.noise_free_imu else np.random.default_rng([opts.seed, 1])
-        imu = synthesize(traj, imu_ns, noise, rng, opts.noise_free_imu)
+    render_ns, stamp_ns = _camera_stamps(opts, t_begin, t_end, td_ns)
+    imu, imu_errors = _imu_stream(opts, imu_cfg, seg, traj, t_begin, t_end)
     # the scene encloses the whole source trajectory (not just this segment), so one seed gives one room
     # for every --start/--duration; camera centres included
     step = max(1, len(samples.t_ns) // 5000)
@@ -198,10 +296,13 @@ def prepare(opts: SimOptions):
     R_all = Rotation.from_quat(samples.q_xyzw[::step] / np.linalg.norm(samples.q_xyzw[::step], axis=1)[:, None])
     pts = [p_all] + [p_all + R_all.apply(c.T_b_c[:3, 3]) for c in (cam0, cam1)]
     floor = 0.0 if opts.builtin is not None else None
-    scene = build_scene(np.concatenate(pts), opts.seed, floor_z=floor)
-    renderer = StereoRenderer(scene, cam0, cam1)
-    return dict(traj=traj, cam_ns=cam_ns, td_ns=td_ns, imu=imu, noise=imu_cfg, scene=scene, renderer=renderer,
-                samples=samples, t_begin=t_begin, t_end=t_end, config=cfg)
+    build = build_euroc_scene if opts.scene == "euroc" else build_scene
+    scene = build(np.concatenate(pts), opts.seed, floor_z=floor)
+    true0, true1 = _true_cameras(opts, cam0, cam1)
+    renderer = StereoRenderer(scene, true0, true1)
+    return dict(traj=traj, cam_ns=stamp_ns, render_ns=render_ns, td_ns=td_ns, imu=imu, noise=imu_cfg, scene=scene,
+                renderer=renderer, nominal_cams=[cam0, cam1], imu_errors=imu_errors, samples=samples,
+                t_begin=t_begin, t_end=t_end, config=cfg)
 
 
 def _manifest(opts: SimOptions, p: dict) -> dict:
@@ -237,7 +338,22 @@ def _manifest(opts: SimOptions, p: dict) -> dict:
         "ground_truth_biases": "true simulated biases" if opts.imu == "synthetic" else
                                ("interpolated from the source file" if p["samples"].bias is not None else "nan"),
         "bag": BAG_NAME if opts.bag else None,
+        "effects": _effects_manifest(opts, p),
     }
+
+
+def _effects_manifest(opts: SimOptions, p: dict) -> dict:
+    """The preset, every effect's value, and what the random draws came out as (dark stretches, calibration...)."""
+    nominal_ns = p["render_ns"] - p["td_ns"]
+    out = {"preset": opts.preset, "values": {k: getattr(opts, k) for k in PRESETS["ideal"]},
+           "dropped_pairs": int(round((nominal_ns[-1] - nominal_ns[0]) / CAM_PERIOD_NS)) + 1 - len(nominal_ns),
+           "stamp_jitter_rms_ms": round(float(np.sqrt(np.mean((p["cam_ns"] - nominal_ns) ** 2.0))) * 1e-6, 5),
+           "imu_errors": p["imu_errors"],
+           "calibration": {f"cam{i}": calibration_summary(n, r.cam)
+                           for i, (n, r) in enumerate(zip(p["nominal_cams"], p["renderer"].cams))}}
+    if p.get("photometry") is not None and p["photometry"].active:
+        out["photometry"] = p["photometry"].summary()
+    return out
 
 
 def simulate(opts: SimOptions, progress=None) -> dict:
@@ -256,7 +372,7 @@ def simulate(opts: SimOptions, progress=None) -> dict:
     writers = ThreadPoolExecutor(2)
     try:
         mav0 = tmp / "mav0"
-        writer.prepare_layout(mav0, [c.cam for c in p["renderer"].cams], p["noise"], 1e9 / CAM_PERIOD_NS)
+        writer.prepare_layout(mav0, p["nominal_cams"], p["noise"], 1e9 / CAM_PERIOD_NS)
         writer.write_camera_csv(mav0, p["cam_ns"])
         imu = p["imu"]
         writer.write_imu_csv(mav0, imu.t_ns, imu.gyr, imu.acc)
@@ -266,9 +382,9 @@ def simulate(opts: SimOptions, progress=None) -> dict:
                                      traj.velocity(tt), imu.b_g, imu.b_a)
         pending = []
         render_s = []
-        for k, stamp in enumerate(p["cam_ns"]):
+        for k, (stamp, render_ns) in enumerate(zip(p["cam_ns"], p["render_ns"])):
             t0 = time.perf_counter()
-            left, right = source.pair(k, (int(stamp) + p["td_ns"] - p["t_begin"]) * 1e-9)
+            left, right = source.pair(k, (int(render_ns) - p["t_begin"]) * 1e-9)
             render_s.append(time.perf_counter() - t0)
             pending.append(writers.submit(writer.write_png, mav0, 0, stamp, left))
             pending.append(writers.submit(writer.write_png, mav0, 1, stamp, right))
@@ -280,6 +396,7 @@ def simulate(opts: SimOptions, progress=None) -> dict:
             f.result()
         render_wall = time.perf_counter() - t_start
         render_cpu = time.process_time() - cpu_start
+        p["photometry"] = source.photometry
         manifest = _manifest(opts, p)
         if opts.bag:
             _write_bag(tmp)

@@ -70,7 +70,9 @@ class Scene:
     mip_data: np.ndarray         # float32 flat, all levels of all textures
     mip_offset: np.ndarray       # (n_tex, n_levels) int64 start of each level in mip_data
     n_levels: int
-    kinds: list = field(default_factory=list)   # "room" | "box" | "pillar" per object
+    kinds: list = field(default_factory=list)   # "room" | "box" | "pillar" | "mat" | "poster" ... per object
+    layout: str = "procedural"                  # procedural | euroc (scene_euroc.py)
+    texture_source: str = "procedural"          # where the textures came from
 
     def summary(self) -> dict:
         return {
@@ -81,6 +83,9 @@ class Scene:
             "textures": int(self.mip_offset.shape[0]),
             "texture_size": TEX_SIZE,
             "texel_m": TEXEL_M,
+            "layout": self.layout,
+            "objects": {k: int(sum(x == k for x in self.kinds)) for k in sorted(set(self.kinds))},
+            "texture_source": self.texture_source,
         }
 
 
@@ -108,9 +113,8 @@ def _box_distance(box: np.ndarray, pts: np.ndarray) -> float:
     return float(np.min(np.linalg.norm(d, axis=1)))
 
 
-def build_scene(positions: np.ndarray, seed: int, floor_z: float | None = None) -> Scene:
-    """A room enclosing `positions` (body positions along the trajectory) with boxes and pillars around it."""
-    rng = np.random.default_rng([seed, 7])
+def room_bounds(positions: np.ndarray, floor_z: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Room corners enclosing `positions` with WALL_MARGIN_M to spare, at least ROOM_MIN_SIZE."""
     lo = positions.min(axis=0)
     hi = positions.max(axis=0)
     centre = 0.5 * (lo + hi)
@@ -118,6 +122,13 @@ def build_scene(positions: np.ndarray, seed: int, floor_z: float | None = None) 
     rmax = np.maximum(hi + WALL_MARGIN_M, centre + 0.5 * np.array(ROOM_MIN_SIZE))
     rmin[2] = lo[2] - 0.15 if floor_z is None else floor_z
     rmax[2] = max(rmin[2] + ROOM_MIN_SIZE[2], hi[2] + 1.0)
+    return rmin, rmax
+
+
+def build_scene(positions: np.ndarray, seed: int, floor_z: float | None = None) -> Scene:
+    """A room enclosing `positions` (body positions along the trajectory) with boxes and pillars around it."""
+    rng = np.random.default_rng([seed, 7])
+    rmin, rmax = room_bounds(positions, floor_z)
     boxes = [np.r_[rmin, rmax]]
     kinds = ["room"]
     pts = positions[:: max(1, len(positions) // 4000)]
