@@ -105,11 +105,18 @@ def fast(t):
     return p, _thrust_attitude(t, p, yaw)
 
 
+def static(t):
+    """Resting level on the floor, not moving (for Allan deviations of the simulated IMU)."""
+    p = np.tile([0.0, 0.0, FLOOR_HEIGHT_M], (len(t), 1))
+    return p, Rotation.from_matrix(np.tile(_LEVEL, (len(t), 1, 1)))
+
+
 BUILTINS: dict[str, tuple[Callable, float]] = {
     "hover_then_fly": (hover_then_fly, 65.0),
     "hover": (hover, 46.0),
     "pure_rotation": (pure_rotation, 30.0),
     "fast": (fast, 30.0),
+    "static": (static, 300.0),
 }
 
 # Built-in stamps start here (a EuRoC-like epoch, so the ns stamps look like real ones).

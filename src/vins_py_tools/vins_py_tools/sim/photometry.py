@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-AE_MIN, AE_MAX = 0.25, 6.0      # exposure factor range of the auto-exposure
+AE_MIN, AE_MAX = 0.25, 2.5      # exposure factor range: dark stretches stay dark (MH_04/05)
 EXPOSURE_HEADROOM = 2.0         # exposure time grows up to 2x the base; beyond, analog gain (noise grows)
 DARK_LENGTH_S = (3.0, 6.0)      # length of one dark stretch
 DARK_RAMP_S = 0.6               # lights dim and come back over this

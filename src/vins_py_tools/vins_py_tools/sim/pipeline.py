@@ -271,8 +271,9 @@ def _true_cameras(opts: SimOptions, cam0, cam1):
                                 opts.calib_center_px, rng) for c in (cam0, cam1))
 
 
-def prepare(opts: SimOptions):
-    """Everything before rendering: calibration, trajectory, spline, IMU, scene. Raises ToolError on bad input."""
+def prepare(opts: SimOptions, with_renderer: bool = True):
+    """Everything before rendering: calibration, trajectory, spline, IMU, scene (with_renderer=False: stamps and IMU
+    only, no scene or renderer). Raises ToolError on bad input."""
     _check_options(opts)
     cfg = Path(opts.config) if opts.config else default_config()
     cam0, cam1, imu_cfg = load_cameras(cfg)
@@ -289,6 +290,11 @@ def prepare(opts: SimOptions):
     td_ns = int(round(opts.time_offset * 1e9))
     render_ns, stamp_ns = _camera_stamps(opts, t_begin, t_end, td_ns)
     imu, imu_errors = _imu_stream(opts, imu_cfg, seg, traj, t_begin, t_end)
+    out = dict(traj=traj, cam_ns=stamp_ns, render_ns=render_ns, td_ns=td_ns, imu=imu, noise=imu_cfg,
+               nominal_cams=[cam0, cam1], imu_errors=imu_errors, samples=samples, t_begin=t_begin, t_end=t_end,
+               config=cfg)
+    if not with_renderer:
+        return out
     # the scene encloses the whole source trajectory (not just this segment), so one seed gives one room
     # for every --start/--duration; camera centres included
     step = max(1, len(samples.t_ns) // 5000)
@@ -300,9 +306,7 @@ def prepare(opts: SimOptions):
     scene = build(np.concatenate(pts), opts.seed, floor_z=floor)
     true0, true1 = _true_cameras(opts, cam0, cam1)
     renderer = StereoRenderer(scene, true0, true1)
-    return dict(traj=traj, cam_ns=stamp_ns, render_ns=render_ns, td_ns=td_ns, imu=imu, noise=imu_cfg, scene=scene,
-                renderer=renderer, nominal_cams=[cam0, cam1], imu_errors=imu_errors, samples=samples,
-                t_begin=t_begin, t_end=t_end, config=cfg)
+    return dict(out, scene=scene, renderer=renderer)
 
 
 def _manifest(opts: SimOptions, p: dict) -> dict:
