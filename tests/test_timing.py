@@ -165,8 +165,8 @@ def test_sim_cache_reuses_and_replaces(tmp_path, monkeypatch):
     monkeypatch.setenv("CALLS", str(calls))
     extra: list[str] = []
     monkeypatch.setattr(accuracy, "simulate_command",
-                        lambda seq, out, seed, duration, bag=True: [_sys.executable, str(fake), "simulate",
-                                                                    "--out", str(out)] + extra
+                        lambda seq, out, seed, duration, bag=True, preset="ideal":
+                        [_sys.executable, str(fake), "simulate", "--preset", preset, "--out", str(out)] + extra
                         + ([] if bag else ["--no-bag"]))
     seq = accuracy.Sequence("hover_then_fly", "hover_then_fly", "builtin")
     n = lambda: len(calls.read_text().splitlines()) if calls.exists() else 0
@@ -181,11 +181,13 @@ def test_sim_cache_reuses_and_replaces(tmp_path, monkeypatch):
     monkeypatch.setattr(accuracy, "simulator_version", lambda: "changed")
     d = accuracy.ensure_sequence(seq, 1, 5.0, tmp_path / "cache", quiet=True, bag=False)
     assert d != a and n() == 4 and not a.exists() and c.exists()
+    e = accuracy.ensure_sequence(seq, 1, 5.0, tmp_path / "cache", quiet=True, bag=False, preset="realistic")
+    assert e != d and n() == 5 and d.exists() and "--preset realistic" in calls.read_text().splitlines()[-1]
     extra.append("--fail")
     with pytest.raises(ToolError, match="simulating hover_then_fly failed \\(exit 4\\)"):
         accuracy.ensure_sequence(seq, 3, 5.0, tmp_path / "cache", quiet=True)
     assert sorted(p.name for p in (tmp_path / "cache").iterdir() if (p / ".complete").exists()) == \
-        sorted([c.name, d.name])
+        sorted([c.name, d.name, e.name])
 
 
 def test_shifted_columns_are_refused(tmp_path):

@@ -4,8 +4,11 @@ Suite: the simulator's built-ins, every EuRoC trajectory in $VINS_SHARED_DATA/eu
 synthetic IMU (one ground-truth file per sequence: the original ASL `.txt`; for V1_01 `V1_01_easy_original.txt`,
 like the other five), and V1_01 with its real recorded IMU (euroc_micro/mav0/imu0, on the time base of the 20 Hz
 vicon2gt `V1_01_easy.csv`, which starts at the first image). Simulated sequences are cached in results/sim_cache,
-keyed by the options. Prints per sequence ATE posyaw and SE3, RPE, init time, resets and status, and the means;
-`--write-docs` puts the rows into docs/benchmarks.md between `<!-- accuracy:begin -->` and `<!-- accuracy:end -->`.
+keyed by the options and kept within --cache-limit-gb (least recently used renders go first). Rendered with the
+simulator's `realistic` preset and three seeds per sequence by default (mean, standard deviation and range per
+sequence and for the suite mean: accuracy_seeds.py); `--preset ideal` renders the old exact-sensor sequences with
+one seed and prints the old per-run table. `--write-docs` puts the rows into docs/benchmarks.md between
+`<!-- accuracy:begin -->` and `<!-- accuracy:end -->` (ideal) or `<!-- accuracy-realistic:begin/end -->`.
 """
 from __future__ import annotations
 
@@ -68,8 +71,9 @@ def suite(data: Path | None = None) -> list[Sequence]:
 
 
 # --- simulation (cached) ----------------------------------------------------------------------------------------
-def simulate_command(seq: Sequence, out: Path, seed: int, duration: float | None, bag: bool = True) -> list[str]:
-    cmd = [sys.executable, "-m", "vins_py_tools.cli", "simulate"]
+def simulate_command(seq: Sequence, out: Path, seed: int, duration: float | None, bag: bool = True,
+                     preset: str = "ideal") -> list[str]:
+    cmd = [sys.executable, "-m", "vins_py_tools.cli", "simulate", "--preset", preset]
     cmd += ["--builtin", seq.source] if seq.kind == "builtin" else ["--trajectory", seq.source]
     cmd += ["--seed", str(seed), "--out", str(out)]
     if duration:
@@ -90,16 +94,37 @@ def simulator_version() -> str:
     return h.hexdigest()[:12]
 
 
-def cache_ident(seq: Sequence, seed: int, duration: float | None) -> dict:
+def cache_ident(seq: Sequence, seed: int, duration: float | None, preset: str = "ideal") -> dict:
     src = Path(seq.source)
-    return {"source": seq.source, "kind": seq.kind, "seed": seed, "duration": duration,
+    return {"source": seq.source, "kind": seq.kind, "seed": seed, "duration": duration, "preset": preset,
             "real_imu": str(seq.real_imu) if seq.real_imu else None,
             "source_size": src.stat().st_size if src.is_file() else None}
 
 
-def cache_key(seq: Sequence, seed: int, duration: float | None) -> str:
-    ident = dict(cache_ident(seq, seed, duration), simulator=simulator_version())
+def cache_key(seq: Sequence, seed: int, duration: float | None, preset: str = "ideal") -> str:
+    ident = dict(cache_ident(seq, seed, duration, preset), simulator=simulator_version())
     return f"{seq.name}_" + hashlib.sha1(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:10]
+
+
+def trim_cache(cache: Path, limit_bytes: float, keep: Path) -> list[Path]:
+    """Delete the least recently used complete renders (marker mtime) until the cache fits limit_bytes; `keep`
+    (the render in use) stays. Returns what was removed."""
+    def size(d: Path) -> int:
+        return sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
+
+    entries = sorted((m.stat().st_mtime, m.parent) for m in cache.glob("*/.complete"))
+    sizes = {d: size(d) for _, d in entries}
+    total = sum(sizes.values())
+    removed = []
+    for _, d in entries:
+        if total <= limit_bytes:
+            break
+        if d == keep:
+            continue
+        shutil.rmtree(d, ignore_errors=True)
+        total -= sizes[d]
+        removed.append(d)
+    return removed
 
 
 def _drop_stale(cache: Path, seq: Sequence, ident: dict, keep: Path) -> None:
@@ -116,23 +141,24 @@ def _drop_stale(cache: Path, seq: Sequence, ident: dict, keep: Path) -> None:
 
 
 def ensure_sequence(seq: Sequence, seed: int, duration: float | None, cache: Path = SIM_CACHE,
-                    quiet: bool = False, bag: bool = True) -> Path:
+                    quiet: bool = False, bag: bool = True, preset: str = "ideal") -> Path:
     """Simulated ASL folder of `seq` (rendered once per options, then reused). quiet: capture the simulator's
     output (shown only on failure) instead of letting its progress through. bag: also a ROS bag (for ROS runs)."""
-    out = cache / cache_key(seq, seed, duration)
+    out = cache / cache_key(seq, seed, duration, preset)
     marker = out / ".complete"
     if marker.is_file() and (not bag or any(out.glob("*.bag"))):
+        os.utime(marker)   # most recently used: trim_cache removes it last
         return out
     if out.exists():
         shutil.rmtree(out)  # interrupted earlier attempt, or rendered without the bag now needed
     cache.mkdir(parents=True, exist_ok=True)
-    cmd = simulate_command(seq, out, seed, duration, bag) + (["--quiet"] if quiet else [])
+    cmd = simulate_command(seq, out, seed, duration, bag, preset) + (["--quiet"] if quiet else [])
     print(f"  simulating {seq.name}: vins-tools {' '.join(cmd[3:])}", flush=True)
     r = subprocess.run(cmd, capture_output=quiet, text=True)
     if r.returncode != 0:
         tail = ((r.stderr or "") + (r.stdout or "")).strip().splitlines()[-3:] if quiet else ["see above"]
         raise ToolError(f"simulating {seq.name} failed (exit {r.returncode}): " + " | ".join(tail))
-    ident = cache_ident(seq, seed, duration)
+    ident = cache_ident(seq, seed, duration, preset)
     marker.write_text(json.dumps({"ident": ident, "command": cmd[3:]}) + "\n")
     _drop_stale(cache, seq, ident, out)
     return out
@@ -289,6 +315,11 @@ def table_rows(rows: list[Row]) -> list[Row]:
 def format_table(rows: list[Row], markdown: bool = False) -> str:
     head = [c[0] for c in COLUMNS]
     body = [[_cell(r, a, f) for _, a, f in COLUMNS] for r in table_rows(rows)]
+    return render_table(head, body, markdown)
+
+
+def render_table(head: list[str], body: list[list[str]], markdown: bool) -> str:
+    """Markdown (first and last column left-aligned) or aligned plain text."""
     if markdown:
         lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 2) + "---|"]
         return "\n".join(lines + ["| " + " | ".join(b) + " |" for b in body])
@@ -338,45 +369,74 @@ def select(seqs: list[Sequence], names: list[str] | None) -> list[Sequence]:
     return [known[n] for n in names]
 
 
+def _run_one(seq: Sequence, seed: int, duration: float | None, args, runner: Path, config: Path, out: Path) -> Row:
+    row = Row(seq.name, seq.kind)
+    try:
+        cache = Path(args.cache)
+        asl = asl_root(ensure_sequence(seq, seed, duration, cache, quiet=True, bag=False, preset=args.preset))
+        for d in trim_cache(cache, args.cache_limit_gb * 1e9, keep=asl if asl.parent == cache else asl.parent):
+            print(f"  cache over {args.cache_limit_gb:g} GB: removed {d.name}", flush=True)
+        res = run_offline(runner, config, asl, out)
+        evaluate_run(row, groundtruth_of(asl), res)
+    except ToolError as exc:
+        row.status = f"error: {exc}"[:100]
+    print(f"  {seq.name} seed {seed}: ATE posyaw {_cell(row, 'ate_posyaw_m', '{:.3f}')} m, se3 "
+          f"{_cell(row, 'ate_se3_m', '{:.3f}')} m, init {_cell(row, 'init_s', '{:.2f}')} s, {row.status}", flush=True)
+    return row
+
+
 def run(args: argparse.Namespace) -> int:
+    from . import accuracy_seeds
+
     seqs = select(suite(), args.sequences)
     if args.list:
         for s in seqs:
             print(f"{s.name:24s} {s.kind:9s} {s.source}")
         return 0
     duration = args.duration if args.duration else (QUICK_SECONDS if args.quick else None)
+    n_seeds = args.seeds if args.seeds is not None else (3 if args.preset == "realistic" else 1)
+    if n_seeds < 1:
+        raise ToolError(f"--seeds must be >= 1, got {n_seeds}")
+    seeds = [args.seed + i for i in range(n_seeds)]
     runner, config = Path(args.runner), Path(args.config)
     if not runner.is_file():
         raise ToolError(f"the offline runner {runner} is not built yet (scripts/setup.sh builds it)")
     if not config.is_file():
         raise ToolError(f"{config}: no such config file")
     out = Path(args.out)
-    rows: list[Row] = []
     print(f"bench accuracy: {len(seqs)} sequences, " + (f"{duration:g} s each" if duration else "full length")
-          + f", seed {args.seed}, runner {runner}", flush=True)
+          + f", preset {args.preset}, seed{'s' if n_seeds > 1 else ''} {', '.join(map(str, seeds))}, runner {runner}",
+          flush=True)
+    runs: list[tuple[int, Row]] = []
     for seq in seqs:
-        row = Row(seq.name, seq.kind)
-        try:
-            asl = asl_root(ensure_sequence(seq, args.seed, duration, Path(args.cache), quiet=True, bag=False))
-            res = run_offline(runner, config, asl, out / seq.name)
-            evaluate_run(row, groundtruth_of(asl), res)
-        except ToolError as exc:
-            row.status = f"error: {exc}"[:100]
-        rows.append(row)
-        print(f"  {seq.name}: ATE posyaw {_cell(row, 'ate_posyaw_m', '{:.3f}')} m, se3 "
-              f"{_cell(row, 'ate_se3_m', '{:.3f}')} m, init {_cell(row, 'init_s', '{:.2f}')} s, {row.status}",
-              flush=True)
+        for seed in seeds:
+            run_dir = out / seq.name / f"seed{seed}" if n_seeds > 1 else out / seq.name
+            runs.append((seed, _run_one(seq, seed, duration, args, runner, config, run_dir)))
+    rows = [r for _, r in runs]
+    multi = n_seeds > 1
     print()
-    print(format_table(rows))
+    print(accuracy_seeds.format_table(runs) if multi else format_table(rows))
     (out / "results.json").parent.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps([r.__dict__ for r in rows], indent=2, default=str) + "\n")
+    (out / "results.json").write_text(json.dumps([dict(r.__dict__, seed=k) for k, r in runs], indent=2,
+                                                 default=str) + "\n")
     if args.write_docs:
-        cmd = "vins-tools bench accuracy " + " ".join(sys.argv[3:]) if len(sys.argv) > 3 else "vins-tools bench accuracy"
-        text = (f"Command: `{cmd}` ({'%g s per sequence' % duration if duration else 'full length'}, seed "
-                f"{args.seed}; {machine_line()}).\n\n" + format_table(rows, markdown=True))
-        write_docs_block("accuracy", text, Path(args.docs))
-        print(f"wrote the rows into {args.docs}")
+        _write_docs(args, runs, duration, seeds)
     return 0 if all(r.status == "ok" for r in rows) else 1
+
+
+def _write_docs(args, runs: list[tuple[int, Row]], duration: float | None, seeds: list[int]) -> None:
+    from . import accuracy_seeds
+
+    cmd = "vins-tools bench accuracy " + " ".join(sys.argv[3:]) if len(sys.argv) > 3 else "vins-tools bench accuracy"
+    what = (f"{'%g s per sequence' % duration if duration else 'full length'}, preset {args.preset}, "
+            f"seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}; {machine_line()}")
+    if len(seeds) > 1:
+        text = f"Command: `{cmd}` ({what}).\n\n" + accuracy_seeds.format_table(runs, markdown=True)
+    else:
+        text = f"Command: `{cmd}` ({what}).\n\n" + format_table([r for _, r in runs], markdown=True)
+    marker = "accuracy" if args.preset == "ideal" else f"accuracy-{args.preset}"
+    write_docs_block(marker, text, Path(args.docs))
+    print(f"wrote the rows into {args.docs} (block {marker})")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -384,7 +444,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--list", action="store_true", help="list the suite and exit")
     p.add_argument("--quick", action="store_true", help=f"first {QUICK_SECONDS:g} s of each sequence")
     p.add_argument("--duration", type=float, help="seconds of each sequence (default: full length)")
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--preset", choices=("realistic", "ideal"), default="realistic",
+                   help="simulator preset (vins-tools simulate --preset) [realistic]")
+    p.add_argument("--seed", type=int, default=1, help="first seed [1]")
+    p.add_argument("--seeds", type=int, help="seeds per sequence: --seed, --seed + 1, ... [3 realistic, 1 ideal]")
+    p.add_argument("--cache-limit-gb", type=float, default=10.0,
+                   help="least recently used renders are removed beyond this [10 GB]")
     p.add_argument("--config", default=str(default_config()))
     p.add_argument("--runner", default=str(offline_runner()), help="vins_offline executable")
     p.add_argument("--out", default=str(REPO_ROOT / "results" / "bench_accuracy"))
