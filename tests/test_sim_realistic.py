@@ -214,6 +214,8 @@ def test_rotor_vibration_shows_at_the_aliased_rotor_frequencies():
 
 def test_cli_writes_the_preset_the_calibration_error_and_the_nominal_sensor_yaml(tmp_path):
     out = tmp_path / "sim"
+    h = subprocess.run([sys.executable, "-m", "vins_py_tools.cli", "simulate", "--help"], capture_output=True, text=True)
+    assert h.returncode == 0 and "--calib-focal-pct" in h.stdout, h.stderr[-300:]
     r = subprocess.run([sys.executable, "-m", "vins_py_tools.cli", "simulate", "--preset", "realistic", "--builtin",
                         "hover_then_fly", "--duration", "1", "--seed", "2", "--drop-rate", "0", "--out", str(out),
                         "--no-bag", "--quiet"], capture_output=True, text=True)

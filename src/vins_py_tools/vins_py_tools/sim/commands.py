@@ -60,7 +60,7 @@ EFFECTS = [
     ("--vibration-gyr", float, "RAD_S", "rotor vibration amplitude while airborne [rad/s]"),
     ("--calib-rot-deg", float, "DEG", "rendered camera-IMU rotation differs from the config's by this [deg]"),
     ("--calib-trans-mm", float, "MM", "rendered camera-IMU translation differs by this [mm]"),
-    ("--calib-focal-pct", float, "PCT", "rendered focal lengths differ by N(0, PCT %)"),
+    ("--calib-focal-pct", float, "PCT", "rendered focal lengths differ by N(0, PCT percent)"),
     ("--calib-center-px", float, "PX", "rendered principal points differ by N(0, PX^2)"),
 ]
 
