@@ -61,7 +61,8 @@ class SimOptions:
     config: str | None = None
     knot_dt: float = 0.1               # spline knot spacing [s]
     quiet: bool = False
-    # --preset: the effects below (presets.py holds the meaning and units of each; defaults = ideal)
+    # effects (presets.py: meaning and units of each; these defaults = ideal). `preset` only names where the values
+    # came from: commands.effect_values fills them from --preset, Python callers pass presets.preset_values(name)
     preset: str = "ideal"
     scene: str = "procedural"          # procedural | euroc
     shot_noise: float = 0.0
@@ -102,6 +103,8 @@ def _check_options(o: SimOptions) -> None:
 
 
 def _check_effects(o: SimOptions) -> None:
+    if o.preset not in PRESETS:
+        raise ToolError(f"unknown preset '{o.preset}' (choose from {', '.join(PRESETS)})")
     if o.scene not in ("procedural", "euroc"):
         raise ToolError(f"--scene must be procedural or euroc, got {o.scene}")
     bounded = {"vignetting": (0.0, 0.9), "dark_stretches": (0.0, 0.8), "dark_level": (0.02, 1.0),
