@@ -234,3 +234,15 @@ def test_cli_writes_the_preset_the_calibration_error_and_the_nominal_sensor_yaml
     yaml_text = (out / "mav0" / "cam0" / "sensor.yaml").read_text()
     assert f"intrinsics: [{cam0.fx!r}, {cam0.fy!r}, {cam0.cx!r}, {cam0.cy!r}]" in yaml_text   # nominal, not true
     assert len(list((out / "mav0" / "cam0" / "data").glob("*.png"))) == m["frames"] > 0
+
+
+def test_euroc_scene_falls_back_to_procedural_textures_without_the_shared_frames(tmp_path, monkeypatch):
+    from vins_py_tools.sim.scene_euroc import build_euroc_scene
+
+    monkeypatch.setenv("VINS_SHARED_DATA", str(tmp_path))      # an empty folder: no EuRoC frames
+    path = np.stack([np.linspace(-2, 2, 50), np.zeros(50), np.full(50, 1.2)], axis=1)
+    scene = build_euroc_scene(path, seed=3, floor_z=0.0)
+    counts = scene.summary()["objects"]
+    print(f"fallback scene: {scene.texture_source}; objects {counts}")
+    assert scene.texture_source.startswith("procedural")
+    assert counts["mat"] >= 5 and counts["poster"] >= 5 and counts["clutter"] >= 5
