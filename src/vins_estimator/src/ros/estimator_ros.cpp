@@ -318,6 +318,11 @@ void EstimatorRos::publishUpdate(const std_msgs::Header& header, EstimatorStatus
   ps.pose = toPose(s.p, s.q.normalized());
   path_.header.stamp = header.stamp;
   path_.poses.push_back(ps);
+  // Bounded, so that memory and the cost of each publish stay flat over a long flight (vins-tools soak: the whole
+  // path grew the process by ~14 MB in 30 min): the newest kPathKeep to 2 kPathKeep poses, trimmed in halves so the
+  // trim is O(1) per pose on average. The full trajectory is in trajectory.tum.
+  if (path_.poses.size() >= 2 * kPathKeep)
+    path_.poses.erase(path_.poses.begin(), path_.poses.begin() + kPathKeep);
   pub_path_.publish(path_);
 
   tf::Transform T;

@@ -61,6 +61,7 @@ class EstimatorRos {
   ros::Publisher pub_imu_prop_, pub_odom_, pub_path_, pub_cloud_, pub_extrinsic_, pub_bias_, pub_timing_, pub_td_;
   Eigen::Vector3d bias_g_ = Eigen::Vector3d::Zero(), bias_a_ = Eigen::Vector3d::Zero();  // last tracked biases
   tf::TransformBroadcaster tf_;
+  static constexpr size_t kPathKeep = 8192;  // /vins_estimator/path shows 8192..16383 poses (7-14 min at 20 Hz)
   nav_msgs::Path path_;
 
   std::atomic<bool> running_{true};
