@@ -25,8 +25,9 @@ from vins_py_tools.sim.builtins import RATE_HZ, SOAK_LOOP_START_S, SOAK_PERIOD_S
 def test_soak_loop_repeats_exactly() -> None:
     s = builtin_samples("soak_loop")
     i0, n = int(SOAK_LOOP_START_S * RATE_HZ), int(SOAK_PERIOD_S * RATE_HZ)
-    dp = np.abs(s.p[i0 + n:i0 + n + 200] - s.p[i0:i0 + 200]).max()
-    dq = np.abs(np.abs(np.sum(s.q_xyzw[i0 + n:i0 + n + 200] * s.q_xyzw[i0:i0 + 200], axis=1)) - 1.0).max()
+    # the first 0.5 s past the seam (the attitude's second derivative is one-sided at the render's last samples)
+    dp = np.abs(s.p[i0 + n:i0 + n + 100] - s.p[i0:i0 + 100]).max()
+    dq = np.abs(np.abs(np.sum(s.q_xyzw[i0 + n:i0 + n + 100] * s.q_xyzw[i0:i0 + 100], axis=1)) - 1.0).max()
     print(f"seam: position {dp:.2e} m, quaternion {dq:.2e}")
     assert dp < 1e-9 and dq < 1e-9
     # and it flies: the loop is not a hover
