@@ -215,6 +215,27 @@ def test_roslaunch_log_tells_bag_end_from_node_death(tmp_path):
     assert demo.first_required_death(log) is None
 
 
+def test_supervisor_stops_when_roslaunch_cannot_start_a_node(tmp_path):
+    """roslaunch keeps running without a node it cannot find: the wait ends at once, naming it, not at the timeout."""
+    import time
+
+    from vins_py_tools import demo
+    from vins_py_tools.errors import ToolError
+
+    log = tmp_path / "pipeline.log"
+    script = ("echo started; echo 'ERROR: cannot launch node of type [vins_py_tools/soak_player.py]: Cannot "
+              "locate node' ; sleep 60")
+    sup = demo.Supervisor()
+    proc = sup.start(["bash", "-c", script], log, cwd=tmp_path)
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(ToolError, match=r"soak_player\.py"):
+            sup.wait(proc, 50.0, log)
+    finally:
+        sup.shutdown()
+    assert time.monotonic() - t0 < 10.0
+
+
 # --------------------------------------------------------------------------------------------- bad input (issue 6)
 def _demo_on_bag(tmp_path, capsys, bag: Path, config: Path | None = None) -> tuple[int, str]:
     from vins_py_tools import cli

@@ -111,6 +111,8 @@ def test_imu_outage_drops_frames_resets_once_and_reinitializes(faulted_run: dict
     print(f"IMU outage {a}-{b} s: tracking again at {back:.2f} s; ATE posyaw {ate_before * 100:.2f} cm before "
           f"({n_before} poses), {ate_after * 100:.2f} cm after ({n_after} poses); resets: "
           f"{[r['reason'] for r in resets]}")
+    # Declared while it lasts (the first frame past imu_timeout = 0.2 s) and ended when the IMU is back.
+    assert len(at(run, "imu_outage", a + 0.2, a + 0.3)) == 1, at(run, "imu_outage", 0, LENGTH_S)
     assert len(at(run, "imu_outage_end", b, b + 0.05)) == 1
     assert len(resets) == 1 and "IMU outage" in resets[0]["reason"]
     assert not np.any((t > a) & (t < b))  # nothing published from inside the hole

@@ -3,7 +3,8 @@ render, across four seams of the loop (stamps moved on by one 20 s period per pa
 
 Asserted: the loop seams are exact (the built-in repeats to machine precision), the run crosses every seam without
 a reset and keeps tracking to the end, every minute's posyaw ATE is within the accuracy goal (0.05 m), the
-latency p99 is under 100 ms, and memory is sampled every 10 s with under 5 MB of growth after the first minute.
+latency p99 is under 100 ms (and the estimator's own stamp_latency_ms agrees with the player's figure, which
+leaves out the player's image read), and memory is sampled every 10 s with under 5 MB of growth after the first minute.
 The 30-minute figures are in docs/benchmarks.md ("Soak"); this test only shows that the tool and the pipeline hold
 up over a few passes.
 """
@@ -53,5 +54,12 @@ def test_short_soak_runs_through_the_seams(tmp_path: Path) -> None:
     assert len(res["memory_series"]) >= 8  # every 10 s
     assert res["latency_ms"]["n"] > 0.9 * res["player"]["frames"], "odometry missing for many frames"
     assert res["latency_ms"]["p99"] < 100.0
+    # The estimator's own frame-stamp latency (timing_backend.csv) against the player's outside measurement: the
+    # player starts its clock after reading the two PNGs of a frame, the estimator at the IMU sample of the frame's
+    # stamp, published before that read; so the estimator's figure is the larger by about the read (~8 ms).
+    own, player = res["estimator_stamp_latency_ms"], res["latency_ms"]
+    print(f"latency p50: player {player['p50']:.1f} ms, estimator's stamp_latency_ms {own['p50']:.1f} ms")
+    assert own["n"] > 0.9 * res["player"]["frames"]
+    assert player["p50"] - 2.0 < own["p50"] < player["p50"] + 25.0
     assert res["rss_growth_mb"] < 5.0
     assert r.returncode == 0, r.stderr[-2000:]

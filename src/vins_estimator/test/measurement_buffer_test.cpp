@@ -246,3 +246,44 @@ TEST(MeasurementBuffer, ImuHoleWithoutFramesStillMarksTheRestart) {
   EXPECT_EQ(b.imuOutages(), 1);
   EXPECT_EQ(b.outageFrames(), 0);
 }
+
+// Frame-stamp latency (issue 15): a frame's capture time is when the IMU stream reached its stamp + td, or its own
+// arrival if that came first; on any clock of the stamps (here stamps in ms, arrivals 1000 s later in ns).
+TEST(MeasurementBuffer, CaptureTimeIsWhenTheImuStreamReachedTheStamp) {
+  const int64_t wall0 = 1000000000000;  // arrival = wall0 + stamp + 2 ms of transport
+  auto arrival = [&](int64_t t_ms) { return wall0 + (t_ms + 2) * 1000000; };
+  MeasurementBuffer b;
+  b.setTimeOffsetNs(3 * 1000000);
+  for (int t = 0; t <= 60; t += 5) b.addImu(imu(t), arrival(t));
+  b.addFrame(frame(0), arrival(0) + 9 * 1000000);   // 9 ms of front end after IMU time 3 ms (sample at 5 ms)
+  b.addFrame(frame(22), arrival(22) + 4 * 1000000);  // IMU time 25 ms: the sample at 25 ms arrived first
+  b.addFrame(frame(70), arrival(70) - 1 * 1000000);  // ahead of the IMU (73 ms not yet reached): its own arrival
+  Measurement m;
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.capture_ns, arrival(5));
+  EXPECT_EQ(m.arrival_ns, arrival(0) + 9 * 1000000);
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.capture_ns, arrival(25));
+  for (int t = 65; t <= 80; t += 5) b.addImu(imu(t), arrival(t));
+  ASSERT_TRUE(b.tryPop(&m));
+  EXPECT_EQ(m.capture_ns, arrival(70) - 1 * 1000000);
+  EXPECT_EQ(m.capture_ns, m.arrival_ns);
+}
+
+// The clock holds the newest kMarks samples: older stamps are unknown, not mapped to the oldest mark.
+TEST(StreamClock, ForgetsStampsOlderThanItsMarks) {
+  StreamClock c;
+  const int64_t n = static_cast<int64_t>(StreamClock::kMarks);
+  for (int64_t k = 0; k < n + 10; ++k) c.add(10 * k, 1000 + k);
+  int64_t a = 0;
+  EXPECT_FALSE(c.arrivalAt(0, &a));
+  EXPECT_FALSE(c.arrivalAt(95, &a));  // before the oldest held mark (100)
+  ASSERT_TRUE(c.arrivalAt(100, &a));
+  EXPECT_EQ(a, 1010);
+  ASSERT_TRUE(c.arrivalAt(101, &a));  // the first sample at or past it
+  EXPECT_EQ(a, 1011);
+  EXPECT_FALSE(c.arrivalAt(10 * (n + 10), &a));  // past the newest: not reached yet
+  c.add(50, 5);                                  // out of order: ignored
+  ASSERT_TRUE(c.arrivalAt(10 * (n + 9), &a));
+  EXPECT_EQ(a, 1000 + n + 9);
+}

@@ -56,7 +56,7 @@ TEST(RunOutputs, WritesEveryFileWithItsHeader) {
     bt.total_ms = 9.5;
     bt.keyframe = true;
     bt.num_landmarks = 80;
-    out.addBackendTiming(7, bt, 12.5);
+    out.addBackendTiming(7, bt, 12.5, 20.25);
     out.addEvent(7, "reset", "a \"quoted\" reason");
     vins_estimator::RunSummary sum;
     sum.frames = 3;
@@ -64,6 +64,7 @@ TEST(RunOutputs, WritesEveryFileWithItsHeader) {
     sum.first_frame_s = 1403715273.262142976;
     sum.queue_overflow_frames = 4;
     sum.latency_max_ms = 61.5;
+    sum.stamp_latency_max_ms = 70.5;
     out.writeSummary(sum);
   }
   const fs::path o = d / "a" / "b";
@@ -74,8 +75,8 @@ TEST(RunOutputs, WritesEveryFileWithItsHeader) {
             "stamp_ns,prediction_ms,tracking_ms,stereo_ms,detection_ms,ransac_ms,total_ms,detected,num_features,"
             "num_stereo\n7,0.0000,0.0000,0.0000,0.0000,0.0000,3.2500,1,150,120\n");
   EXPECT_EQ(slurp(o / "timing_backend.csv"),
-            "stamp_ns,triangulation_ms,local_ba_ms,marginalization_ms,total_ms,keyframe,num_landmarks,latency_ms\n"
-            "7,0.0000,0.0000,0.0000,9.5000,1,80,12.5000\n");
+            "stamp_ns,triangulation_ms,local_ba_ms,marginalization_ms,total_ms,keyframe,num_landmarks,latency_ms,"
+            "stamp_latency_ms\n7,0.0000,0.0000,0.0000,9.5000,1,80,12.5000,20.2500\n");
   EXPECT_EQ(slurp(o / "events.jsonl"),
             "{\"stamp_ns\": 7, \"event\": \"reset\", \"reason\": \"a \\\"quoted\\\" reason\"}\n");
   const YAML::Node summary = YAML::LoadFile((o / "summary.json").string());  // JSON is YAML
@@ -85,6 +86,7 @@ TEST(RunOutputs, WritesEveryFileWithItsHeader) {
   EXPECT_NEAR(summary["first_frame_s"].as<double>(), 1403715273.262143, 1e-6);
   EXPECT_EQ(summary["queue_overflow_frames"].as<int>(), 4);
   EXPECT_DOUBLE_EQ(summary["latency_max_ms"].as<double>(), 61.5);
+  EXPECT_DOUBLE_EQ(summary["stamp_latency_max_ms"].as<double>(), 70.5);
   fs::remove_all(d);
 }
 

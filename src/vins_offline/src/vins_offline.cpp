@@ -100,7 +100,7 @@ class OfflinePipeline {
   OfflinePipeline(const feature_tracker::TrackerConfig& tcfg, const vins_estimator::EstimatorConfig& ecfg,
                   vins_estimator::RunOutputs* out, vins_estimator::RunSummary* summary, bool quiet)
       : tracker_(tcfg), estimator_(ecfg), propagator_(Eigen::Vector3d(0, 0, ecfg.imu.g_norm)), out_(out),
-        summary_(summary), quiet_(quiet) {
+        summary_(summary), quiet_(quiet), imu_timeout_ns_(vins_estimator::bufferLimits(ecfg).imu_timeout_ns) {
     propagator_.setNoise(ecfg.imu);
     propagator_.setFaultLimits(ecfg.camera_timeout, ecfg.imu_timeout);
     tracker_.setTimeOffset(ecfg.td);
@@ -137,8 +137,17 @@ class OfflinePipeline {
     if (last_imu_ns_ > t + tracker_.timeOffsetNs()) {  // IMU already past the stamp: nothing to wait for
       trackPair({t, left, right});
       drain();
-    } else {
-      pending_.push_back({t, left, right});
+      return;
+    }
+    pending_.push_back({t, left, right});
+    // No IMU for imu_timeout before this pair: the IMU is out. The waiting pairs go on now (the ROS tracker's
+    // FrameGate releases a held pair after its wait too), so the buffer declares the outage as it happens
+    // (imu_outage) and drops them, and the images are not held in memory until the IMU returns.
+    if (last_imu_ns_ != INT64_MIN && t + tracker_.timeOffsetNs() - last_imu_ns_ > imu_timeout_ns_) {
+      for (const Pair& p : pending_) trackPair(p);
+      pending_.clear();
+      drain();
+      takeFaultEvents();
     }
   }
 
@@ -212,7 +221,7 @@ class OfflinePipeline {
     while (buffer_.tryPop(&m)) {
       takeFaultEvents();
       const vins_estimator::EstimatorStatus st = estimator_.process(m);
-      out_->recordUpdate(m.frame, st, estimator_, summary_, 1e-6 * (vins_estimator::steadyNowNs() - m.arrival_ns));
+      out_->recordUpdate(m, st, estimator_, summary_);
       if (st == vins_estimator::EstimatorStatus::kTracking) {
         const vins_estimator::NavState s = estimator_.latestState();
         propagator_.reset(s, estimator_.latestCovariance(), !estimator_.bridgingGap());
@@ -235,6 +244,7 @@ class OfflinePipeline {
   std::deque<Pair> pending_;
   int64_t last_imu_ns_ = INT64_MIN;
   bool quiet_;
+  int64_t imu_timeout_ns_;  // estimator.imu_timeout: pairs stop waiting for the IMU (stereo())
 };
 
 }  // namespace

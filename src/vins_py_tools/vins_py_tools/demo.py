@@ -55,6 +55,9 @@ def _raise_interrupted(signum, _frame):
     raise Interrupted(signal.Signals(signum).name)
 
 
+LAUNCH_WATCH_S = 120.0  # Supervisor.wait reads roslaunch's log for nodes it could not start this long
+
+
 @dataclass
 class Supervisor:
     """Starts children in their own sessions and ends every process of their trees on shutdown()."""
@@ -74,11 +77,23 @@ class Supervisor:
         self.monitors.append(mon.start())
         return proc
 
-    def wait(self, proc: subprocess.Popen, timeout_s: float) -> int:
-        try:
-            return proc.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            raise ToolError(f"{' '.join(proc.args[:3])}... still running after {timeout_s:.0f} s; stopped") from None
+    def wait(self, proc: subprocess.Popen, timeout_s: float, log_path: Path | None = None) -> int:
+        """Exit code of `proc`; with log_path, stops early when roslaunch says it cannot launch a node (it would
+        otherwise run on without it until the timeout)."""
+        start = time.monotonic()
+        deadline = start + timeout_s
+        while True:
+            try:
+                return proc.wait(timeout=min(2.0, max(0.0, deadline - time.monotonic())))
+            except subprocess.TimeoutExpired:
+                pass
+            # roslaunch starts every node within its first seconds: the log is read only then
+            early = time.monotonic() - start < LAUNCH_WATCH_S
+            failed = unlaunchable_node(log_path) if log_path is not None and early else None
+            if failed is not None:
+                raise ToolError(f"roslaunch could not start a node: {failed} (see {log_path})")
+            if time.monotonic() >= deadline:
+                raise ToolError(f"{' '.join(proc.args[:3])}... still running after {timeout_s:.0f} s; stopped")
 
     def _tree(self) -> list[psutil.Process]:
         found: dict[int, psutil.Process] = {}
@@ -323,7 +338,7 @@ def run_pipeline(sup: Supervisor, cmd: list[str], run_dir: Path, env: dict | Non
     log(f"running {what}: {' '.join(cmd) if cmd[0] != 'bash' else cmd[2]}")
     t0 = time.monotonic()
     proc = sup.start(cmd, run_dir / "pipeline.log", env=env, cpu_csv=run_dir / run_io.CPU_USAGE, cwd=REPO_ROOT)
-    code = sup.wait(proc, timeout_s)
+    code = sup.wait(proc, timeout_s, run_dir / "pipeline.log" if cmd[0] == "bash" else None)
     wall = time.monotonic() - t0
     if code != 0:
         tail = (run_dir / "pipeline.log").read_text(errors="replace").splitlines()[-15:]
@@ -337,6 +352,14 @@ def run_pipeline(sup: Supervisor, cmd: list[str], run_dir: Path, env: dict | Non
             raise ToolError(f"the estimator wrote no {run_dir / run_io.SUMMARY}; see {run_dir / 'pipeline.log'}")
     log(f"{what} finished in {wall:.1f} s")
     return wall
+
+
+def unlaunchable_node(log_path: Path) -> str | None:
+    """roslaunch's "cannot launch node of type [...]" line, if the log has one."""
+    if not log_path.is_file():
+        return None
+    m = re.search(r"cannot launch node of type \[[^\]]+\][^\n]*", log_path.read_text(errors="replace"))
+    return m.group(0) if m else None
 
 
 def first_required_death(log_path: Path) -> tuple[str, str] | None:

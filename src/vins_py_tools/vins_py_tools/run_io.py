@@ -18,8 +18,9 @@ FRONTEND_COLUMNS = ("stamp_ns", "prediction_ms", "tracking_ms", "stereo_ms", "de
                     "total_ms", "detected", "num_features", "num_stereo")
 BACKEND_COLUMNS = ("stamp_ns", "triangulation_ms", "local_ba_ms", "marginalization_ms", "total_ms", "keyframe",
                    "num_landmarks")
-# Since issue 15: wall time from the frame's arrival at the back end to its odometry publish (queue + solve).
-BACKEND_OPTIONAL = ("latency_ms",)
+# Since issue 15: wall time to the odometry publish from the arrival at the back end (latency_ms) and from the
+# frame stamp (stamp_latency_ms, timing.py).
+BACKEND_OPTIONAL = ("latency_ms", "stamp_latency_ms")
 
 # file names inside a run folder (output_path)
 TRAJECTORY = "trajectory.tum"

@@ -3,9 +3,11 @@
 Input: timing_frontend.csv and/or timing_backend.csv of a run (docs/architecture.md). Per module: mean, median and
 95th percentile of its wall time [ms] over the updates in which it ran, and its update rate [Hz] from the stamps.
 
-The back end's latency row (latency_ms, issue 15) is the wall time from a frame's arrival at the back end to its
-odometry publish: queue wait plus solve, what grows when the back end falls behind (bounded by
-estimator.max_queued_frames). Which rows count for a module: feature detection the rows with `detected` = 1 (it runs at ~10 Hz, paper 3.1); every
+The back end's two latency rows (issue 15) end at a frame's odometry publish. latency_ms starts at its arrival at
+the back end: queue wait plus solve, what grows when the back end falls behind (bounded by
+estimator.max_queued_frames). stamp_latency_ms starts at the frame's stamp, as the IMU stream delivered that
+instant (the arrival of the first IMU sample at or past it; vins_estimator/stream_clock.h): transport, front end,
+queue and solve, on any clock of the data (live, a bag at any rate, the offline runner). Which rows count for a module: feature detection the rows with `detected` = 1 (it runs at ~10 Hz, paper 3.1); every
 other module, totals included, the rows where its time is > 0 (marginalization is skipped on some updates, tracking
 on the first frame, the back end's modules before initialization). Rate = runs / observed time, observed time = stamp span + one median frame interval,
 so that N frames at 20 Hz give exactly 20 Hz and detection on every other frame exactly 10 Hz.
@@ -35,8 +37,9 @@ BACKEND_MODULES = [
     ("Local BA", "local_ba_ms", "positive"),
     ("Marginalization", "marginalization_ms", "positive"),
     ("Back-end total", "total_ms", "positive"),
-    # Not a module: arrival at the back end to the odometry publish (queue wait + solve), runs since issue 15.
+    # Not modules: to the odometry publish from the arrival at the back end and from the frame stamp (issue 15).
     ("Latency (arrival to publish)", "latency_ms", "positive"),
+    ("Latency (stamp to publish)", "stamp_latency_ms", "positive"),
 ]
 
 
@@ -63,7 +66,7 @@ def module_stats(table: Table, kind: str) -> list[ModuleStats]:
     seconds = observed_seconds(table["stamp_ns"])
     out = []
     for label, column, rule in modules:
-        if column not in table.columns:  # latency_ms: absent in runs before issue 15
+        if column not in table.columns:  # latency columns: absent in older runs
             continue
         values = table[column]
         if rule == "all":

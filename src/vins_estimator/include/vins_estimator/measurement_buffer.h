@@ -28,6 +28,7 @@
 #include "vins_core/imu_types.h"
 #include "vins_estimator/estimator_config.h"
 #include "vins_estimator/estimator_events.h"
+#include "vins_estimator/stream_clock.h"
 
 namespace vins_estimator {
 
@@ -38,6 +39,9 @@ struct Measurement {
   std::vector<vins_core::ImuSample> imu;
   bool imu_restart = false;  // first frame after an IMU outage: the estimator resets before taking it
   int64_t arrival_ns = 0;    // steady clock when the frame was added (latency: arrival to odometry publish)
+  // Steady clock when the frame's instant became observable (stream_clock.h): the arrival of the first IMU sample
+  // at or past stamp + td, or arrival_ns if earlier. Publish minus this is the frame-stamp latency.
+  int64_t capture_ns = 0;
 };
 
 // Bounds and the IMU timeout of MeasurementBuffer (config keys estimator.max_queued_frames, max_queued_imu,
@@ -65,7 +69,8 @@ int64_t steadyNowNs();
 class MeasurementBuffer {
  public:
   void setLimits(const BufferLimits& limits);
-  void addImu(const vins_core::ImuSample& s);
+  // arrival_ns: when the sample arrived (steady clock; default now), for the frames' capture time.
+  void addImu(const vins_core::ImuSample& s, int64_t arrival_ns = steadyNowNs());
   // arrival_ns: when the frame entered the pipeline (steady clock; default now), handed back in Measurement.
   void addFrame(const vins_core::FeatureFrame& f, int64_t arrival_ns = steadyNowNs());
   int64_t clockJumps() const {  // jumps back seen on either stream
@@ -100,13 +105,16 @@ class MeasurementBuffer {
   size_t dropWaitingLocked(int64_t after_ns, int64_t before_ns);  // frames with stamp + td in (after, before)
   bool imuOutageLocked(const vins_core::FeatureFrame& f);  // true: the frame is dropped (outage)
   void imuReturnedLocked(int64_t t_ns);
+  // The buffered IMU serves no frame any more (a clock jump or an outage): start a new IMU timeline.
+  void restartImuTimelineLocked(int64_t hole_end_ns);
 
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<vins_core::ImuSample> imu_;
+  StreamClock imu_arrivals_;
   struct Queued {
     vins_core::FeatureFrame frame;
-    int64_t arrival_ns;
+    int64_t arrival_ns, capture_ns;
   };
   std::deque<Queued> frames_;
   int64_t hole_end_ns_ = INT64_MIN;  // first IMU sample after the last outage: earlier frames have no interval

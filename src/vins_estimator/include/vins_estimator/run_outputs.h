@@ -12,6 +12,7 @@
 #include "vins_core/timing.h"
 #include "vins_estimator/estimator.h"
 #include "vins_estimator/init_log.h"
+#include "vins_estimator/measurement_buffer.h"
 #include "vins_estimator/nav_state.h"
 #include "vins_estimator/pose_covariance.h"
 
@@ -32,6 +33,7 @@ struct RunSummary {
   int64_t imu_outages = 0;         // IMU outages (each ends in a reset once the IMU is back)
   int64_t stale_outputs = 0;       // episodes of imu_propagate marked stale (no window update for camera_timeout)
   double latency_max_ms = 0.0;     // largest latency_ms of timing_backend.csv
+  double stamp_latency_max_ms = 0.0;  // largest stamp_latency_ms of timing_backend.csv
   double first_frame_s = -1.0;     // stamp of the first frame [s]
   double init_time_s = -1.0;       // first successful initialization minus first frame [s]
   double data_s = 0.0;             // span of the data processed [s]
@@ -65,8 +67,11 @@ class RunOutputs {
   // (covarianceHeader()).
   void addCovariance(int64_t stamp_ns, const StateCovariance& c);
   void addFrontendTiming(int64_t stamp_ns, const vins_core::FrontendTiming& t);
-  // latency_ms: wall time from the frame's arrival (MeasurementBuffer) to the end of its update and publish.
-  void addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t, double latency_ms);
+  // latency_ms: wall time from the frame's arrival at the back end (MeasurementBuffer) to the end of its update and
+  // publish; stamp_latency_ms: from the frame's capture (its stamp, as the IMU stream delivered it:
+  // stream_clock.h) to the same point, i.e. also transport and front end.
+  void addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t, double latency_ms,
+                        double stamp_latency_ms);
   void addInitAttempt(const InitAttempt& a);
   void addEvent(int64_t stamp_ns, const std::string& event, const std::string& reason);
   void writeSummary(const RunSummary& s);    // summary.json (rewritten each call)
@@ -82,8 +87,8 @@ class RunOutputs {
 
   // After each Estimator::processFrame: backend timing, the trajectory line (when tracking), the new init attempts
   // and the estimator's events; keeps the counters of `summary` (frames, keyframes, resets, init time, latency).
-  void recordUpdate(const vins_core::FeatureFrame& frame, EstimatorStatus status, Estimator& est,
-                    RunSummary* summary, double latency_ms);
+  // Call it right after the update's publish: the latencies of `m` end now.
+  void recordUpdate(const Measurement& m, EstimatorStatus status, Estimator& est, RunSummary* summary);
   void addEvents(const std::vector<EstimatorEvent>& events);
 
  private:

@@ -1,5 +1,6 @@
 #include "vins_estimator/measurement_buffer.h"
 
+#include <algorithm>
 #include <sstream>
 
 #include "vins_core/stamp_jump.h"
@@ -16,14 +17,20 @@ void MeasurementBuffer::setLimits(const BufferLimits& limits) {
   limits_ = limits;
 }
 
-void MeasurementBuffer::addImu(const vins_core::ImuSample& s) {
+void MeasurementBuffer::restartImuTimelineLocked(int64_t hole_end_ns) {
+  imu_.clear();
+  imu_arrivals_.clear();
+  last_popped_frame_ns_ = INT64_MIN;
+  hole_end_ns_ = hole_end_ns;
+  imu_out_ = false;
+}
+
+void MeasurementBuffer::addImu(const vins_core::ImuSample& s, int64_t arrival_ns) {
   {
     std::lock_guard<std::mutex> lk(mu_);
     if (vins_core::classifyStampJump(last_imu_ns_, s.t_ns, 1e9) == vins_core::StampJump::kBack) {
-      imu_.clear();  // a restarted bag: the buffered samples are of the old timeline
+      restartImuTimelineLocked(INT64_MIN);  // a restarted bag: the buffered samples are of the old timeline
       last_imu_ns_ = INT64_MIN;
-      last_popped_frame_ns_ = hole_end_ns_ = INT64_MIN;
-      imu_out_ = false;
       ++clock_jumps_;
     }
     if (s.t_ns <= last_imu_ns_) {
@@ -46,6 +53,7 @@ void MeasurementBuffer::addImu(const vins_core::ImuSample& s) {
       imu_overflowing_ = true;
     }
     imu_.push_back(s);
+    imu_arrivals_.add(s.t_ns, arrival_ns);
   }
   cv_.notify_one();
 }
@@ -74,11 +82,7 @@ void MeasurementBuffer::imuReturnedLocked(int64_t t_ns) {
     << t_ns << " ns): frames inside the hole are dropped (" << n << " waiting, " << outage_frames_
     << " in IMU outages so far); the estimator resets";
   events_.add(t_ns, "imu_outage_end", r.str());
-  // The samples before the hole serve no frame any more: the next frame opens a new window.
-  imu_.clear();
-  last_popped_frame_ns_ = INT64_MIN;
-  hole_end_ns_ = t_ns;
-  imu_out_ = false;
+  restartImuTimelineLocked(t_ns);  // the samples before the hole serve no frame: the next opens a new window
   imu_restart_ = last_frame_ns_ != INT64_MIN;
 }
 
@@ -132,7 +136,10 @@ void MeasurementBuffer::addFrame(const vins_core::FeatureFrame& f, int64_t arriv
         << oldest << " ns (" << overflow_frames_ << " dropped for a full queue so far)";
       events_.add(oldest, "queue_overflow", r.str());
     }
-    frames_.push_back({f, arrival_ns});
+    int64_t capture_ns = arrival_ns;  // the IMU may have reached the stamp earlier (stream_clock.h)
+    int64_t imu_at = 0;
+    if (imu_arrivals_.arrivalAt(f.stamp_ns + td_ns_, &imu_at)) capture_ns = std::min(capture_ns, imu_at);
+    frames_.push_back({f, arrival_ns, capture_ns});
     max_pending_ = std::max(max_pending_, frames_.size());
   }
   cv_.notify_one();
@@ -153,6 +160,7 @@ bool MeasurementBuffer::readyLocked() const {
 void MeasurementBuffer::popLocked(Measurement* out) {
   out->frame = std::move(frames_.front().frame);
   out->arrival_ns = frames_.front().arrival_ns;
+  out->capture_ns = frames_.front().capture_ns;
   frames_.pop_front();
   out->imu_restart = imu_restart_;
   imu_restart_ = imu_overflowing_ = false;

@@ -59,7 +59,7 @@ RunOutputs::RunOutputs(const std::string& dir) : dir_(dir) {
                                "detected,num_features,num_stereo\n");
   be_ = std::make_unique<File>(p("timing_backend.csv"),
                                "stamp_ns,triangulation_ms,local_ba_ms,marginalization_ms,total_ms,keyframe,"
-                               "num_landmarks,latency_ms\n");
+                               "num_landmarks,latency_ms,stamp_latency_ms\n");
   init_ = std::make_unique<File>(p("init_log.jsonl"), nullptr);
   events_ = std::make_unique<File>(p("events.jsonl"), nullptr);
   ext_ = std::make_unique<File>(p("extrinsics.csv"), "stamp_ns,camera,px,py,pz,qx,qy,qz,qw\n");
@@ -128,11 +128,12 @@ void RunOutputs::addFrontendTiming(int64_t stamp_ns, const vins_core::FrontendTi
   fe_->line(buf);
 }
 
-void RunOutputs::addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t, double latency_ms) {
+void RunOutputs::addBackendTiming(int64_t stamp_ns, const vins_core::BackendTiming& t, double latency_ms,
+                                  double stamp_latency_ms) {
   char buf[256];
-  std::snprintf(buf, sizeof(buf), "%lld,%.4f,%.4f,%.4f,%.4f,%d,%d,%.4f", static_cast<long long>(stamp_ns),
+  std::snprintf(buf, sizeof(buf), "%lld,%.4f,%.4f,%.4f,%.4f,%d,%d,%.4f,%.4f", static_cast<long long>(stamp_ns),
                 t.triangulation_ms, t.local_ba_ms, t.marginalization_ms, t.total_ms, t.keyframe ? 1 : 0,
-                t.num_landmarks, latency_ms);
+                t.num_landmarks, latency_ms, stamp_latency_ms);
   be_->line(buf);
 }
 
@@ -167,6 +168,7 @@ void RunOutputs::writeSummary(const RunSummary& s) {
         << "  \"imu_outages\": " << s.imu_outages << ",\n"
         << "  \"stale_outputs\": " << s.stale_outputs << ",\n"
         << "  \"latency_max_ms\": " << vins_core::jsonNumber(s.latency_max_ms) << ",\n"
+        << "  \"stamp_latency_max_ms\": " << vins_core::jsonNumber(s.stamp_latency_max_ms) << ",\n"
         << "  \"initialized\": " << (s.init_time_s >= 0 ? "true" : "false") << ",\n"
         << "  \"first_frame_s\": " << (s.first_frame_s >= 0 ? jsonFixed(s.first_frame_s) : "null") << ",\n"
         << "  \"init_time_s\": " << (s.init_time_s >= 0 ? vins_core::jsonNumber(s.init_time_s) : "null") << ",\n"
@@ -206,13 +208,17 @@ void RunOutputs::writeConfigUsed(const std::string& source_yaml,
   out << em.c_str() << "\n";
 }
 
-void RunOutputs::recordUpdate(const vins_core::FeatureFrame& frame, EstimatorStatus status, Estimator& est,
-                              RunSummary* summary, double latency_ms) {
+void RunOutputs::recordUpdate(const Measurement& m, EstimatorStatus status, Estimator& est, RunSummary* summary) {
+  const vins_core::FeatureFrame& frame = m.frame;
+  const int64_t now = steadyNowNs();
+  const double latency_ms = 1e-6 * static_cast<double>(now - m.arrival_ns);
+  const double stamp_latency_ms = 1e-6 * static_cast<double>(now - m.capture_ns);
   ++summary->frames;
   summary->latency_max_ms = std::max(summary->latency_max_ms, latency_ms);
+  summary->stamp_latency_max_ms = std::max(summary->stamp_latency_max_ms, stamp_latency_ms);
   if (summary->first_frame_s < 0) summary->first_frame_s = 1e-9 * static_cast<double>(frame.stamp_ns);
   summary->data_s = 1e-9 * static_cast<double>(frame.stamp_ns) - summary->first_frame_s;
-  addBackendTiming(frame.stamp_ns, est.lastTiming(), latency_ms);
+  addBackendTiming(frame.stamp_ns, est.lastTiming(), latency_ms, stamp_latency_ms);
   if (status == EstimatorStatus::kTracking) {
     addTrajectory(est.latestState());
     addExtrinsics(frame.stamp_ns, est.extrinsic(0), est.extrinsic(1));

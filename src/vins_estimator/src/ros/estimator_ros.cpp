@@ -118,12 +118,13 @@ EstimatorRos::~EstimatorRos() {
   std::lock_guard<std::mutex> lock(out_mutex_);
   out_->flush();
   ROS_INFO("vins_estimator: %lld frames, %lld keyframes, %lld resets; dropped %lld frames (%lld for a full queue, "
-           "%lld in IMU outages), %lld IMU samples, %lld bad feature messages; latency max %.0f ms; outputs in %s",
+           "%lld in IMU outages), %lld IMU samples, %lld bad feature messages; latency max %.0f ms (%.0f ms from the "
+           "frame stamp); outputs in %s",
            static_cast<long long>(summary_.frames), static_cast<long long>(summary_.keyframes),
            static_cast<long long>(summary_.resets), static_cast<long long>(summary_.dropped_frames),
            static_cast<long long>(buffer_.overflowFrames()), static_cast<long long>(buffer_.outageFrames()),
            static_cast<long long>(summary_.dropped_imu), static_cast<long long>(bad_feature_msgs_),
-           summary_.latency_max_ms, output_dir_.c_str());
+           summary_.latency_max_ms, summary_.stamp_latency_max_ms, output_dir_.c_str());
 }
 
 void EstimatorRos::imuCallback(const sensor_msgs::ImuConstPtr& msg) {
@@ -267,9 +268,9 @@ void EstimatorRos::processLoop() {
     header.frame_id = frame_world_;
     publishUpdate(header, st);
     {
-      // Latency: the frame's arrival in the buffer to its odometry publish (queue wait + solve + publish).
+      // Latencies to this publish: from the frame's arrival in the buffer and from its stamp (stream_clock.h).
       std::lock_guard<std::mutex> lock(out_mutex_);
-      out_->recordUpdate(m.frame, st, *estimator_, &summary_, 1e-6 * (steadyNowNs() - m.arrival_ns));
+      out_->recordUpdate(m, st, *estimator_, &summary_);
     }
     if (summary_.frames % 20 == 0) writeSummary();
   }

@@ -118,6 +118,8 @@ def analyse(run_dir: Path, gt_csv: Path, minutes: float) -> dict:
     whole = evaluate(gt_tum, run_dir / "trajectory.tum", "posyaw")
     per_min = minute_ates(gt_tum, run_dir / "trajectory.tum")
     player = json.loads((run_dir / "soak" / "player.json").read_text())
+    _, backend = run_io.read_timing(run_dir / run_io.TIMING_BACKEND)
+    own = backend["stamp_latency_ms"] if "stamp_latency_ms" in backend.columns else np.array([np.nan])
     r = {
         "minutes": minutes, "player": player,
         "rss_mb_at_60s": after[0] if after else float("nan"),
@@ -125,6 +127,9 @@ def analyse(run_dir: Path, gt_csv: Path, minutes: float) -> dict:
         "rss_growth_mb": (max(after) - after[0]) if after else float("nan"),
         "latency_ms": {"p50": float(np.percentile(lat, 50)), "p95": float(np.percentile(lat, 95)),
                        "p99": float(np.percentile(lat, 99)), "max": float(lat.max()), "n": int(lat.size)},
+        # The estimator's own stamp_latency_ms (timing_backend.csv), to compare with the player's measurement.
+        "estimator_stamp_latency_ms": {"p50": float(np.percentile(own, 50)), "p99": float(np.percentile(own, 99)),
+                                       "n": int(own.size)},
         "frames_answered": int(lat.size), "resets": len(resets), "reset_events": resets[:5],
         "ate_posyaw_m": whole["ate_trans_rmse_m"], "minute_ate_m": per_min,
         "memory_series": mem, "latency_series": lat_series,
@@ -148,7 +153,8 @@ def report_lines(r: dict) -> list[str]:
         f"resident memory of VINS-Stereo's processes: {r['rss_mb_at_60s']:.1f} MB at 1 min, {r['rss_mb_end']:.1f} MB "
         f"at the end, growth after the first minute {r['rss_growth_mb']:.1f} MB (max - value at 1 min)",
         f"latency frame -> odometry over {lat['n']} frames: p50 {lat['p50']:.1f} ms, p95 {lat['p95']:.1f} ms, "
-        f"p99 {lat['p99']:.1f} ms, max {lat['max']:.1f} ms",
+        f"p99 {lat['p99']:.1f} ms, max {lat['max']:.1f} ms (the estimator's own stamp_latency_ms: p50 "
+        f"{r['estimator_stamp_latency_ms']['p50']:.1f} ms, p99 {r['estimator_stamp_latency_ms']['p99']:.1f} ms)",
         f"resets: {r['resets']}",
         f"posyaw ATE: whole run {r['ate_posyaw_m']:.3f} m (drift of the whole flight, no loop closure); each minute "
         f"aligned on its own: median {np.median(pm) if pm else float('nan'):.3f} m, worst "
