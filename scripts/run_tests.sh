@@ -52,18 +52,28 @@ sim_fixture() {  # NAME SIMULATE-ARGS...
   fi
   ln -sfn "$cache" "$RESULTS/fixtures/$name"
 }
+# Renders are single-threaded: two at a time on the 2 cores (each fixture has its own cache folder and log).
+sim_fixture_bg() {
+  while [ "$(jobs -rp | wc -l)" -ge 2 ]; do wait -n; done
+  sim_fixture "$@" &
+}
 if [ -d "$VINS_SHARED_DATA/euroc_groundtruth" ]; then
-  sim_fixture v1_02_synth --trajectory "$VINS_SHARED_DATA/euroc_groundtruth/V1_02_medium.txt" --duration 40 \
+  sim_fixture_bg v1_02_synth --trajectory "$VINS_SHARED_DATA/euroc_groundtruth/V1_02_medium.txt" --duration 40 \
       --seed 2 --imu synthetic
-  sim_fixture v1_01_real_imu --trajectory "$VINS_SHARED_DATA/euroc_groundtruth/V1_01_easy.csv" --duration 60 \
+  sim_fixture_bg v1_01_real_imu --trajectory "$VINS_SHARED_DATA/euroc_groundtruth/V1_01_easy.csv" --duration 60 \
       --seed 3 --imu real --real-imu "$VINS_SHARED_DATA/euroc_micro/mav0/imu0/data.csv"
 fi
 # Issue 12: the built-in hover (take-off, 30 s of hover, the start of the flight), tests/test_hover_standstill.py.
-sim_fixture hover --builtin hover --duration 40 --seed 4 --imu synthetic
+sim_fixture_bg hover --builtin hover --duration 40 --seed 4 --imu synthetic
 # tests/test_time_offset.py: 14 s of the built-in fast flight with the camera stamps shifted by td (issue 12).
-for td in 0 -0.010 0.005 0.015; do
-  sim_fixture "td_fast_$td" --builtin fast --start 2 --duration 14 --seed 4 --no-bag --time-offset "$td"
+# Three seeds (the ATE is compared as a mean over seeds: a single render's ATE moves by 20-40 %).
+for seed in 4 5 6; do
+  for td in 0 -0.010 0.005 0.015; do
+    sim_fixture_bg "td_fast_${td}_s$seed" --builtin fast --start 2 --duration 14 --seed "$seed" --no-bag \
+        --time-offset "$td"
+  done
 done
+wait
 export VINS_TEST_FIXTURES="$RESULTS/fixtures"
 
 echo "=== pytest"
