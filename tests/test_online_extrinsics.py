@@ -14,7 +14,9 @@ ATE: the issue asks for 1.2x the run with the true extrinsics held constant. Not
 not stable: the estimated-extrinsics runs move with last-bit changes of the solve. On this one 40 s clip (seed 2),
 the build of 4a6a3b4 gave 0.92 cm against 0.73 cm (1.27x; estimated from the true extrinsics 1.15 cm). Since the
 window's parameter blocks sit in one buffer (0495e14; the solve no longer depends on the heap layout) it gives
-1.00 cm against 0.72 cm (1.38x; from the true extrinsics 1.01 cm). So the bound here is 1.45x and the issue keeps
+1.00 cm against 0.72 cm (1.38x; from the true extrinsics 1.01 cm). With the extrinsic prior in the first
+marginalization prior (extrinsic_prior_trans_m / _rot_deg; the translation no longer wanders by up to 20 cm after
+the first prior) 0.99 cm (1.37x; from the true extrinsics 0.95 cm). So the bound here is 1.45x and the issue keeps
 the point open. The excess is the cost of estimating 12 more states at all: the perturbed start is absorbed
 completely (asserted: at most 1.1x the run estimated from the truth; measured 0.80x and 0.98x).
 """

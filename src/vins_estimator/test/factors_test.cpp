@@ -13,6 +13,7 @@
 
 #include "vins_estimator/factor_pool.h"
 #include "vins_estimator/factors/bias_prior_factor.h"
+#include "vins_estimator/factors/extrinsic_prior_factor.h"
 #include "vins_estimator/factors/imu_factor.h"
 #include "vins_estimator/factors/pose_manifold.h"
 #include "vins_estimator/factors/reprojection_factor.h"
@@ -534,6 +535,31 @@ TEST(BiasPriorFactor, UnitResidualAtOneSigmaAndJacobianMatchesCentralDifferences
   EXPECT_LT(err, 1e-6);
   prior.disarm();
   EXPECT_FALSE(prior.armed());
+}
+
+// The extrinsic prior: zero at the guess; a translation of one sigma along x and a rotation of two sigma about z
+// give residuals 1 and 2; Jacobian vs central differences through the pose manifold.
+TEST(ExtrinsicPriorFactor, UnitResidualAtOneSigmaAndJacobianMatchesCentralDifferences) {
+  const Eigen::Quaterniond q0 = Eigen::Quaterniond(Eigen::AngleAxisd(1.2, Eigen::Vector3d(1, 2, -1).normalized()));
+  std::vector<double> T0 = {-0.02, -0.06, 0.01, q0.x(), q0.y(), q0.z(), q0.w()};
+  const double sigma_t = 0.02, sigma_r = 1.0 * M_PI / 180.0;
+  ExtrinsicPriorFactor f(T0.data(), sigma_t, sigma_r);
+  // Minus(y, x0) = Log(y x0^-1): the rotation is applied on the left, about a world (body) axis.
+  const Eigen::Quaterniond q1 = Eigen::AngleAxisd(2.0 * sigma_r, Eigen::Vector3d::UnitZ()) * q0;
+  std::vector<double> T1 = {T0[0] + sigma_t, T0[1], T0[2], q1.x(), q1.y(), q1.z(), q1.w()};
+  Eigen::Matrix<double, 6, 1> r0, r1;
+  const double* p0[] = {T0.data()};
+  const double* p1[] = {T1.data()};
+  ASSERT_TRUE(f.Evaluate(p0, r0.data(), nullptr));
+  ASSERT_TRUE(f.Evaluate(p1, r1.data(), nullptr));
+  EXPECT_LT(r0.norm(), 1e-12);
+  Eigen::Matrix<double, 6, 1> expect;
+  expect << 1.0, 0, 0, 0, 0, 2.0;
+  EXPECT_LT((r1 - expect).norm(), 1e-6) << r1.transpose();
+  const double err = vins_test::maxRelativeJacobianError(f, {T1});
+  std::printf("extrinsic prior: residual at (1 sigma, 2 sigma) %s; relative Jacobian error %.2e\n",
+              "(1, 0, 0, 0, 0, 2)", err);
+  EXPECT_LT(err, 1e-6);
 }
 
 TEST(ReprojectionFactors, PoolReusesAndResetsFactors) {

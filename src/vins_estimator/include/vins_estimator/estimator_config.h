@@ -20,6 +20,10 @@ struct EstimatorConfig {
 
   int window_size = 10;               // N of eq. 16: the window holds N + 1 frames
   bool estimate_extrinsic = false;
+  // With estimate_extrinsic: standard deviations of the configured T_b_c, a prior entered into the first
+  // marginalization prior (extrinsic_prior_factor.h) [m], [deg].
+  double extrinsic_prior_trans_m = 0.02;
+  double extrinsic_prior_rot_deg = 1.0;
   // Camera-IMU time offset td [s], camera stamp + td = IMU time (VINS-Fusion's keys): estimated online as a window
   // state (time_offset_factor.h) from the initial value td, or held at td. Off by default until the estimate
   // converges (docs/benchmarks.md "Time offset").

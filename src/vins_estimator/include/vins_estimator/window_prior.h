@@ -51,6 +51,7 @@ class WindowPrior {
 
   bool estimate_extrinsic_;
   bool estimate_td_;
+  double ext_sigma_trans_, ext_sigma_rot_;  // [m], [rad]: ExtrinsicPriorFactor of the first prior
   double cauchy_scale_;  // eq. 19
   double sqrt_info_;     // focal / sigma_px, as in the local BA
   std::shared_ptr<MarginalizationInfo> prior_;

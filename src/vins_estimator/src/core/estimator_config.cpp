@@ -59,7 +59,7 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   const vins_core::YamlConfig cfg(path);
   cfg.rejectUnknownKeys("", vins_core::knownTopLevelKeys());
   cfg.rejectUnknownKeys("estimator",
-                        {"window_size", "estimate_extrinsic", "estimate_td", "td", "keyframe_parallax",
+                        {"window_size", "estimate_extrinsic", "extrinsic_prior_trans_m", "extrinsic_prior_rot_deg", "estimate_td", "td", "keyframe_parallax",
                          "min_tracked_for_keyframe",
                          "max_num_iterations", "max_solver_time", "trust_region", "ba_solver", "cauchy_scale",
                          "reprojection_sigma_px", "min_depth", "max_depth", "init_min_features",
@@ -79,6 +79,10 @@ EstimatorConfig EstimatorConfig::load(const std::string& path) {
   c.window_size = cfg.getPositiveInt(s + "window_size");
   if (c.window_size < 2 || c.window_size > 30) cfg.fail(s + "window_size", "must be between 2 and 30");
   c.estimate_extrinsic = cfg.getBool(s + "estimate_extrinsic");
+  c.extrinsic_prior_trans_m = cfg.getPositive(s + "extrinsic_prior_trans_m");
+  c.extrinsic_prior_rot_deg = cfg.getPositive(s + "extrinsic_prior_rot_deg");
+  if (c.extrinsic_prior_rot_deg > 30.0)
+    cfg.fail(s + "extrinsic_prior_rot_deg", "must be at most 30 deg (a guess further off does not converge)");
   c.estimate_td = cfg.getBool(s + "estimate_td");
   c.td = cfg.getDouble(s + "td");
   // The observations are shifted along their velocities (first order): an offset this large belongs in the stamps.

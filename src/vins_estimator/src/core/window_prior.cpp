@@ -2,8 +2,10 @@
 
 #include <ceres/loss_function.h>
 
+#include <cmath>
 #include <exception>
 
+#include "vins_estimator/factors/extrinsic_prior_factor.h"
 #include "vins_estimator/factors/imu_factor.h"
 #include "vins_estimator/factors/reprojection_factor.h"
 #include "vins_estimator/time_offset.h"
@@ -28,6 +30,8 @@ long key(double* block) { return reinterpret_cast<long>(block); }
 WindowPrior::WindowPrior(const EstimatorConfig& cfg)
     : estimate_extrinsic_(cfg.estimate_extrinsic),
       estimate_td_(cfg.estimate_td),
+      ext_sigma_trans_(cfg.extrinsic_prior_trans_m),
+      ext_sigma_rot_(cfg.extrinsic_prior_rot_deg * M_PI / 180.0),
       cauchy_scale_(cfg.cauchy_scale),
       sqrt_info_(cfg.focal() / cfg.reprojection_sigma_px) {}
 
@@ -48,8 +52,15 @@ void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& f
     for (size_t b = 0; b < blocks_.size(); ++b)
       if (blocks_[b] == w.pose(0) || blocks_[b] == w.speedBias(0)) drop.push_back(int(b));
     info->addResidualBlock(ResidualBlockInfo(new MarginalizationFactor(prior_), nullptr, blocks_, drop));
-  } else if (bias_prior_ && bias_prior_->armed()) {
-    info->addResidualBlock(ResidualBlockInfo(bias_prior_->newFactor(), nullptr, {w.speedBias(0)}, {0}));
+  } else {
+    if (bias_prior_ && bias_prior_->armed())
+      info->addResidualBlock(ResidualBlockInfo(bias_prior_->newFactor(), nullptr, {w.speedBias(0)}, {0}));
+    // The first prior: the extrinsics become free after it (local_ba.cpp), so it carries their configured guess
+    // (held constant until now) with its uncertainty, once; the later priors inherit it.
+    for (int c = 0; c < 2 && estimate_extrinsic_; ++c)
+      info->addResidualBlock(ResidualBlockInfo(new ExtrinsicPriorFactor(w.extrinsic(c), ext_sigma_trans_,
+                                                                        ext_sigma_rot_), nullptr,
+                                               {w.extrinsic(c)}, {}));
   }
   if (standstill_) standstill_->addToMarginalization(info.get(), w);
   if (w.pre(1))  // never dropped: keyframe_policy.h bounds the interval
