@@ -160,6 +160,11 @@ TEST(EstimatorConfig, HoverAndStandstillKeys) {
   EXPECT_DOUBLE_EQ(c.init_bias_gyr_sigma, 0.01);
   expectRefusal(mutated("init_bias_acc_sigma: 0.1", "init_bias_acc_sigma: 0"), "estimator.init_bias_acc_sigma");
   expectRefusal(mutated("  init_bias_gyr_sigma: 0.01[^\n]*\n", ""), "estimator.init_bias_gyr_sigma");
+  EXPECT_DOUBLE_EQ(c.extrinsic_prior_trans_m, 0.02);
+  EXPECT_DOUBLE_EQ(c.extrinsic_prior_rot_deg, 1.0);
+  expectRefusal(mutated("extrinsic_prior_trans_m: 0.02", "extrinsic_prior_trans_m: 0"), "estimator.extrinsic_prior_trans_m");
+  expectRefusal(mutated("extrinsic_prior_rot_deg: 1.0", "extrinsic_prior_rot_deg: 45"), "estimator.extrinsic_prior_rot_deg");
+  expectRefusal(mutated("  extrinsic_prior_rot_deg: 1.0[^\n]*\n", ""), "estimator.extrinsic_prior_rot_deg");
 }
 
 // Top-level max_stamp_jump [s] (vins_core/stamp_jump.h): loaded, range-checked, and above max_feature_gap.
