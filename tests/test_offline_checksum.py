@@ -21,8 +21,10 @@ run-away 10.4 -> 0.2 deg): hover_then_fly 704e03db -> 7895bbbc, posyaw ATE 1.13 
 order (sliding_window.h): Ceres orders an elimination group's blocks by address, and with three allocations the
 trajectory depended on the heap layout (the old binary gave 8aeb59bc for a 7-character output path and 7895bbbc for
 a 144-character one). Now one result for every path: hover_then_fly 4a6ba3e3, posyaw ATE 1.13 cm (the heap-dependent
-variants were 1.06 and 1.17); v1_01_real_imu 9396a231, 1.10 -> 1.07 cm. The runs below write into a long output
-path on purpose, the case that used to move the result.
+variants were 1.06 and 1.17); v1_01_real_imu 9396a231, 1.10 -> 1.07 cm. Changed when `estimate_td: true` became
+the default (td a window state from 0; issue 12): hover_then_fly 4a6ba3e3 -> 9f1b1705, posyaw ATE 1.13 -> 1.00 cm;
+v1_01_real_imu 9396a231 -> db6f2db3, 1.07 -> 0.94 cm. The runs below write into a long output path on purpose, the
+case that used to move the result.
 """
 from __future__ import annotations
 
@@ -39,8 +41,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "4a6ba3e39956b680fd7882b8eef2cdaebd6de00ff9ea34fc002c740ee734f9c5",
-    "v1_01_real_imu": "9396a231f731d5f4fa222877ae80126b935a67b959ba086747015fe7a4cc0c17",
+    "hover_then_fly": "9f1b17055093e4b3ac1932671ab9b3b94c763bbf062ccd311fcf2e250f9972eb",
+    "v1_01_real_imu": "db6f2db394510e8510c86bceb8a691b559062557cda494534466623a463e6a22",
 }
 
 

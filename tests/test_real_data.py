@@ -173,7 +173,8 @@ def test_rendered_blind_cameras_are_bridged(runner, tmp_path):
     print("events:", [e for e in ev if e["event"] != "dropped_frame"])
     assert kinds == ["feature_gap", "feature_gap_end"]
     start, end = (e["stamp_ns"] for e in ev if e["event"] in ("feature_gap", "feature_gap_end"))
-    assert lo <= start <= lo + 100_000_000 and hi <= end <= hi + 100_000_000
+    # Event stamps are on the IMU clock (camera stamp + td): with estimate_td they move by td (well under 1 ms here).
+    assert lo - 1_000_000 <= start <= lo + 100_000_000 and hi - 1_000_000 <= end <= hi + 100_000_000
 
     e = evaluate(inputs.gt, tmp_path / "run" / "trajectory.tum", align="posyaw", keep_arrays=True)
     t, err = e["_arrays"]["t"], e["_arrays"]["trans_err"]

@@ -1,6 +1,6 @@
 """Online camera-IMU time offset (issue 12 item 1): rendered flights whose camera stamps are shifted against the IMU
 clock (`vins-tools simulate --time-offset S`, camera stamp + td = IMU time with td = S), run with the default
-configuration but estimate_td: true, td: 0. Fixtures: scripts/run_tests.sh renders td_fast_{S}_s{seed} for
+configuration (estimate_td: true, td: 0). Fixtures: scripts/run_tests.sh renders td_fast_{S}_s{seed} for
 S = 0, -0.010, 0.005, 0.015 and seeds 4, 5, 6 (14 s of the built-in `fast` flight from 2 s) into
 $VINS_TEST_FIXTURES.
 
@@ -15,6 +15,7 @@ no offset 0.38 / 0.33 / 0.58; -10 ms 0.44 / 0.41 / 0.56 (mean 1.09x); +5 ms 0.52
 from __future__ import annotations
 
 import os
+import re
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -43,10 +44,8 @@ def _run(name: str, out: Path) -> dict:
     require(exe.is_file(), f"{exe} (colcon build of vins_offline)")
     asl = _fixture(name)
     out.mkdir(parents=True)
-    cfg = out.parent / f"{name}.yaml"
-    text = default_config().read_text()
-    assert "estimate_td: false" in text
-    cfg.write_text(text.replace("estimate_td: false", "estimate_td: true ", 1))
+    cfg = default_config()
+    assert re.search(r"(?m)^\s+estimate_td: true\b", cfg.read_text()), f"{cfg}: estimate_td is not the default true"
     r = run_offline(exe, cfg, asl, out, ["--quiet"])
     assert r.exit_code == 0, r.log.read_text()[-2000:]
     td = np.loadtxt(out / "time_offset.csv", delimiter=",", skiprows=1, ndmin=2)

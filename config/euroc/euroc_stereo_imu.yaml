@@ -72,7 +72,7 @@ estimator:
   estimate_extrinsic: false
   extrinsic_prior_trans_m: 0.02  # [m] with estimate_extrinsic: sigma of body_T_cam's translation, a prior in the first marginalization
   extrinsic_prior_rot_deg: 1.0   # [deg] the same for its rotation (README "Online extrinsics")
-  estimate_td: false           # estimate td online as a window state (VINS-Fusion; off: ATE cost, README)
+  estimate_td: true            # estimate td online as a window state (VINS-Fusion's key; README "Time offset")
   td: 0.0                      # [s] initial (or, estimate_td false, fixed) td; camera stamp + td = IMU time, |td| <= 0.1
   keyframe_parallax: 20.0      # [px] mean parallax that makes a keyframe (20: real imu_april and rendered tests, docs/benchmarks.md)
   min_tracked_for_keyframe: 20

@@ -43,7 +43,7 @@ TEST(EstimatorConfig, RefusesWrongType) {
   expectRefusal(mutated("window_size: 10", "window_size: ten"), "estimator.window_size");
   expectRefusal(mutated("estimate_extrinsic: false", "estimate_extrinsic: maybe"), "estimator.estimate_extrinsic");
   expectRefusal(mutated("pose_covariance: false", "pose_covariance: 2"), "estimator.pose_covariance");
-  expectRefusal(mutated("estimate_td: false", "estimate_td: maybe"), "estimator.estimate_td");
+  expectRefusal(mutated("estimate_td: true", "estimate_td: maybe"), "estimator.estimate_td");
 }
 
 // td beyond the first-order shift's range (time_offset_factor.h), and a missing td.

@@ -25,8 +25,8 @@ struct EstimatorConfig {
   double extrinsic_prior_trans_m = 0.02;
   double extrinsic_prior_rot_deg = 1.0;
   // Camera-IMU time offset td [s], camera stamp + td = IMU time (VINS-Fusion's keys): estimated online as a window
-  // state (time_offset_factor.h) from the initial value td, or held at td. Off by default until the estimate
-  // converges (docs/benchmarks.md "Time offset").
+  // state (time_offset_factor.h) from the initial value td, or held at td (docs/benchmarks.md "Time offset").
+  // The shipped config estimates it (true); false here so that the core gtests' windows ask for it explicitly.
   bool estimate_td = false;
   double td = 0.0;
   static constexpr double kMaxTimeOffset = 0.1;  // [s], |td| limit of the first-order shift
