@@ -65,13 +65,24 @@ class WindowSystem {
     const ceres::LossFunction* loss = nullptr;
     int num_residuals = 0, first_param = 0, num_params = 0;
     int landmark = -1;
+    bool small = false;  // 2 or 4 rows, at most kMaxSmallParams blocks, each of tangent 1 or 6: linearizeSmall
   };
   struct Segment { int t_off, w_off, len; };  // a contiguous run of a landmark's camera columns
   struct Landmark { int w_off = 0, w_len = 0, first_seg = 0, num_segs = 0; };
 
+  static constexpr int kMaxSmallParams = 6;
+  template <int NR>
+  using SmallJac = Eigen::Matrix<double, NR, 6>;  // one block's tangent Jacobian; a 1-dim block in column 0
+
   void layoutLandmarks(const std::vector<std::vector<int>>& cams_of_landmark);
+  bool mapPlusJacobians(const Eigen::VectorXd& x);
   bool evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho);
   void accumulate(const Residual& res, int width);
+  // The visual blocks (the bulk of the work) in fixed-size Eigen: Evaluate, tangent map, loss, J^T J.
+  template <int NR>
+  bool linearizeSmall(const Residual& res, const Eigen::VectorXd& x, double* rho);
+  template <int NR>
+  void accumulateSmall(const Residual& res, const SmallJac<NR>* J, const Eigen::Matrix<double, NR, 1>& r);
 
   std::vector<Block> blocks_;
   std::vector<Param> params_;
@@ -80,6 +91,9 @@ class WindowSystem {
   std::vector<Segment> segments_;
   int num_ambient_ = 0, num_camera_ = 0, num_landmarks_ = 0;
   double fixed_cost_ = 0.0;
+  // Every 7-dim manifold block's PlusJacobian is [I 0; 0 Q] (translation, then a 4x3 quaternion part), as
+  // PoseManifold's is: the small path maps only the quaternion columns. Checked at each linearization.
+  bool pose_like_plus_ = true;
 
   // Linearization: H_cc (upper triangle), g, the depths' h_l and the w_l (all landmarks in one buffer).
   Eigen::MatrixXd Hcc_;

@@ -112,6 +112,14 @@ void WindowSystem::setup(const ceres::Problem& problem, const std::vector<double
       continue;
     }
     res.landmark = depth_block;  // block index for now, landmark index after the layout
+    res.small = (res.num_residuals == 2 || res.num_residuals == 4) && res.num_params <= kMaxSmallParams;
+    for (int p = res.first_param; p < res.first_param + res.num_params && res.small; ++p) {
+      if (params_[p].block < 0) continue;
+      const Block& b = blocks_[params_[p].block];
+      const bool pose = b.manifold && b.size == 7 && b.tangent == 6;
+      const bool euclidean = !b.manifold && (b.size == 1 || b.size == 6);
+      res.small = pose || euclidean;
+    }
     if (depth_block >= 0)
       for (int p = res.first_param; p < res.first_param + res.num_params; ++p)
         if (params_[p].block >= 0) touched_by_landmark[params_[p].block] = true;
@@ -226,19 +234,30 @@ bool WindowSystem::plus(const Eigen::VectorXd& x, const Eigen::VectorXd& delta, 
   return true;
 }
 
+// The manifold blocks' PlusJacobians at x, their non-zeros, and whether the 7-dim ones are pose-like.
+bool WindowSystem::mapPlusJacobians(const Eigen::VectorXd& x) {
+  plus_nz_.clear();
+  pose_like_plus_ = true;
+  for (Block& b : blocks_) {
+    if (!b.manifold) continue;
+    double* P = plus_jac_.data() + b.pj_off;
+    if (!b.manifold->PlusJacobian(x.data() + b.x_off, P)) return false;
+    b.nz_off = static_cast<int>(plus_nz_.size());
+    for (int i = 0; i < b.size; ++i)
+      for (int j = 0; j < b.tangent; ++j) {
+        if (P[i * b.tangent + j] != 0.0) plus_nz_.push_back({i, j, P[i * b.tangent + j]});
+        const bool translation = i < 3 && j < 3;
+        if (b.size == 7 && b.tangent == 6 && (i < 3 || j < 3) && P[i * b.tangent + j] != (translation && i == j))
+          pose_like_plus_ = false;
+      }
+    b.nz_count = static_cast<int>(plus_nz_.size()) - b.nz_off;
+  }
+  return true;
+}
+
 bool WindowSystem::evaluate(const Eigen::VectorXd& x, bool linearize, double* cost) {
   if (linearize) {
-    plus_nz_.clear();
-    for (Block& b : blocks_) {
-      if (!b.manifold) continue;
-      double* P = plus_jac_.data() + b.pj_off;
-      if (!b.manifold->PlusJacobian(x.data() + b.x_off, P)) return false;
-      b.nz_off = static_cast<int>(plus_nz_.size());
-      for (int i = 0; i < b.size; ++i)
-        for (int j = 0; j < b.tangent; ++j)
-          if (P[i * b.tangent + j] != 0.0) plus_nz_.push_back({i, j, P[i * b.tangent + j]});
-      b.nz_count = static_cast<int>(plus_nz_.size()) - b.nz_off;
-    }
+    if (!mapPlusJacobians(x)) return false;
     Hcc_.setZero(num_camera_, num_camera_);
     g_.setZero(tangentSize());
     h_.setZero(num_landmarks_);
@@ -257,6 +276,8 @@ bool WindowSystem::evaluate(const Eigen::VectorXd& x, bool linearize, double* co
 // One residual block: Evaluate, the ambient Jacobians mapped to the tangent by PlusJacobian, the loss applied
 // (Ceres' Corrector), then added to the system.
 bool WindowSystem::evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho) {
+  if (linearize && res.small && pose_like_plus_)
+    return res.num_residuals == 2 ? linearizeSmall<2>(res, x, rho) : linearizeSmall<4>(res, x, rho);
   const int nr = res.num_residuals;
   size_t jac = 0;
   int width = 0;
@@ -295,6 +316,86 @@ bool WindowSystem::evaluateResidual(const Residual& res, const Eigen::VectorXd& 
   corrector.correctResiduals(r);
   accumulate(res, width);
   return true;
+}
+
+template <int NR>
+bool WindowSystem::linearizeSmall(const Residual& res, const Eigen::VectorXd& x, double* rho) {
+  double ambient[kMaxSmallParams][NR * 7];
+  const double* ptrs[kMaxSmallParams];
+  double* jac_ptrs[kMaxSmallParams];
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    ptrs[p] = par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
+    jac_ptrs[p] = par.block >= 0 ? ambient[p] : nullptr;
+  }
+  Eigen::Matrix<double, NR, 1> r;
+  if (!res.cost->Evaluate(ptrs, r.data(), jac_ptrs)) return false;
+  const RobustCorrector corrector(res.loss, r.squaredNorm());
+  *rho = corrector.rho0;
+  SmallJac<NR> J[kMaxSmallParams];
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    if (par.block < 0) continue;
+    const Block& b = blocks_[par.block];
+    if (b.manifold) {  // [J_t J_q] [I 0; 0 Q] (pose_like_plus_)
+      const Eigen::Map<const Eigen::Matrix<double, NR, 7, Eigen::RowMajor>> Ja(ambient[p]);
+      const Eigen::Map<const Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> P(plus_jac_.data() + b.pj_off);
+      J[p].template leftCols<3>() = Ja.template leftCols<3>();
+      J[p].template rightCols<3>().noalias() = Ja.template rightCols<4>() * P.template bottomRightCorner<4, 3>();
+    } else if (b.size == 6) {
+      J[p] = Eigen::Map<const Eigen::Matrix<double, NR, 6, Eigen::RowMajor>>(ambient[p]);
+    } else {
+      J[p].setZero();
+      J[p].col(0) = Eigen::Map<const Eigen::Matrix<double, NR, 1>>(ambient[p]);
+    }
+    corrector.correctJacobian(r, J[p]);
+  }
+  corrector.correctResiduals(r);
+  accumulateSmall<NR>(res, J, r);
+  return true;
+}
+
+// accumulate() on fixed-size blocks: 6 columns for a pose-like (or 6-dim) block, column 0 for a 1-dim one.
+template <int NR>
+void WindowSystem::accumulateSmall(const Residual& res, const SmallJac<NR>* J, const Eigen::Matrix<double, NR, 1>& r) {
+  for (int a = 0; a < res.num_params; ++a) {
+    const Param& pa = params_[res.first_param + a];
+    if (pa.block < 0) continue;
+    const Block& ba = blocks_[pa.block];
+    if (ba.eliminated) {
+      const auto ja = J[a].col(0);
+      h_(ba.t_off) += ja.squaredNorm();
+      g_(num_camera_ + ba.t_off) += ja.dot(r);
+      for (int b = 0; b < res.num_params; ++b) {
+        const Param& pb = params_[res.first_param + b];
+        if (pb.block < 0 || blocks_[pb.block].eliminated) continue;
+        if (blocks_[pb.block].tangent == 6)
+          w_.segment<6>(pb.w_off).noalias() += J[b].transpose() * ja;
+        else
+          w_(pb.w_off) += J[b].col(0).dot(ja);
+      }
+      continue;
+    }
+    const bool wide_a = ba.tangent == 6;
+    if (wide_a)
+      g_.segment<6>(ba.t_off).noalias() += J[a].transpose() * r;
+    else
+      g_(ba.t_off) += J[a].col(0).dot(r);
+    for (int b = 0; b < res.num_params; ++b) {
+      const Param& pb = params_[res.first_param + b];
+      if (pb.block < 0 || blocks_[pb.block].eliminated || blocks_[pb.block].t_off < ba.t_off) continue;
+      const int ta = ba.t_off, tb = blocks_[pb.block].t_off;
+      const bool wide_b = blocks_[pb.block].tangent == 6;
+      if (wide_a && wide_b)
+        Hcc_.block<6, 6>(ta, tb).noalias() += J[a].transpose() * J[b];
+      else if (wide_a)
+        Hcc_.block<6, 1>(ta, tb).noalias() += J[a].transpose() * J[b].col(0);
+      else if (wide_b)
+        Hcc_.block<1, 6>(ta, tb).noalias() += J[a].col(0).transpose() * J[b];
+      else
+        Hcc_(ta, tb) += J[a].col(0).dot(J[b].col(0));
+    }
+  }
 }
 
 // J^T J and J^T r of one block into H_cc (upper blocks), h_l, w_l and g.
