@@ -81,6 +81,10 @@ class MarginalizationInfo {
   Eigen::MatrixXd linearized_jacobians;
   Eigen::VectorXd linearized_residuals;
   bool valid = false;  // marginalize() produced a finite prior
+  // J^T J of the prior (linearized_jacobians), n x n, computed on first use after marginalize(): the window solver
+  // forms the prior's part of H as D^T (J^T J) D (D: the blocks' tangent Jacobians of x [-] x0) instead of
+  // multiplying out the n x n Jacobian at every linearization.
+  const Eigen::MatrixXd& information() const;
 
  private:
   // The steps of marginalize().
@@ -98,6 +102,7 @@ class MarginalizationInfo {
   std::unordered_set<double*> constant_;          // setConstantBlock()
   bool pre_marginalized_ = false;
   int num_points_ = 0;  // dropped 1-dim blocks eliminated first (diagonal part of H_mm)
+  mutable Eigen::MatrixXd information_;  // information(): empty until asked for (single-threaded back end)
 };
 
 // The prior of eq. 18 as a Ceres cost: residual dim n, one parameter block per kept block.
@@ -105,6 +110,11 @@ class MarginalizationFactor : public ceres::CostFunction {
  public:
   explicit MarginalizationFactor(std::shared_ptr<const MarginalizationInfo> info);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  // The residuals, and for each kept pose block (size 7) d (x [-] x0) / d x (6x7) in minus_jac[i] (other entries
+  // untouched); false if not finite. Evaluate's Jacobian of block i is linearized_jacobians' columns times it.
+  bool evaluateDelta(double const* const* parameters, double* residuals,
+                     Eigen::Matrix<double, 6, 7, Eigen::RowMajor>* minus_jac) const;
+  const MarginalizationInfo& info() const { return *info_; }
 
  private:
   std::shared_ptr<const MarginalizationInfo> info_;

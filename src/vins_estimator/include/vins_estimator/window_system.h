@@ -13,6 +13,8 @@
 #include <Eigen/Core>
 #include <ceres/problem.h>
 
+#include "vins_estimator/marginalization.h"
+
 namespace vins_estimator {
 
 class WindowSystem {
@@ -66,6 +68,7 @@ class WindowSystem {
     int num_residuals = 0, first_param = 0, num_params = 0;
     int landmark = -1;
     bool small = false;  // 2 or 4 rows, at most kMaxSmallParams blocks, each of tangent 1 or 6: linearizeSmall
+    const MarginalizationFactor* prior = nullptr;  // the prior r_M without a loss: linearizePrior
   };
   struct Segment { int t_off, w_off, len; };  // a contiguous run of a landmark's camera columns
   struct Landmark { int w_off = 0, w_len = 0, first_seg = 0, num_segs = 0; };
@@ -83,6 +86,8 @@ class WindowSystem {
   bool linearizeSmall(const Residual& res, const Eigen::VectorXd& x, double* rho);
   template <int NR>
   void accumulateSmall(const Residual& res, const SmallJac<NR>* J, const Eigen::Matrix<double, NR, 1>& r);
+  // The prior's J^T J as D^T (J_M^T J_M) D with D the blocks' tangent Jacobians of x [-] x0 (marginalization.h).
+  bool linearizePrior(const Residual& res, const Eigen::VectorXd& x, double* rho);
 
   std::vector<Block> blocks_;
   std::vector<Param> params_;
@@ -109,6 +114,10 @@ class WindowSystem {
   Eigen::MatrixXd S_;
   Eigen::VectorXd rhs_;
   Eigen::LLT<Eigen::MatrixXd, Eigen::Upper> llt_;
+  std::vector<Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> prior_minus_;  // linearizePrior's scratch
+  std::vector<Eigen::MatrixXd> prior_d_;
+  Eigen::MatrixXd prior_ad_, prior_dad_;
+  Eigen::VectorXd prior_g_;
 };
 
 }  // namespace vins_estimator

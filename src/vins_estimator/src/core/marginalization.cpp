@@ -292,6 +292,7 @@ void MarginalizationInfo::factorPrior(const Eigen::MatrixXd& Hrr, const Eigen::V
   Eigen::VectorXd y = P * gr;
   ldlt.matrixL().solveInPlace(y);
   linearized_residuals = inv_sqrt_d.asDiagonal() * y;
+  information_.resize(0, 0);
   valid = linearized_jacobians.allFinite() && linearized_residuals.allFinite();
 }
 
@@ -318,11 +319,20 @@ MarginalizationFactor::MarginalizationFactor(std::shared_ptr<const Marginalizati
   set_num_residuals(info_->n);
 }
 
+const Eigen::MatrixXd& MarginalizationInfo::information() const {
+  if (information_.rows() != n) {
+    information_.setZero(n, n);
+    information_.selfadjointView<Eigen::Lower>().rankUpdate(linearized_jacobians.transpose());
+    information_.triangularView<Eigen::StrictlyUpper>() = information_.transpose();
+  }
+  return information_;
+}
+
 // Eq. 18 prior: r_M = r0 + J (x [-] x0), linearized once at x0 (first estimates).
-bool MarginalizationFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+bool MarginalizationFactor::evaluateDelta(double const* const* parameters, double* residuals,
+                                          Eigen::Matrix<double, 6, 7, Eigen::RowMajor>* minus_jac) const {
   const int n = info_->n, m = info_->m;
   Eigen::VectorXd dx(n);
-  std::vector<Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> minus_jac(info_->keep_block_size.size());
   for (size_t i = 0; i < info_->keep_block_size.size(); ++i) {
     const int size = info_->keep_block_size[i], idx = info_->keep_block_idx[i] - m;
     const double* x0 = info_->keep_block_data[i].data();
@@ -335,6 +345,13 @@ bool MarginalizationFactor::Evaluate(double const* const* parameters, double* re
   }
   Eigen::Map<Eigen::VectorXd> r(residuals, n);
   r = info_->linearized_residuals + info_->linearized_jacobians * dx;
+  return r.allFinite();
+}
+
+bool MarginalizationFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const int n = info_->n, m = info_->m;
+  std::vector<Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> minus_jac(info_->keep_block_size.size());
+  const bool finite = evaluateDelta(parameters, residuals, minus_jac.data());
   if (jacobians) {
     for (size_t i = 0; i < info_->keep_block_size.size(); ++i) {
       if (!jacobians[i]) continue;
@@ -348,7 +365,7 @@ bool MarginalizationFactor::Evaluate(double const* const* parameters, double* re
       }
     }
   }
-  return r.allFinite();
+  return finite;
 }
 
 }  // namespace vins_estimator

@@ -120,6 +120,13 @@ void WindowSystem::setup(const ceres::Problem& problem, const std::vector<double
       const bool euclidean = !b.manifold && (b.size == 1 || b.size == 6);
       res.small = pose || euclidean;
     }
+    // The prior: its blocks pose-like (7 -> 6, PoseManifold) or Euclidean, as MarginalizationInfo lays them out.
+    res.prior = res.loss ? nullptr : dynamic_cast<const MarginalizationFactor*>(res.cost);
+    for (int p = res.first_param; p < res.first_param + res.num_params && res.prior; ++p) {
+      if (params_[p].block < 0) continue;
+      const Block& b = blocks_[params_[p].block];
+      if (!(b.size == 7 ? b.manifold && b.tangent == 6 : !b.manifold)) res.prior = nullptr;
+    }
     if (depth_block >= 0)
       for (int p = res.first_param; p < res.first_param + res.num_params; ++p)
         if (params_[p].block >= 0) touched_by_landmark[params_[p].block] = true;
@@ -278,6 +285,7 @@ bool WindowSystem::evaluate(const Eigen::VectorXd& x, bool linearize, double* co
 bool WindowSystem::evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho) {
   if (linearize && res.small && pose_like_plus_)
     return res.num_residuals == 2 ? linearizeSmall<2>(res, x, rho) : linearizeSmall<4>(res, x, rho);
+  if (linearize && res.prior) return linearizePrior(res, x, rho);
   const int nr = res.num_residuals;
   size_t jac = 0;
   int width = 0;
@@ -352,6 +360,59 @@ bool WindowSystem::linearizeSmall(const Residual& res, const Eigen::VectorXd& x,
   }
   corrector.correctResiduals(r);
   accumulateSmall<NR>(res, J, r);
+  return true;
+}
+
+bool WindowSystem::linearizePrior(const Residual& res, const Eigen::VectorXd& x, double* rho) {
+  const MarginalizationInfo& info = res.prior->info();
+  const int n = res.num_residuals;
+  prior_minus_.resize(res.num_params);
+  prior_d_.resize(res.num_params);
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    ptrs_[p] = par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
+  }
+  auto r = r_.head(n);
+  if (!res.prior->evaluateDelta(ptrs_.data(), r.data(), prior_minus_.data())) return false;
+  *rho = r.squaredNorm();
+  // D^T A D over the kept blocks (A = J_M^T J_M, layout of keep_block_idx - m): A D by column blocks, then D^T.
+  const Eigen::MatrixXd& A = info.information();
+  prior_ad_ = A;
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    const int off = info.keep_block_idx[p] - info.m, len = MarginalizationInfo::localSize(par.size);
+    if (par.block < 0) {
+      prior_ad_.middleCols(off, len).setZero();  // constant: no column
+    } else if (par.size == 7) {
+      const Block& b = blocks_[par.block];
+      prior_d_[p].noalias() =
+          prior_minus_[p] * Eigen::Map<const Eigen::Matrix<double, 7, 6, Eigen::RowMajor>>(plus_jac_.data() + b.pj_off);
+      prior_ad_.middleCols(off, len) = A.middleCols(off, len) * prior_d_[p];
+    }
+  }
+  prior_dad_ = prior_ad_;
+  prior_g_.noalias() = info.linearized_jacobians.transpose() * r;
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    if (par.block < 0 || par.size != 7) continue;
+    const int off = info.keep_block_idx[p] - info.m;
+    prior_dad_.middleRows(off, 6) = prior_d_[p].transpose() * prior_ad_.middleRows(off, 6);
+    prior_g_.segment(off, 6) = prior_d_[p].transpose() * prior_g_.segment(off, 6).eval();
+  }
+  for (int a = 0; a < res.num_params; ++a) {
+    const Param& pa = params_[res.first_param + a];
+    if (pa.block < 0) continue;
+    const Block& ba = blocks_[pa.block];
+    const int oa = info.keep_block_idx[a] - info.m;
+    g_.segment(ba.t_off, ba.tangent) += prior_g_.segment(oa, ba.tangent);
+    for (int b = 0; b < res.num_params; ++b) {
+      const Param& pb = params_[res.first_param + b];
+      if (pb.block < 0 || blocks_[pb.block].t_off < ba.t_off) continue;
+      const Block& bb = blocks_[pb.block];
+      Hcc_.block(ba.t_off, bb.t_off, ba.tangent, bb.tangent) +=
+          prior_dad_.block(oa, info.keep_block_idx[b] - info.m, ba.tangent, bb.tangent);
+    }
+  }
   return true;
 }
 
