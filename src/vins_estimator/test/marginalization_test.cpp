@@ -473,3 +473,107 @@ TEST(Marginalization, BadUseIsRefusedWithAMessage) {
 
 }  // namespace
 }  // namespace vins_estimator
+
+namespace vins_estimator {
+namespace {
+// A window-like marginalization: pose0 and sb0 dropped with 25 depths anchored in pose0 (stereo pairs to pose1
+// and pose2 under a Cauchy loss, noisy so that the loss' second-order correction acts), the speed-biases chained
+// by 15-row linear factors, fixed extrinsics; then pose1 and sb1 dropped from the resulting prior (the prior
+// factor's path) together with more depths. `window`: MarginalizationInfo::setUseWindowSystem.
+std::vector<std::shared_ptr<MarginalizationInfo>> windowMarginalizations(bool window) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  static std::vector<std::vector<double>> poses, sbs, depths;
+  static std::vector<double> ext0, ext1;
+  ext0 = {0, 0, 0, 0, 0, 0, 1};
+  ext1 = {0.11, 0, 0, 0, 0, 0, 1};
+  poses.clear();
+  sbs.clear();
+  depths.clear();
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Quaterniond q = expQ(Eigen::Vector3d(0.05 * k, 0.1 - 0.03 * k, 0.02));
+    poses.push_back({0.3 * k, 0.05 * k, 0.02 * k, q.x(), q.y(), q.z(), q.w()});
+    sbs.push_back(std::vector<double>(9));
+    for (double& v : sbs.back()) v = 0.1 * n(rng);
+  }
+  std::vector<std::shared_ptr<MarginalizationInfo>> out;
+  auto info = std::make_shared<MarginalizationInfo>();
+  info->setUseWindowSystem(window);
+  info->setConstantBlock(ext0.data());
+  info->setConstantBlock(ext1.data());
+  static ceres::CauchyLoss loss(1.0);
+  auto addDepths = [&](MarginalizationInfo* mi, int anchor) {
+    for (int l = 0; l < 25; ++l) {
+      depths.push_back({1.0 / (2.0 + 8.0 * (u(rng) + 0.4))});
+    }
+    for (size_t l = depths.size() - 25; l < depths.size(); ++l) {
+      const Eigen::Vector3d pi(u(rng), u(rng), 1.0);
+      for (int j = anchor + 1; j < 3; ++j) {
+        // 2-5 px of noise at a focal of 460: most blocks in the Cauchy loss' curved part.
+        const Eigen::Vector3d lj(u(rng), u(rng), 1.0), rj = lj + Eigen::Vector3d(-0.02, 0.004 * n(rng), 0);
+        mi->addResidualBlock(ResidualBlockInfo(new StereoPairFactor(pi, lj, rj, 460.0 / 1.5), &loss,
+                                               {poses[anchor].data(), poses[j].data(), ext0.data(), ext1.data(),
+                                                depths[l].data()},
+                                               {0, 4}));
+      }
+    }
+  };
+  auto addChain = [&](MarginalizationInfo* mi, int k) {  // pose k, sb k -> pose k+1, sb k+1
+    std::vector<Eigen::MatrixXd> A;
+    for (int c : {7, 9, 7, 9}) A.push_back(Eigen::MatrixXd::Random(15, c));
+    Eigen::VectorXd z = Eigen::VectorXd::Random(15);
+    mi->addResidualBlock(ResidualBlockInfo(new LinearCost(A, z), nullptr,
+                                           {poses[k].data(), sbs[k].data(), poses[k + 1].data(), sbs[k + 1].data()},
+                                           {0, 1}));
+  };
+  std::srand(9);
+  addDepths(info.get(), 0);
+  addChain(info.get(), 0);
+  info->preMarginalize();
+  info->marginalize();
+  out.push_back(info);
+  std::unordered_map<long, double*> shift;
+  for (auto* v : {&poses[1], &poses[2], &sbs[1], &sbs[2]}) shift[reinterpret_cast<long>(v->data())] = v->data();
+  const std::vector<double*> kept = info->getParameterBlocks(shift);
+  auto second = std::make_shared<MarginalizationInfo>();
+  second->setUseWindowSystem(window);
+  second->setConstantBlock(ext0.data());
+  second->setConstantBlock(ext1.data());
+  std::vector<int> drop;
+  for (size_t b = 0; b < kept.size(); ++b)
+    if (kept[b] == poses[1].data() || kept[b] == sbs[1].data()) drop.push_back(static_cast<int>(b));
+  poses[2][0] += 0.01;  // the prior evaluated away from its linearization point: D is not the identity
+  poses[1][4] += 0.002;
+  second->addResidualBlock(ResidualBlockInfo(new MarginalizationFactor(info), nullptr, kept, drop));
+  addDepths(second.get(), 1);
+  addChain(second.get(), 1);
+  second->preMarginalize();
+  second->marginalize();
+  out.push_back(second);
+  return out;
+}
+}  // namespace
+
+// The window solver's system (ba_solver: schur) gives the dense path's prior: J^T J and J^T r of the prior
+// within 1e-9 (relative), over a first and a chained marginalization.
+TEST(Marginalization, WindowSystemGivesTheDensePrior) {
+  const auto dense = windowMarginalizations(false);
+  const auto window = windowMarginalizations(true);
+  for (size_t k = 0; k < dense.size(); ++k) {
+    ASSERT_TRUE(dense[k]->valid && window[k]->valid);
+    ASSERT_EQ(dense[k]->n, window[k]->n);
+    ASSERT_EQ(dense[k]->m, window[k]->m);
+    const Eigen::MatrixXd& Hd = dense[k]->information();
+    const Eigen::MatrixXd& Hw = window[k]->information();
+    const Eigen::VectorXd gd = dense[k]->linearized_jacobians.transpose() * dense[k]->linearized_residuals;
+    const Eigen::VectorXd gw = window[k]->linearized_jacobians.transpose() * window[k]->linearized_residuals;
+    const double dH = (Hd - Hw).norm() / Hd.norm(), dg = (gd - gw).norm() / gd.norm();
+    std::printf("marginalization %zu (m %d, n %d): |dH|/|H| %.2e, |dg|/|g| %.2e\n", k, dense[k]->m, dense[k]->n, dH,
+                dg);
+    EXPECT_LT(dH, 1e-9);
+    EXPECT_LT(dg, 1e-9);
+  }
+}
+
+}  // namespace vins_estimator

@@ -56,6 +56,10 @@ class MarginalizationInfo {
   // A block the solver never moves (a fixed extrinsic): it gets no column in H and is not part of the prior.
   // Must not be in any drop_set. Call before preMarginalize().
   void setConstantBlock(double* addr) { constant_.insert(addr); }
+  // Linearize and reduce with the window solver's WindowSystem (ba_solver: schur): the depths eliminated per
+  // landmark in closed form, the fixed-size visual path, the prior as D^T (J^T J) D; the same system as the dense
+  // H to rounding (marginalization_test). Off: the dense H (the Ceres path's prior, bit for bit as before).
+  void setUseWindowSystem(bool on) { use_window_system_ = on; }
   void preMarginalize();
   // Throws std::runtime_error if nothing is to be dropped or preMarginalize() was not called.
   void marginalize();
@@ -93,6 +97,10 @@ class MarginalizationInfo {
   void buildSystem(int pos, Eigen::MatrixXd* H, Eigen::VectorXd* g);
   void schurComplement(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, Eigen::MatrixXd* Hrr,
                        Eigen::VectorXd* gr) const;
+  void reduceByWindowSystem(Eigen::MatrixXd* Hrr, Eigen::VectorXd* gr) const;
+  // Stage 2 of the Schur complement: the dropped blocks other than points (the first m - num_points_ rows of Hs).
+  void eliminateDroppedBlocks(const Eigen::MatrixXd& Hs, const Eigen::VectorXd& gs, Eigen::MatrixXd* Hrr,
+                              Eigen::VectorXd* gr) const;
   void factorPrior(const Eigen::MatrixXd& Hrr, const Eigen::VectorXd& gr);  // linearized_jacobians, _residuals
 
   std::unordered_map<double*, int> block_size_;   // every block seen
@@ -101,6 +109,7 @@ class MarginalizationInfo {
   std::vector<double*> block_order_;              // first appearance, for a deterministic layout
   std::unordered_set<double*> constant_;          // setConstantBlock()
   bool pre_marginalized_ = false;
+  bool use_window_system_ = false;
   int num_points_ = 0;  // dropped 1-dim blocks eliminated first (diagonal part of H_mm)
   mutable Eigen::MatrixXd information_;  // information(): empty until asked for (single-threaded back end)
 };

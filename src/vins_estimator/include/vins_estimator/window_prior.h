@@ -49,6 +49,7 @@ class WindowPrior {
   void addTimeOffsetResidual(MarginalizationInfo* info, SlidingWindow& w, const ImageMotion& m, Landmark& lm,
                              size_t o, ceres::LossFunction* loss) const;
 
+  bool window_system_;  // ba_solver: schur: the marginalization on the window solver's system (marginalization.h)
   bool estimate_extrinsic_;
   bool estimate_td_;
   double cauchy_scale_;  // eq. 19

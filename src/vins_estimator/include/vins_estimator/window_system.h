@@ -7,6 +7,9 @@
 // cost functions, losses and manifolds; the state is a copy (written back by the solver), as in Ceres.
 #pragma once
 
+#include <array>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -17,6 +20,20 @@
 
 namespace vins_estimator {
 
+// Residual blocks as a ceres::Problem would hold them: cost, loss and parameter blocks (params[first, first +
+// count)), which blocks are constant and which have a manifold (none: Euclidean).
+struct ResidualList {
+  struct Item {
+    const ceres::CostFunction* cost;
+    const ceres::LossFunction* loss;
+    int first, count;
+  };
+  std::vector<Item> items;
+  std::vector<double*> params;
+  std::unordered_set<const double*> constant;
+  std::unordered_map<const double*, const ceres::Manifold*> manifolds;
+};
+
 class WindowSystem {
  public:
   struct NonZero { int row, col; double value; };  // of a PlusJacobian
@@ -24,6 +41,10 @@ class WindowSystem {
   // per landmark; each residual block may touch at most one of them (std::invalid_argument otherwise). Blocks no
   // residual uses and constant blocks get no column (as Ceres' preprocessor drops them).
   void setup(const ceres::Problem& problem, const std::vector<double*>& eliminate);
+  // The same from a list; the blocks of `camera_order` take the first camera columns, in that order (the
+  // marginalization puts the blocks it drops first).
+  void setup(const ResidualList& list, const std::vector<double*>& eliminate, const std::vector<double*>& camera_order);
+  int cameraOffset(const double* block) const;  // first camera column of a free, not eliminated block
 
   int ambientSize() const { return num_ambient_; }
   int cameraSize() const { return num_camera_; }        // tangent columns of the reduced system
@@ -45,6 +66,10 @@ class WindowSystem {
   // Solves (H + diag(reg)) y = g by eliminating the depths, Cholesky of the reduced camera system and back
   // substitution. False if the reduced system is not positive definite.
   bool solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y);
+  // The reduced camera system of the marginalization (eq. 18): S = H_cc - sum_l w_l w_l^T / h_l and
+  // rhs = g_c - sum_l w_l g_l / h_l, landmarks with h_l <= eps left out (MarginalizationInfo's pseudo-inverse);
+  // S full (both triangles).
+  void reducedSystem(double eps, Eigen::MatrixXd* S, Eigen::VectorXd* rhs);
 
  private:
   struct Block {  // a free parameter block
@@ -77,7 +102,14 @@ class WindowSystem {
   template <int NR>
   using SmallJac = Eigen::Matrix<double, NR, 6>;  // one block's tangent Jacobian; a 1-dim block in column 0
 
-  void layoutLandmarks(const std::vector<std::vector<int>>& cams_of_landmark);
+  void readResidual(const ResidualList& list, const ResidualList::Item& item,
+                    const std::unordered_set<const double*>& elim, std::vector<bool>* touched);
+  void layoutColumns(const std::vector<bool>& touched, const std::vector<double*>& eliminate,
+                     const std::vector<double*>& camera_order);
+  void layoutLandmarks();
+  // S_ and rhs_ of solve() / reducedSystem(): eps < 0: (H + diag(reg)), false if an e_l is not positive; else the
+  // landmarks with e_l <= eps are left out.
+  bool reduce(const Eigen::VectorXd& reg, double eps);
   bool mapPlusJacobians(const Eigen::VectorXd& x);
   bool evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho);
   void accumulate(const Residual& res, int width);
@@ -90,10 +122,14 @@ class WindowSystem {
   bool linearizePrior(const Residual& res, const Eigen::VectorXd& x, double* rho);
 
   std::vector<Block> blocks_;
+  std::unordered_map<const double*, int> block_index_;  // free block address -> blocks_ index
+  ResidualList problem_list_;                            // setup(problem): the problem's blocks
   std::vector<Param> params_;
   std::vector<Residual> residuals_;
   std::vector<Landmark> landmarks_;
   std::vector<Segment> segments_;
+  std::vector<std::array<int, 3>> lm_cams_;  // layoutLandmarks' scratch
+  std::vector<int> lm_first_cam_;
   int num_ambient_ = 0, num_camera_ = 0, num_landmarks_ = 0;
   double fixed_cost_ = 0.0;
   // Every 7-dim manifold block's PlusJacobian is [I 0; 0 Q] (translation, then a 4x3 quaternion part), as

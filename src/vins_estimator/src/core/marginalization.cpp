@@ -12,6 +12,7 @@
 
 #include "vins_estimator/factors/pose_manifold.h"
 #include "vins_estimator/robust_loss.h"
+#include "vins_estimator/window_system.h"
 
 namespace vins_estimator {
 
@@ -100,7 +101,8 @@ void MarginalizationInfo::preMarginalize() {
   for (double* addr : constant_) {
     if (block_index_.count(addr)) throw std::invalid_argument("MarginalizationInfo: a constant block is in a drop_set");
   }
-  for (auto& f : factors) f.evaluate(constant_);
+  if (!use_window_system_)  // WindowSystem evaluates the factors itself
+    for (auto& f : factors) f.evaluate(constant_);
   for (double* addr : block_order_) {
     block_data_[addr] = Eigen::Map<const Eigen::VectorXd>(addr, block_size_[addr]);
   }
@@ -123,6 +125,10 @@ Eigen::MatrixXd MarginalizationInfo::keptInformation() {
 
 void MarginalizationInfo::reduce(Eigen::MatrixXd* Hrr, Eigen::VectorXd* gr) {
   const int pos = layoutTangent();
+  if (use_window_system_) {
+    reduceByWindowSystem(Hrr, gr);
+    return;
+  }
   Eigen::MatrixXd H;
   Eigen::VectorXd g;
   buildSystem(pos, &H, &g);
@@ -255,8 +261,53 @@ void MarginalizationInfo::schurComplement(const Eigen::MatrixXd& H, const Eigen:
     Hs.triangularView<Eigen::StrictlyUpper>() = Hs.transpose();
   }
 
+  eliminateDroppedBlocks(Hs, gs, Hrr_out, gr_out);
+}
+
+// The factors in a WindowSystem: points eliminated (dropped 1-dim blocks, layoutTangent's first num_points_
+// columns), camera columns in the tangent layout without them; then stage 2 as the dense path.
+void MarginalizationInfo::reduceByWindowSystem(Eigen::MatrixXd* Hrr, Eigen::VectorXd* gr) const {
+  static const PoseManifold manifold;
+  ResidualList list;
+  for (const auto& f : factors) {
+    list.items.push_back({f.cost_function.get(), f.loss_function, static_cast<int>(list.params.size()),
+                          static_cast<int>(f.parameter_blocks.size())});
+    list.params.insert(list.params.end(), f.parameter_blocks.begin(), f.parameter_blocks.end());
+  }
+  list.constant.insert(constant_.begin(), constant_.end());
+  std::vector<std::pair<int, double*>> points, dropped;
+  for (const auto& [addr, index] : block_index_) (index < num_points_ ? points : dropped).push_back({index, addr});
+  std::sort(points.begin(), points.end());
+  std::sort(dropped.begin(), dropped.end());
+  std::vector<double*> eliminate, order;
+  for (const auto& p : points) eliminate.push_back(p.second);
+  for (const auto& d : dropped) order.push_back(d.second);
+  order.insert(order.end(), keep_block_addr.begin(), keep_block_addr.end());
+  for (double* addr : order)
+    if (block_size_.at(addr) == 7) list.manifolds.emplace(addr, &manifold);
+  WindowSystem sys;
+  sys.setup(list, eliminate, order);
+  const int cams = m + n - num_points_;
+  if (sys.cameraSize() != cams || sys.tangentSize() != m + n)
+    throw std::logic_error("MarginalizationInfo: WindowSystem laid out another tangent space");
+  Eigen::VectorXd x;
+  sys.readState(&x);
+  double cost = 0.0;
+  if (!sys.evaluate(x, true, &cost)) {  // as a failed ResidualBlockInfo::evaluate: no usable prior
+    Hrr->setConstant(n, n, std::numeric_limits<double>::quiet_NaN());
+    gr->setConstant(n, std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
+  Eigen::MatrixXd S;
+  Eigen::VectorXd rhs;
+  sys.reducedSystem(kEigenEps, &S, &rhs);
+  eliminateDroppedBlocks(S, rhs, Hrr, gr);
+}
+
+void MarginalizationInfo::eliminateDroppedBlocks(const Eigen::MatrixXd& Hs, const Eigen::VectorXd& gs,
+                                                 Eigen::MatrixXd* Hrr_out, Eigen::VectorXd* gr_out) const {
   // Stage 2: the other dropped blocks; their H_mm inverted through its eigen decomposition (pseudo-inverse).
-  const int mb = m - L;
+  const int mb = m - num_points_;
   Eigen::MatrixXd& Hrr = *Hrr_out;
   Eigen::VectorXd& gr = *gr_out;
   if (mb > 0) {

@@ -26,7 +26,8 @@ long key(double* block) { return reinterpret_cast<long>(block); }
 }  // namespace
 
 WindowPrior::WindowPrior(const EstimatorConfig& cfg)
-    : estimate_extrinsic_(cfg.estimate_extrinsic),
+    : window_system_(cfg.ba_solver == BaSolver::kSchur),
+      estimate_extrinsic_(cfg.estimate_extrinsic),
       estimate_td_(cfg.estimate_td),
       cauchy_scale_(cfg.cauchy_scale),
       sqrt_info_(cfg.focal() / cfg.reprojection_sigma_px) {}
@@ -39,6 +40,7 @@ void WindowPrior::clear() {
 // Frame 0 and what is anchored in it leave the window into the prior of eq. 18.
 void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& fm, const Eigen::Vector3d& g_w) {
   auto info = std::make_shared<MarginalizationInfo>();
+  info->setUseWindowSystem(window_system_);
   // Fixed extrinsics stay out of the prior: the local BA never moves them, so their columns would only cost.
   if (!estimate_extrinsic_)
     for (int c = 0; c < 2; ++c) info->setConstantBlock(w.extrinsic(c));
@@ -145,6 +147,7 @@ void WindowPrior::marginalizeSecondNewest(SlidingWindow& w, int idx) {
     return;
   }
   auto info = std::make_shared<MarginalizationInfo>();
+  info->setUseWindowSystem(window_system_);
   info->addResidualBlock(ResidualBlockInfo(new MarginalizationFactor(prior_), nullptr, blocks_, drop));
   adopt(info, shift);
 }

@@ -55,106 +55,150 @@ void rowTimesSparse(const double* A, int k, int m, const WindowSystem::NonZero* 
 }  // namespace
 
 void WindowSystem::setup(const ceres::Problem& problem, const std::vector<double*>& eliminate) {
+  ResidualList& list = problem_list_;
+  list.items.clear();
+  list.params.clear();
+  list.constant.clear();
+  list.manifolds.clear();
+  std::vector<ceres::ResidualBlockId> ids;
+  problem.GetResidualBlocks(&ids);
+  std::vector<double*> ptrs;
+  for (ceres::ResidualBlockId id : ids) {
+    problem.GetParameterBlocksForResidualBlock(id, &ptrs);
+    list.items.push_back({problem.GetCostFunctionForResidualBlock(id), problem.GetLossFunctionForResidualBlock(id),
+                          static_cast<int>(list.params.size()), static_cast<int>(ptrs.size())});
+    list.params.insert(list.params.end(), ptrs.begin(), ptrs.end());
+  }
+  problem.GetParameterBlocks(&ptrs);
+  for (double* b : ptrs) {
+    if (problem.IsParameterBlockConstant(b)) list.constant.insert(b);
+    if (const ceres::Manifold* m = problem.GetManifold(b)) list.manifolds.emplace(b, m);
+  }
+  setup(list, eliminate, {});
+}
+
+void WindowSystem::setup(const ResidualList& list, const std::vector<double*>& eliminate,
+                         const std::vector<double*>& camera_order) {
   blocks_.clear();
   params_.clear();
   residuals_.clear();
   fixed_cost_ = 0.0;
-  std::unordered_set<const double*> elim(eliminate.begin(), eliminate.end());
-  std::unordered_map<const double*, int> index;  // free block address -> blocks_ index
-  std::vector<ceres::ResidualBlockId> ids;
-  problem.GetResidualBlocks(&ids);
-  std::vector<double*> ptrs;
+  block_index_.clear();
   std::vector<bool> touched_by_landmark;
+  const std::unordered_set<const double*> elim(eliminate.begin(), eliminate.end());
+  for (const ResidualList::Item& item : list.items) readResidual(list, item, elim, &touched_by_landmark);
+  layoutColumns(touched_by_landmark, eliminate, camera_order);
   size_t max_jac = 0, max_res = 0, max_width = 0, max_params = 0;
-  for (ceres::ResidualBlockId id : ids) {
-    problem.GetParameterBlocksForResidualBlock(id, &ptrs);
-    Residual res;
-    res.cost = problem.GetCostFunctionForResidualBlock(id);
-    res.loss = problem.GetLossFunctionForResidualBlock(id);
-    res.num_residuals = res.cost->num_residuals();
-    res.first_param = static_cast<int>(params_.size());
-    res.num_params = static_cast<int>(ptrs.size());
+  for (const Residual& res : residuals_) {
     size_t jac = 0, width = 0;
-    int depth_block = -1;
-    for (size_t p = 0; p < ptrs.size(); ++p) {
-      Param par;
-      par.user = ptrs[p];
-      par.size = res.cost->parameter_block_sizes()[p];
-      if (!problem.IsParameterBlockConstant(ptrs[p])) {
-        auto it = index.find(ptrs[p]);
-        if (it == index.end()) {
-          Block b;
-          b.user = ptrs[p];
-          b.size = par.size;
-          b.manifold = problem.GetManifold(ptrs[p]);
-          b.tangent = b.manifold ? b.manifold->TangentSize() : b.size;
-          b.eliminated = elim.count(ptrs[p]) > 0;
-          it = index.emplace(ptrs[p], static_cast<int>(blocks_.size())).first;
-          blocks_.push_back(b);
-          touched_by_landmark.push_back(false);
-        }
-        par.block = it->second;
-        jac += static_cast<size_t>(res.num_residuals) * par.size;
-        width += blocks_[par.block].tangent;
-        if (blocks_[par.block].eliminated) {
-          if (depth_block >= 0) throw std::invalid_argument("WindowSystem: a residual touches two eliminated blocks");
-          depth_block = par.block;
-        }
-      }
-      params_.push_back(par);
-    }
-    if (width == 0) {  // constant blocks only: Ceres' fixed cost, never linearized
-      Eigen::VectorXd r(res.num_residuals);
-      std::vector<const double*> cptrs(ptrs.begin(), ptrs.end());
-      if (res.cost->Evaluate(cptrs.data(), r.data(), nullptr))
-        fixed_cost_ += 0.5 * RobustCorrector(res.loss, r.squaredNorm()).rho0;
-      params_.resize(res.first_param);
-      continue;
-    }
-    res.landmark = depth_block;  // block index for now, landmark index after the layout
-    res.small = (res.num_residuals == 2 || res.num_residuals == 4) && res.num_params <= kMaxSmallParams;
-    for (int p = res.first_param; p < res.first_param + res.num_params && res.small; ++p) {
+    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
       if (params_[p].block < 0) continue;
-      const Block& b = blocks_[params_[p].block];
-      const bool pose = b.manifold && b.size == 7 && b.tangent == 6;
-      const bool euclidean = !b.manifold && (b.size == 1 || b.size == 6);
-      res.small = pose || euclidean;
+      jac += static_cast<size_t>(res.num_residuals) * params_[p].size;
+      width += blocks_[params_[p].block].tangent;
     }
-    // The prior: its blocks pose-like (7 -> 6, PoseManifold) or Euclidean, as MarginalizationInfo lays them out.
-    res.prior = res.loss ? nullptr : dynamic_cast<const MarginalizationFactor*>(res.cost);
-    for (int p = res.first_param; p < res.first_param + res.num_params && res.prior; ++p) {
-      if (params_[p].block < 0) continue;
-      const Block& b = blocks_[params_[p].block];
-      if (!(b.size == 7 ? b.manifold && b.tangent == 6 : !b.manifold)) res.prior = nullptr;
-    }
-    if (depth_block >= 0)
-      for (int p = res.first_param; p < res.first_param + res.num_params; ++p)
-        if (params_[p].block >= 0) touched_by_landmark[params_[p].block] = true;
-    residuals_.push_back(res);
     max_jac = std::max(max_jac, jac);
     max_res = std::max(max_res, static_cast<size_t>(res.num_residuals));
     max_width = std::max(max_width, width);
-    max_params = std::max(max_params, ptrs.size());
+    max_params = std::max(max_params, static_cast<size_t>(res.num_params));
   }
-  // Columns: camera blocks that landmarks touch first (their Schur updates stay in few contiguous runs), then the
-  // rest; ambient state in block order; the landmarks in the order of `eliminate`.
-  num_ambient_ = num_camera_ = 0;
-  int plus_jac = 0;
-  for (int pass = 0; pass < 2; ++pass) {
-    for (size_t b = 0; b < blocks_.size(); ++b) {
-      if (blocks_[b].eliminated || touched_by_landmark[b] != (pass == 0)) continue;
-      blocks_[b].t_off = num_camera_;
-      num_camera_ += blocks_[b].tangent;
+  jac_ambient_.resize(max_jac);
+  ptrs_.resize(max_params);
+  jac_ptrs_.resize(max_params);
+  col_off_.resize(max_params);
+  r_.resize(max_res);
+  Jt_.resize(max_res, max_width);
+}
+
+// One residual block: its free parameter blocks (new ones appended to blocks_), its fast paths; a block with
+// constant parameters only goes into the fixed cost.
+void WindowSystem::readResidual(const ResidualList& list, const ResidualList::Item& item,
+                                const std::unordered_set<const double*>& elim, std::vector<bool>* touched) {
+  Residual res;
+  res.cost = item.cost;
+  res.loss = item.loss;
+  res.num_residuals = res.cost->num_residuals();
+  res.first_param = static_cast<int>(params_.size());
+  res.num_params = item.count;
+  int depth_block = -1, free_params = 0;
+  for (int p = 0; p < item.count; ++p) {
+    double* user = list.params[item.first + p];
+    Param par;
+    par.user = user;
+    par.size = res.cost->parameter_block_sizes()[p];
+    auto it = block_index_.find(user);
+    if (it != block_index_.end() || !list.constant.count(user)) {
+      if (it == block_index_.end()) {
+        Block b;
+        b.user = user;
+        b.size = par.size;
+        const auto m = list.manifolds.find(user);
+        b.manifold = m == list.manifolds.end() ? nullptr : m->second;
+        b.tangent = b.manifold ? b.manifold->TangentSize() : b.size;
+        b.eliminated = elim.count(user) > 0;
+        it = block_index_.emplace(user, static_cast<int>(blocks_.size())).first;
+        blocks_.push_back(b);
+        touched->push_back(false);
+      }
+      par.block = it->second;
+      ++free_params;
+      if (blocks_[par.block].eliminated) {
+        if (depth_block >= 0) throw std::invalid_argument("WindowSystem: a residual touches two eliminated blocks");
+        depth_block = par.block;
+      }
     }
+    params_.push_back(par);
   }
+  if (free_params == 0) {  // constant blocks only: Ceres' fixed cost, never linearized
+    Eigen::VectorXd r(res.num_residuals);
+    std::vector<const double*> cptrs(list.params.begin() + item.first, list.params.begin() + item.first + item.count);
+    if (res.cost->Evaluate(cptrs.data(), r.data(), nullptr))
+      fixed_cost_ += 0.5 * RobustCorrector(res.loss, r.squaredNorm()).rho0;
+    params_.resize(res.first_param);
+    return;
+  }
+  res.landmark = depth_block;  // block index for now, landmark index after the layout
+  res.small = (res.num_residuals == 2 || res.num_residuals == 4) && res.num_params <= kMaxSmallParams;
+  // The prior: its blocks pose-like (7 -> 6, PoseManifold) or Euclidean, as MarginalizationInfo lays them out.
+  res.prior = res.loss ? nullptr : dynamic_cast<const MarginalizationFactor*>(res.cost);
+  for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
+    if (params_[p].block < 0) continue;
+    const Block& b = blocks_[params_[p].block];
+    const bool pose = b.manifold && b.size == 7 && b.tangent == 6;
+    res.small = res.small && (pose || (!b.manifold && (b.size == 1 || b.size == 6)));
+    if (!(b.size == 7 ? pose : !b.manifold)) res.prior = nullptr;
+    if (depth_block >= 0) (*touched)[params_[p].block] = true;
+  }
+  residuals_.push_back(res);
+}
+
+// Columns: `camera_order` first (in its order), then camera blocks that landmarks touch (their Schur updates stay
+// in few contiguous runs), then the rest; ambient state in block order; the landmarks in the order of `eliminate`.
+void WindowSystem::layoutColumns(const std::vector<bool>& touched, const std::vector<double*>& eliminate,
+                                 const std::vector<double*>& camera_order) {
+  num_ambient_ = num_camera_ = 0;
+  std::vector<bool> placed(blocks_.size(), false);
+  auto place = [this, &placed](int b) {
+    if (placed[b] || blocks_[b].eliminated) return;
+    placed[b] = true;
+    blocks_[b].t_off = num_camera_;
+    num_camera_ += blocks_[b].tangent;
+  };
+  for (double* c : camera_order) {
+    const auto it = block_index_.find(c);
+    if (it != block_index_.end()) place(it->second);
+  }
+  for (int pass = 0; pass < 2; ++pass)
+    for (size_t b = 0; b < blocks_.size(); ++b)
+      if (touched[b] == (pass == 0)) place(static_cast<int>(b));
   std::unordered_map<const double*, int> landmark_of;
   for (double* d : eliminate) {
-    auto it = index.find(d);
-    if (it == index.end() || landmark_of.count(d)) continue;  // unused (no residual) or listed twice
+    auto it = block_index_.find(d);
+    if (it == block_index_.end() || landmark_of.count(d)) continue;  // unused (no residual) or listed twice
     blocks_[it->second].t_off = static_cast<int>(landmark_of.size());
     landmark_of.emplace(d, blocks_[it->second].t_off);
   }
   num_landmarks_ = static_cast<int>(landmark_of.size());
+  int plus_jac = 0;
   for (Block& b : blocks_) {
     b.x_off = num_ambient_;
     num_ambient_ += b.size;
@@ -163,57 +207,59 @@ void WindowSystem::setup(const ceres::Problem& problem, const std::vector<double
       plus_jac += b.size * b.tangent;
     }
   }
-  std::vector<std::vector<int>> cams(num_landmarks_);
-  for (Residual& res : residuals_) {
-    if (res.landmark < 0) continue;
-    res.landmark = blocks_[res.landmark].t_off;
-    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
-      const int b = params_[p].block;
-      if (b >= 0 && !blocks_[b].eliminated) cams[res.landmark].push_back(b);
-    }
-  }
-  layoutLandmarks(cams);
-  jac_ambient_.resize(max_jac);
   plus_jac_.resize(plus_jac);
-  ptrs_.resize(max_params);
-  jac_ptrs_.resize(max_params);
-  col_off_.resize(max_params);
-  r_.resize(max_res);
-  Jt_.resize(max_res, max_width);
+  for (Residual& res : residuals_)
+    if (res.landmark >= 0) res.landmark = blocks_[res.landmark].t_off;
+  layoutLandmarks();
 }
 
 // Each landmark's camera blocks sorted by column and merged into contiguous runs (segments); every parameter of
 // its residuals gets its offset in w.
-void WindowSystem::layoutLandmarks(const std::vector<std::vector<int>>& cams_of_landmark) {
-  landmarks_.assign(num_landmarks_, Landmark());
-  segments_.clear();
-  std::vector<std::unordered_map<int, int>> w_offsets(num_landmarks_);  // block -> offset in w
-  int w_total = 0;
-  for (int l = 0; l < num_landmarks_; ++l) {
-    std::vector<int> cams = cams_of_landmark[l];
-    std::sort(cams.begin(), cams.end(), [this](int a, int b) { return blocks_[a].t_off < blocks_[b].t_off; });
-    cams.erase(std::unique(cams.begin(), cams.end()), cams.end());
-    Landmark& lm = landmarks_[l];
-    lm.w_off = w_total;
-    lm.first_seg = static_cast<int>(segments_.size());
-    for (int b : cams) {
-      const Block& blk = blocks_[b];
-      if (lm.num_segs > 0 && segments_.back().t_off + segments_.back().len == blk.t_off) {
-        segments_.back().len += blk.tangent;
-      } else {
-        segments_.push_back({blk.t_off, w_total, blk.tangent});
-        ++lm.num_segs;
-      }
-      w_offsets[l][b] = w_total;
-      w_total += blk.tangent;
-    }
-    lm.w_len = w_total - lm.w_off;
-  }
+void WindowSystem::layoutLandmarks() {
+  // (landmark, camera column, block) of every camera parameter of a landmark's residuals, sorted: one flat
+  // buffer instead of a container per landmark (setup runs per update).
+  lm_cams_.clear();
   for (const Residual& res : residuals_) {
     if (res.landmark < 0) continue;
     for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
       const int b = params_[p].block;
-      if (b >= 0 && !blocks_[b].eliminated) params_[p].w_off = w_offsets[res.landmark].at(b);
+      if (b >= 0 && !blocks_[b].eliminated) lm_cams_.push_back({res.landmark, blocks_[b].t_off, b});
+    }
+  }
+  std::sort(lm_cams_.begin(), lm_cams_.end());
+  lm_cams_.erase(std::unique(lm_cams_.begin(), lm_cams_.end()), lm_cams_.end());
+  landmarks_.assign(num_landmarks_, Landmark());
+  segments_.clear();
+  lm_first_cam_.assign(num_landmarks_ + 1, static_cast<int>(lm_cams_.size()));
+  int w_total = 0;
+  for (size_t k = 0; k < lm_cams_.size(); ++k) {
+    const int l = lm_cams_[k][0];
+    const Block& blk = blocks_[lm_cams_[k][2]];
+    Landmark& lm = landmarks_[l];
+    if (k == 0 || lm_cams_[k - 1][0] != l) {
+      lm_first_cam_[l] = static_cast<int>(k);
+      lm.w_off = w_total;
+      lm.first_seg = static_cast<int>(segments_.size());
+    }
+    if (lm.num_segs > 0 && segments_.back().t_off + segments_.back().len == blk.t_off) {
+      segments_.back().len += blk.tangent;
+    } else {
+      segments_.push_back({blk.t_off, w_total, blk.tangent});
+      ++lm.num_segs;
+    }
+    lm_cams_[k][1] = w_total;  // from now on: the block's offset in w
+    w_total += blk.tangent;
+    lm.w_len = w_total - lm.w_off;
+  }
+  for (int l = num_landmarks_ - 1; l >= 0; --l)  // landmarks without camera blocks: empty ranges
+    lm_first_cam_[l] = std::min(lm_first_cam_[l], lm_first_cam_[l + 1]);
+  for (const Residual& res : residuals_) {
+    if (res.landmark < 0) continue;
+    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
+      const int b = params_[p].block;
+      if (b < 0 || blocks_[b].eliminated) continue;
+      for (int k = lm_first_cam_[res.landmark]; k < lm_first_cam_[res.landmark + 1]; ++k)
+        if (lm_cams_[k][2] == b) params_[p].w_off = lm_cams_[k][1];
     }
   }
   w_.resize(w_total);
@@ -525,7 +571,12 @@ double WindowSystem::quadraticForm(const Eigen::VectorXd& v) const {
   return q;
 }
 
-bool WindowSystem::solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y) {
+int WindowSystem::cameraOffset(const double* block) const {
+  const auto it = block_index_.find(block);
+  return it == block_index_.end() || blocks_[it->second].eliminated ? -1 : blocks_[it->second].t_off;
+}
+
+bool WindowSystem::reduce(const Eigen::VectorXd& reg, double eps) {
   S_ = Hcc_;
   S_.diagonal() += reg.head(num_camera_);
   rhs_ = g_.head(num_camera_);
@@ -533,7 +584,8 @@ bool WindowSystem::solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y) {
   for (int l = 0; l < num_landmarks_; ++l) {
     const Landmark& lm = landmarks_[l];
     const double e = h_(l) + reg(num_camera_ + l);
-    if (!(e > 0.0)) return false;
+    if (eps < 0.0 && !(e > 0.0)) return false;
+    if (eps >= 0.0 && !(e > eps)) continue;
     const double inv = 1.0 / e, gl = g_(num_camera_ + l);
     for (int s1 = lm.first_seg; s1 < lm.first_seg + lm.num_segs; ++s1) {
       const Segment& a = segments_[s1];
@@ -546,6 +598,18 @@ bool WindowSystem::solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y) {
       }
     }
   }
+  return true;
+}
+
+void WindowSystem::reducedSystem(double eps, Eigen::MatrixXd* S, Eigen::VectorXd* rhs) {
+  reduce(Eigen::VectorXd::Zero(tangentSize()), eps);
+  S_.triangularView<Eigen::StrictlyLower>() = S_.transpose();
+  S->swap(S_);
+  rhs->swap(rhs_);
+}
+
+bool WindowSystem::solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y) {
+  if (!reduce(reg, -1.0)) return false;
   // Cholesky, as Ceres' dense Schur solver: a failure (not positive definite) makes Dogleg raise its mu.
   llt_.compute(S_);
   if (llt_.info() != Eigen::Success) return false;
