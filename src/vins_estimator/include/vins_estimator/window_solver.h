@@ -42,6 +42,14 @@ class WindowSolver {
              WindowSolverSummary* summary);
 
  private:
+  struct Iteration {  // the minimizer's state between steps
+    int iteration = 0, invalid_steps = 0;
+    double cost = 0.0, cost_change = 0.0, x_norm = 0.0, gradient_max_norm = 0.0;
+    bool successful = false, linearized = false, failed = false;
+  };
+  bool linearize(Iteration* it, WindowSolverSummary* sum);
+  bool canContinue(const WindowSolverOptions& opt, Iteration* it, WindowSolverSummary* sum);
+  bool takeStep(const WindowSolverOptions& opt, Iteration* it, WindowSolverSummary* sum);
   // The trust-region strategies of Ceres 2.1 (dogleg_strategy.cc, levenberg_marquardt_strategy.cc).
   bool computeStep(TrustRegion strategy, double* linear_ms);
   bool doglegStep(double* linear_ms);
@@ -51,6 +59,7 @@ class WindowSolver {
   void stepInvalid(TrustRegion strategy);
 
   WindowSystem system_;
+  double t_start_ = 0.0;  // of the solve [ms]
   Eigen::VectorXd x_, candidate_, delta_, y_, reg_;
   // Strategy state, reset per solve.
   double radius_ = 1e4, mu_ = 1e-8, decrease_factor_ = 2.0, alpha_ = 0.0, dogleg_step_norm_ = 0.0;

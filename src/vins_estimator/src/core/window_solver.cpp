@@ -124,7 +124,7 @@ void WindowSolver::stepInvalid(TrustRegion strategy) {
 
 void WindowSolver::solve(const ceres::Problem& problem, const std::vector<double*>& eliminate,
                          const WindowSolverOptions& opt, WindowSolverSummary* sum) {
-  const double t_start = nowMs();
+  t_start_ = nowMs();
   *sum = WindowSolverSummary();
   system_.setup(problem, eliminate);
   system_.readState(&x_);
@@ -132,117 +132,119 @@ void WindowSolver::solve(const ceres::Problem& problem, const std::vector<double
   mu_ = kMinMu;
   decrease_factor_ = 2.0;
   reuse_ = false;
-  double t = nowMs();
-  sum->setup_ms = t - t_start;
-  double x_cost = 0.0;
-  const bool start_ok = system_.evaluate(x_, true, &x_cost);
-  sum->jacobian_ms += nowMs() - t;
-  if (!start_ok) {
-    sum->total_ms = nowMs() - t_start;
+  sum->setup_ms = nowMs() - t_start_;
+  Iteration it;
+  if (!linearize(&it, sum)) {
+    sum->total_ms = nowMs() - t_start_;
     return;  // Ceres: "Residual and Jacobian evaluation failed", parameters untouched
   }
-  sum->jacobian_evals = 1;
-  sum->initial_cost = x_cost + system_.fixedCost();
-  auto gradientMaxNorm = [this]() {
-    Eigen::VectorXd projected;
-    if (!system_.plus(x_, -system_.gradient(), &projected)) return std::numeric_limits<double>::infinity();
-    return (x_ - projected).lpNorm<Eigen::Infinity>();
-  };
-  double x_norm = x_.norm(), gradient_max_norm = gradientMaxNorm();
-  bool failed = false, successful = false, linearized = true;
-  double cost_change = 0.0;
-  int invalid_steps = 0;
-  if (gradient_max_norm <= opt.gradient_tolerance) sum->converged = true;
-  for (int iteration = 0; !sum->converged;) {
-    // End of an iteration (Ceres' FinalizeIterationAndCheckIfMinimizerCanContinue).
-    if (opt.callback) {
-      ceres::IterationSummary it;
-      it.iteration = iteration;
-      it.step_is_successful = successful;
-      it.step_is_valid = successful;
-      it.cost = x_cost + system_.fixedCost();
-      it.cost_change = cost_change;
-      it.trust_region_radius = radius_;
-      const ceres::CallbackReturnType ret = (*opt.callback)(it);
-      if (ret == ceres::SOLVER_TERMINATE_SUCCESSFULLY) sum->converged = true;
-      if (ret == ceres::SOLVER_ABORT) failed = true;
-      if (ret != ceres::SOLVER_CONTINUE) break;
-    }
-    if (nowMs() - t_start > 1e3 * opt.max_solver_time_s) {
-      sum->time_capped = true;
-      break;
-    }
-    if (iteration >= opt.max_num_iterations) break;
-    // Ceres evaluates the Jacobian right after accepting a step, before the callback and the iteration cap; the
-    // same evaluation here, only when another step follows, saves it at the last accepted step (same result).
-    if (!linearized) {
-      t = nowMs();
-      const bool ok = system_.evaluate(x_, true, &x_cost);
-      sum->jacobian_ms += nowMs() - t;
-      if (!ok) {
-        failed = true;
-        break;
-      }
-      ++sum->jacobian_evals;
-      gradient_max_norm = gradientMaxNorm();
-      linearized = true;
-    }
-    if (successful && gradient_max_norm <= opt.gradient_tolerance) {
-      sum->converged = true;
-      break;
-    }
-    if (radius_ < kMinRadius) {
-      sum->converged = true;
-      break;
-    }
-    ++iteration;
-    sum->iterations = iteration;
-    successful = false;
-    cost_change = 0.0;
-    bool valid = computeStep(opt.strategy, &sum->linear_solver_ms);
-    double model_change = 0.0;
-    if (valid) {  // model cost change -(J d)^T (r + J d / 2)
-      model_change = -(delta_.dot(system_.gradient()) + 0.5 * system_.quadraticForm(delta_));
-      valid = model_change > 0.0;
-    }
-    if (!valid) {
-      if (++invalid_steps > kMaxConsecutiveInvalidSteps) {
-        failed = true;
-        break;
-      }
-      stepInvalid(opt.strategy);
-      continue;
-    }
-    invalid_steps = 0;
-    t = nowMs();
-    double candidate_cost = std::numeric_limits<double>::max();
-    if (!system_.plus(x_, delta_, &candidate_) || !system_.evaluate(candidate_, false, &candidate_cost))
-      candidate_cost = std::numeric_limits<double>::max();
-    sum->residual_ms += nowMs() - t;
-    // Ceres stops at a tolerance without taking the step and without recording the iteration.
-    cost_change = x_cost - candidate_cost;
-    if ((x_ - candidate_).norm() <= opt.parameter_tolerance * (x_norm + opt.parameter_tolerance) ||
-        std::fabs(cost_change) <= opt.function_tolerance * x_cost) {
-      sum->converged = true;
-      sum->iterations = iteration - 1;
-      break;
-    }
-    const double quality = cost_change / model_change;
-    if (quality > kMinRelativeDecrease) {
-      x_.swap(candidate_);
-      x_norm = x_.norm();
-      x_cost = candidate_cost;  // the Jacobian there is evaluated once the solve goes on (above)
-      linearized = false;
-      stepAccepted(opt.strategy, quality);
-      successful = true;
-    } else {
-      stepRejected(opt.strategy);
-    }
+  sum->initial_cost = it.cost + system_.fixedCost();
+  if (it.gradient_max_norm <= opt.gradient_tolerance) sum->converged = true;
+  while (!sum->converged && canContinue(opt, &it, sum)) {
+    ++it.iteration;
+    sum->iterations = it.iteration;
+    it.successful = false;
+    it.cost_change = 0.0;
+    if (!takeStep(opt, &it, sum)) break;
   }
-  sum->usable = !failed;
-  sum->final_cost = x_cost + system_.fixedCost();
+  sum->usable = !it.failed;
+  sum->final_cost = it.cost + system_.fixedCost();
   if (sum->usable) system_.writeState(x_);
-  sum->total_ms = nowMs() - t_start;
+  sum->total_ms = nowMs() - t_start_;
+}
+
+// Jacobian at x_ (cost, gradient and its max norm); false if the evaluation fails.
+bool WindowSolver::linearize(Iteration* it, WindowSolverSummary* sum) {
+  const double t = nowMs();
+  const bool ok = system_.evaluate(x_, true, &it->cost);
+  sum->jacobian_ms += nowMs() - t;
+  if (!ok) return false;
+  ++sum->jacobian_evals;
+  Eigen::VectorXd projected;
+  it->gradient_max_norm = system_.plus(x_, -system_.gradient(), &projected)
+                              ? (x_ - projected).lpNorm<Eigen::Infinity>()
+                              : std::numeric_limits<double>::infinity();
+  it->x_norm = x_.norm();
+  it->linearized = true;
+  return true;
+}
+
+// End of an iteration (Ceres' FinalizeIterationAndCheckIfMinimizerCanContinue): the callback, the time and
+// iteration caps, the Jacobian at an accepted step, the gradient and radius tests.
+bool WindowSolver::canContinue(const WindowSolverOptions& opt, Iteration* it, WindowSolverSummary* sum) {
+  if (opt.callback) {
+    ceres::IterationSummary s;
+    s.iteration = it->iteration;
+    s.step_is_successful = it->successful;
+    s.step_is_valid = it->successful;
+    s.cost = it->cost + system_.fixedCost();
+    s.cost_change = it->cost_change;
+    s.trust_region_radius = radius_;
+    const ceres::CallbackReturnType ret = (*opt.callback)(s);
+    if (ret == ceres::SOLVER_TERMINATE_SUCCESSFULLY) sum->converged = true;
+    if (ret == ceres::SOLVER_ABORT) it->failed = true;
+    if (ret != ceres::SOLVER_CONTINUE) return false;
+  }
+  if (nowMs() - t_start_ > 1e3 * opt.max_solver_time_s) {
+    sum->time_capped = true;
+    return false;
+  }
+  if (it->iteration >= opt.max_num_iterations) return false;
+  // Ceres evaluates the Jacobian right after accepting a step, before the callback and the iteration cap; the
+  // same evaluation here, only when another step follows, saves it at the last accepted step (same result).
+  if (!it->linearized && !linearize(it, sum)) {
+    it->failed = true;
+    return false;
+  }
+  if ((it->successful && it->gradient_max_norm <= opt.gradient_tolerance) || radius_ < kMinRadius) {
+    sum->converged = true;
+    return false;
+  }
+  return true;
+}
+
+// One trust-region step: computed, tried, accepted or rejected; false when the solve ends.
+bool WindowSolver::takeStep(const WindowSolverOptions& opt, Iteration* it, WindowSolverSummary* sum) {
+  bool valid = computeStep(opt.strategy, &sum->linear_solver_ms);
+  double model_change = 0.0;
+  if (valid) {  // model cost change -(J d)^T (r + J d / 2)
+    model_change = -(delta_.dot(system_.gradient()) + 0.5 * system_.quadraticForm(delta_));
+    valid = model_change > 0.0;
+  }
+  if (!valid) {
+    if (++it->invalid_steps > kMaxConsecutiveInvalidSteps) {
+      it->failed = true;
+      return false;
+    }
+    stepInvalid(opt.strategy);
+    return true;
+  }
+  it->invalid_steps = 0;
+  const double t = nowMs();
+  double candidate_cost = std::numeric_limits<double>::max();
+  if (!system_.plus(x_, delta_, &candidate_) || !system_.evaluate(candidate_, false, &candidate_cost))
+    candidate_cost = std::numeric_limits<double>::max();
+  sum->residual_ms += nowMs() - t;
+  // Ceres stops at a tolerance without taking the step and without recording the iteration.
+  it->cost_change = it->cost - candidate_cost;
+  if ((x_ - candidate_).norm() <= opt.parameter_tolerance * (it->x_norm + opt.parameter_tolerance) ||
+      std::fabs(it->cost_change) <= opt.function_tolerance * it->cost) {
+    sum->converged = true;
+    sum->iterations = it->iteration - 1;
+    return false;
+  }
+  const double quality = it->cost_change / model_change;
+  if (quality > kMinRelativeDecrease) {
+    x_.swap(candidate_);
+    it->x_norm = x_.norm();
+    it->cost = candidate_cost;  // the Jacobian there is evaluated once the solve goes on (canContinue)
+    it->linearized = false;
+    stepAccepted(opt.strategy, quality);
+    it->successful = true;
+  } else {
+    stepRejected(opt.strategy);
+  }
+  return true;
 }
 
 }  // namespace vins_estimator
