@@ -7,7 +7,6 @@
 // cost functions, losses and manifolds; the state is a copy (written back by the solver), as in Ceres.
 #pragma once
 
-#include <array>
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
@@ -128,8 +127,9 @@ class WindowSystem {
   std::vector<Residual> residuals_;
   std::vector<Landmark> landmarks_;
   std::vector<Segment> segments_;
-  std::vector<std::array<int, 3>> lm_cams_;  // layoutLandmarks' scratch
-  std::vector<int> lm_first_cam_;
+  struct LandmarkCam { int t_off, block, w_off; };
+  std::vector<LandmarkCam> lm_cams_;  // layoutLandmarks' scratch: landmark l's in [lm_first_cam_[l], [l + 1])
+  std::vector<int> lm_first_cam_, lm_fill_;
   int num_ambient_ = 0, num_camera_ = 0, num_landmarks_ = 0;
   double fixed_cost_ = 0.0;
   // Every 7-dim manifold block's PlusJacobian is [I 0; 0 Q] (translation, then a 4x3 quaternion part), as

@@ -216,50 +216,61 @@ void WindowSystem::layoutColumns(const std::vector<bool>& touched, const std::ve
 // Each landmark's camera blocks sorted by column and merged into contiguous runs (segments); every parameter of
 // its residuals gets its offset in w.
 void WindowSystem::layoutLandmarks() {
-  // (landmark, camera column, block) of every camera parameter of a landmark's residuals, sorted: one flat
-  // buffer instead of a container per landmark (setup runs per update).
-  lm_cams_.clear();
+  // Every landmark's camera blocks, bucketed by landmark in one flat buffer (setup runs per update: no container
+  // per landmark), each bucket sorted by column and deduplicated.
+  lm_first_cam_.assign(num_landmarks_ + 1, 0);
   for (const Residual& res : residuals_) {
     if (res.landmark < 0) continue;
     for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
       const int b = params_[p].block;
-      if (b >= 0 && !blocks_[b].eliminated) lm_cams_.push_back({res.landmark, blocks_[b].t_off, b});
+      if (b >= 0 && !blocks_[b].eliminated) ++lm_first_cam_[res.landmark + 1];
     }
   }
-  std::sort(lm_cams_.begin(), lm_cams_.end());
-  lm_cams_.erase(std::unique(lm_cams_.begin(), lm_cams_.end()), lm_cams_.end());
+  for (int l = 0; l < num_landmarks_; ++l) lm_first_cam_[l + 1] += lm_first_cam_[l];
+  lm_cams_.resize(lm_first_cam_[num_landmarks_]);
+  std::vector<int>& fill = lm_fill_;
+  fill.assign(lm_first_cam_.begin(), lm_first_cam_.end() - 1);
+  for (const Residual& res : residuals_) {
+    if (res.landmark < 0) continue;
+    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
+      const int b = params_[p].block;
+      if (b >= 0 && !blocks_[b].eliminated) lm_cams_[fill[res.landmark]++] = {blocks_[b].t_off, b, 0};
+    }
+  }
   landmarks_.assign(num_landmarks_, Landmark());
   segments_.clear();
-  lm_first_cam_.assign(num_landmarks_ + 1, static_cast<int>(lm_cams_.size()));
-  int w_total = 0;
-  for (size_t k = 0; k < lm_cams_.size(); ++k) {
-    const int l = lm_cams_[k][0];
-    const Block& blk = blocks_[lm_cams_[k][2]];
+  int w_total = 0, out = 0;
+  for (int l = 0; l < num_landmarks_; ++l) {
+    const int begin = lm_first_cam_[l], end = lm_first_cam_[l + 1];
+    std::sort(lm_cams_.begin() + begin, lm_cams_.begin() + end,
+              [](const LandmarkCam& a, const LandmarkCam& b) { return a.t_off < b.t_off; });
     Landmark& lm = landmarks_[l];
-    if (k == 0 || lm_cams_[k - 1][0] != l) {
-      lm_first_cam_[l] = static_cast<int>(k);
-      lm.w_off = w_total;
-      lm.first_seg = static_cast<int>(segments_.size());
+    lm.w_off = w_total;
+    lm.first_seg = static_cast<int>(segments_.size());
+    lm_first_cam_[l] = out;
+    for (int k = begin; k < end; ++k) {
+      if (k > begin && lm_cams_[k].block == lm_cams_[k - 1].block) continue;  // seen by several residuals
+      const Block& blk = blocks_[lm_cams_[k].block];
+      if (lm.num_segs > 0 && segments_.back().t_off + segments_.back().len == blk.t_off) {
+        segments_.back().len += blk.tangent;
+      } else {
+        segments_.push_back({blk.t_off, w_total, blk.tangent});
+        ++lm.num_segs;
+      }
+      lm_cams_[out] = lm_cams_[k];
+      lm_cams_[out++].w_off = w_total;
+      w_total += blk.tangent;
     }
-    if (lm.num_segs > 0 && segments_.back().t_off + segments_.back().len == blk.t_off) {
-      segments_.back().len += blk.tangent;
-    } else {
-      segments_.push_back({blk.t_off, w_total, blk.tangent});
-      ++lm.num_segs;
-    }
-    lm_cams_[k][1] = w_total;  // from now on: the block's offset in w
-    w_total += blk.tangent;
     lm.w_len = w_total - lm.w_off;
   }
-  for (int l = num_landmarks_ - 1; l >= 0; --l)  // landmarks without camera blocks: empty ranges
-    lm_first_cam_[l] = std::min(lm_first_cam_[l], lm_first_cam_[l + 1]);
+  lm_first_cam_[num_landmarks_] = out;
   for (const Residual& res : residuals_) {
     if (res.landmark < 0) continue;
     for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
       const int b = params_[p].block;
       if (b < 0 || blocks_[b].eliminated) continue;
       for (int k = lm_first_cam_[res.landmark]; k < lm_first_cam_[res.landmark + 1]; ++k)
-        if (lm_cams_[k][2] == b) params_[p].w_off = lm_cams_[k][1];
+        if (lm_cams_[k].block == b) params_[p].w_off = lm_cams_[k].w_off;
     }
   }
   w_.resize(w_total);
