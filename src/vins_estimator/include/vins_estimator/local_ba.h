@@ -13,6 +13,7 @@
 #include <ceres/problem.h>
 
 #include "vins_core/timing.h"
+#include "vins_estimator/ba_problem.h"
 #include "vins_estimator/estimator_config.h"
 #include "vins_estimator/factors/bias_prior_factor.h"
 #include "vins_estimator/factor_pool.h"
@@ -45,12 +46,12 @@ class LocalBa {
   void restartPools();
   // The window's landmarks with two or more observations, their depths in ba_depths_; returns how many.
   int collectLandmarks(FeatureManager& fm, int idx);
-  void addVisualFactors(ceres::Problem* problem, SlidingWindow& w);
-  void addObservation(ceres::Problem* problem, SlidingWindow& w, const Landmark& lm, size_t o, double* depth);
+  void addVisualFactors(BaProblem* problem, SlidingWindow& w);
+  void addObservation(BaProblem* problem, SlidingWindow& w, const Landmark& lm, size_t o, double* depth);
   std::shared_ptr<ceres::ParameterBlockOrdering> ordering(SlidingWindow& w, int idx);
   // The solve itself, by the configured solver; fills the iteration and time fields of `timing`.
   void solveCeres(ceres::Problem* problem, SlidingWindow& w, int idx, bool keyframe, vins_core::BackendTiming* timing);
-  void solveSchur(const ceres::Problem& problem, bool keyframe, vins_core::BackendTiming* timing);
+  void solveSchur(bool keyframe, vins_core::BackendTiming* timing);  // on list_
 
   EstimatorConfig cfg_;
   double sqrt_info_;  // focal / sigma_px: the reprojection residuals' weight on the normalized plane
@@ -74,6 +75,7 @@ class LocalBa {
   StateCovariance covariance_;
   WindowSolver window_solver_;           // ba_solver: schur; keeps its buffers across updates
   std::vector<double*> depth_blocks_;    // &ba_depths_[u], the blocks it eliminates
+  ResidualList list_;                    // ba_solver: schur: the window's residual blocks, kept across updates
 };
 
 }  // namespace vins_estimator

@@ -19,6 +19,7 @@
 #include "vins_core/calibration.h"
 #include "vins_core/feature_frame.h"
 #include "vins_core/imu_types.h"
+#include "vins_estimator/ba_problem.h"
 #include "vins_estimator/estimator_config.h"
 #include "vins_estimator/marginalization.h"
 #include "vins_estimator/nav_state.h"
@@ -73,7 +74,7 @@ class StandstillWindow {
   // factors in series), its zero velocity the newest frame's.
   void dropSecondNewest(int n);
   // Local BA: zero velocity on still frames 0..idx, zero motion (k - 1, k) for still k >= 1.
-  void addResiduals(ceres::Problem* problem, SlidingWindow& w, int idx,
+  void addResiduals(BaProblem* problem, SlidingWindow& w, int idx,
                     std::vector<std::unique_ptr<ceres::CostFunction>>* owned) const;
   // Marginalization of frame 0: its zero velocity and the zero motion 0 -> 1 go into the prior.
   void addToMarginalization(MarginalizationInfo* info, SlidingWindow& w) const;

@@ -6,6 +6,7 @@
 #include <ceres/loss_function.h>
 #include <ceres/problem.h>
 
+#include "vins_estimator/ba_problem.h"
 #include "vins_estimator/factor_pool.h"
 #include "vins_estimator/factors/time_offset_factor.h"
 #include "vins_estimator/feature_manager.h"
@@ -61,7 +62,7 @@ class TimeOffsetFactorPools {
 };
 
 // Observation o of lm as a pooled TimeOffsetFactor in the local BA (ext: fixed extrinsics, null when estimated).
-void addTimeOffsetResidual(ceres::Problem* problem, TimeOffsetFactorPools* pools, SlidingWindow& w,
+void addTimeOffsetResidual(BaProblem* problem, TimeOffsetFactorPools* pools, SlidingWindow& w,
                            const ImageMotion& m, const Landmark& lm, size_t o, double* depth, double sqrt_info, const FixedExtrinsics* ext,
                            ceres::LossFunction* loss);
 

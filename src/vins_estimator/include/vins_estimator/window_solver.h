@@ -40,8 +40,12 @@ class WindowSolver {
   // Solves `problem` in place (as ceres::Solve would), eliminating the 1-dim blocks in `eliminate`.
   void solve(const ceres::Problem& problem, const std::vector<double*>& eliminate, const WindowSolverOptions& opt,
              WindowSolverSummary* summary);
+  // The same on a residual list (the local BA's, ba_problem.h): no ceres::Problem needed.
+  void solve(const ResidualList& list, const std::vector<double*>& eliminate, const WindowSolverOptions& opt,
+             WindowSolverSummary* summary);
 
  private:
+  void solveSetUp(const WindowSolverOptions& opt, WindowSolverSummary* sum);  // after system_.setup
   struct Iteration {  // the minimizer's state between steps
     int iteration = 0, invalid_steps = 0;
     double cost = 0.0, cost_change = 0.0, x_norm = 0.0, gradient_max_norm = 0.0;

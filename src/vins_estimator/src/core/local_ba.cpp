@@ -45,7 +45,7 @@ int LocalBa::collectLandmarks(FeatureManager& fm, int idx) {
 }
 
 // Observation o of lm (in frame start_frame + o) as one residual block, eqs. 24-27.
-void LocalBa::addObservation(ceres::Problem* problem, SlidingWindow& w, const Landmark& lm, size_t o,
+void LocalBa::addObservation(BaProblem* problem, SlidingWindow& w, const Landmark& lm, size_t o,
                              double* depth) {
   const bool fixed_ext = !cfg_.estimate_extrinsic;
   ceres::LossFunction* loss = cauchy_.get();
@@ -82,7 +82,7 @@ void LocalBa::addObservation(ceres::Problem* problem, SlidingWindow& w, const La
   }
 }
 
-void LocalBa::addVisualFactors(ceres::Problem* problem, SlidingWindow& w) {
+void LocalBa::addVisualFactors(BaProblem* problem, SlidingWindow& w) {
   for (size_t u = 0; u < ba_landmarks_.size(); ++u) {
     const Landmark& lm = *ba_landmarks_[u];
     double* depth = &ba_depths_[u];
@@ -130,11 +130,11 @@ void LocalBa::solveCeres(ceres::Problem* problem, SlidingWindow& w, int idx, boo
 
 // The same steps on the reduced camera system (window_solver.h). Its split goes into the ceres_* fields: setup as
 // the preprocessor, the rest as the minimizer.
-void LocalBa::solveSchur(const ceres::Problem& problem, bool keyframe, vins_core::BackendTiming* timing) {
+void LocalBa::solveSchur(bool keyframe, vins_core::BackendTiming* timing) {
   depth_blocks_.resize(ba_depths_.size());
   for (size_t u = 0; u < ba_depths_.size(); ++u) depth_blocks_[u] = &ba_depths_[u];
   WindowSolverSummary summary;
-  window_solver_.solve(problem, depth_blocks_, windowSolverOptions(cfg_, keyframe ? nullptr : &small_gain_stop_),
+  window_solver_.solve(list_, depth_blocks_, windowSolverOptions(cfg_, keyframe ? nullptr : &small_gain_stop_),
                        &summary);
   timing->ceres_preprocessor_ms = summary.setup_ms;
   timing->ceres_minimizer_ms = summary.total_ms - summary.setup_ms;
@@ -166,46 +166,49 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
   for (int c = 0; c < 2; ++c) fixed_ext_.set(c, w.extrinsic(c));
   popt.disable_all_safety_checks = true;  // blocks and sizes are ours and fixed; the checks cost per residual
   ceres::Problem problem(popt);
+  // schur: the blocks go into list_ only, unless the covariance (which reads a ceres::Problem) is asked for.
+  const bool schur = cfg_.ba_solver == BaSolver::kSchur;
+  BaProblem ba(!schur || cfg_.pose_covariance ? &problem : nullptr, schur ? &list_ : nullptr);
   for (int k = 0; k <= idx; ++k) {
-    problem.AddParameterBlock(w.pose(k), 7, pose_manifold_.get());
-    problem.AddParameterBlock(w.speedBias(k), 9);
+    ba.AddParameterBlock(w.pose(k), 7, pose_manifold_.get());
+    ba.AddParameterBlock(w.speedBias(k), 9);
   }
   for (int c = 0; c < 2 && !fixed_ext; ++c) {
-    problem.AddParameterBlock(w.extrinsic(c), 7, pose_manifold_.get());
+    ba.AddParameterBlock(w.extrinsic(c), 7, pose_manifold_.get());
     // Online extrinsics start once a prior exists: the first window after an initialization barely constrains
     // them (measured on rendered V1_02: the first solve moved a 1 deg / 2 cm error to 3.5 deg / 45 mm), so
     // they are held at the configured guess there, as VINS-Fusion holds them until the motion excites them.
-    if (!prior.usable()) problem.SetParameterBlockConstant(w.extrinsic(c));
+    if (!prior.usable()) ba.SetParameterBlockConstant(w.extrinsic(c));
   }
   // td is free from the first window on: holding it there until a prior exists (as the extrinsics) cost ATE on the
   // rendered fast flight (td -10 / +15 ms: 0.45 / 0.55 cm free, 0.62 / 0.68 cm held).
-  if (cfg_.estimate_td) problem.AddParameterBlock(w.timeOffset(), 1);
+  if (cfg_.estimate_td) ba.AddParameterBlock(w.timeOffset(), 1);
   // Gauge: with gravity, roll and pitch are observable; position and yaw (4 DOF) are not. Once a prior exists
   // it carries the earlier estimate of the whole window (as in VINS) and the trust region keeps the solution
   // from wandering along the null space, so nothing is fixed. Before the first marginalization (right after
   // initialization) there is no such anchor: the oldest pose is held constant instead, at the initializer's
   // gravity-aligned estimate.
   if (prior.usable()) {
-    problem.AddResidualBlock(own(prior.newFactor()), nullptr, prior.blocks());
+    ba.AddResidualBlock(own(prior.newFactor()), nullptr, prior.blocks());
   } else {
-    problem.SetParameterBlockConstant(w.pose(0));
+    ba.SetParameterBlockConstant(w.pose(0));
     if (bias_prior_ && bias_prior_->armed())
-      problem.AddResidualBlock(own(bias_prior_->newFactor()), nullptr, w.speedBias(0));
+      ba.AddResidualBlock(own(bias_prior_->newFactor()), nullptr, w.speedBias(0));
   }
   for (int k = 1; k <= idx; ++k) {
     if (!w.pre(k)) continue;  // every interval keeps its factor: keyframe_policy.h bounds its length
-    problem.AddResidualBlock(own(new ImuFactor(w.pre(k).get(), g_w)), nullptr, w.pose(k - 1), w.speedBias(k - 1),
-                             w.pose(k), w.speedBias(k));
+    ba.AddResidualBlock(own(new ImuFactor(w.pre(k).get(), g_w)), nullptr, w.pose(k - 1), w.speedBias(k - 1),
+                        w.pose(k), w.speedBias(k));
   }
-  if (standstill_) standstill_->addResiduals(&problem, w, idx, &owned);
+  if (standstill_) standstill_->addResiduals(&ba, w, idx, &owned);
   const int used = collectLandmarks(fm, idx);
-  addVisualFactors(&problem, w);
+  addVisualFactors(&ba, w);
   timing->num_landmarks = used;
-  timing->num_residual_blocks = problem.NumResidualBlocks();
+  timing->num_residual_blocks = ba.NumResidualBlocks();
   const double solve_cpu0 = threadCpuMs();
   timing->ba_build_cpu_ms = solve_cpu0 - build_cpu0;
   if (cfg_.ba_solver == BaSolver::kSchur) {
-    solveSchur(problem, keyframe, timing);
+    solveSchur(keyframe, timing);
   } else {
     solveCeres(&problem, w, idx, keyframe, timing);
   }

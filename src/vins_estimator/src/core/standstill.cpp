@@ -114,7 +114,7 @@ void StandstillWindow::dropSecondNewest(int n) {
   still_[idx] = 0;
 }
 
-void StandstillWindow::addResiduals(ceres::Problem* problem, SlidingWindow& w, int idx,
+void StandstillWindow::addResiduals(BaProblem* problem, SlidingWindow& w, int idx,
                                     std::vector<std::unique_ptr<ceres::CostFunction>>* owned) const {
   for (int k = 0; k <= idx; ++k) {
     if (!still_[k]) continue;

@@ -81,7 +81,7 @@ TimeOffsetFactor* TimeOffsetFactorPools::get(VisualKind kind, const TdObservatio
   return pools_[static_cast<int>(kind)][ext ? 1 : 0].get(kind, obs, sqrt_info, ext);
 }
 
-void addTimeOffsetResidual(ceres::Problem* problem, TimeOffsetFactorPools* pools, SlidingWindow& w,
+void addTimeOffsetResidual(BaProblem* problem, TimeOffsetFactorPools* pools, SlidingWindow& w,
                            const ImageMotion& m, const Landmark& lm, size_t o, double* depth, double sqrt_info,
                            const FixedExtrinsics* ext, ceres::LossFunction* loss) {
   VisualKind kind;

@@ -125,8 +125,19 @@ void WindowSolver::stepInvalid(TrustRegion strategy) {
 void WindowSolver::solve(const ceres::Problem& problem, const std::vector<double*>& eliminate,
                          const WindowSolverOptions& opt, WindowSolverSummary* sum) {
   t_start_ = nowMs();
-  *sum = WindowSolverSummary();
   system_.setup(problem, eliminate);
+  solveSetUp(opt, sum);
+}
+
+void WindowSolver::solve(const ResidualList& list, const std::vector<double*>& eliminate,
+                         const WindowSolverOptions& opt, WindowSolverSummary* sum) {
+  t_start_ = nowMs();
+  system_.setup(list, eliminate, {});
+  solveSetUp(opt, sum);
+}
+
+void WindowSolver::solveSetUp(const WindowSolverOptions& opt, WindowSolverSummary* sum) {
+  *sum = WindowSolverSummary();
   system_.readState(&x_);
   radius_ = kInitialRadius;
   mu_ = kMinMu;
