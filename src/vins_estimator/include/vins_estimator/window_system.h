@@ -109,6 +109,7 @@ class WindowSystem {
   // S_ and rhs_ of solve() / reducedSystem(): eps < 0: (H + diag(reg)), false if an e_l is not positive; else the
   // landmarks with e_l <= eps are left out.
   bool reduce(const Eigen::VectorXd& reg, double eps);
+  void subtractOuter(double inv, const Segment& a, const Segment& b, bool diagonal);
   bool mapPlusJacobians(const Eigen::VectorXd& x);
   bool evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho);
   void accumulate(const Residual& res, int width);

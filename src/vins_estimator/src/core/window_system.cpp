@@ -600,16 +600,25 @@ bool WindowSystem::reduce(const Eigen::VectorXd& reg, double eps) {
     const double inv = 1.0 / e, gl = g_(num_camera_ + l);
     for (int s1 = lm.first_seg; s1 < lm.first_seg + lm.num_segs; ++s1) {
       const Segment& a = segments_[s1];
-      const auto wa = w_.segment(a.w_off, a.len);
-      rhs_.segment(a.t_off, a.len).noalias() -= (inv * gl) * wa;
-      S_.block(a.t_off, a.t_off, a.len, a.len).selfadjointView<Eigen::Upper>().rankUpdate(wa, -inv);
-      for (int s2 = s1 + 1; s2 < lm.first_seg + lm.num_segs; ++s2) {
-        const Segment& b = segments_[s2];
-        S_.block(a.t_off, b.t_off, a.len, b.len).noalias() -= (inv * wa) * w_.segment(b.w_off, b.len).transpose();
-      }
+      rhs_.segment(a.t_off, a.len).noalias() -= (inv * gl) * w_.segment(a.w_off, a.len);
+      for (int s2 = s1; s2 < lm.first_seg + lm.num_segs; ++s2) subtractOuter(inv, a, segments_[s2], s1 == s2);
     }
   }
   return true;
+}
+
+// S(a, b) -= inv w_a w_b^T, only the upper triangle when a is b. Plain loops: these blocks are 6 to ~60 wide and
+// Eigen's dynamic-size rank update costs more in dispatch than in arithmetic here (measured with perf).
+void WindowSystem::subtractOuter(double inv, const Segment& a, const Segment& b, bool diagonal) {
+  const double* wa = w_.data() + a.w_off;
+  const double* wb = w_.data() + b.w_off;
+  const Eigen::Index ld = S_.rows();
+  for (int j = 0; j < b.len; ++j) {
+    const double c = inv * wb[j];
+    double* col = S_.data() + (b.t_off + j) * ld + a.t_off;
+    const int rows = diagonal ? j + 1 : a.len;
+    for (int i = 0; i < rows; ++i) col[i] -= c * wa[i];
+  }
 }
 
 void WindowSystem::reducedSystem(double eps, Eigen::MatrixXd* S, Eigen::VectorXd* rhs) {
