@@ -7,13 +7,31 @@
 // cost functions, losses and manifolds; the state is a copy (written back by the solver), as in Ceres.
 #pragma once
 
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <ceres/problem.h>
 
+#include "vins_estimator/marginalization.h"
+
 namespace vins_estimator {
+
+// Residual blocks as a ceres::Problem would hold them: cost, loss and parameter blocks (params[first, first +
+// count)), which blocks are constant and which have a manifold (none: Euclidean).
+struct ResidualList {
+  struct Item {
+    const ceres::CostFunction* cost;
+    const ceres::LossFunction* loss;
+    int first, count;
+  };
+  std::vector<Item> items;
+  std::vector<double*> params;
+  std::unordered_set<const double*> constant;
+  std::unordered_map<const double*, const ceres::Manifold*> manifolds;
+};
 
 class WindowSystem {
  public:
@@ -22,6 +40,10 @@ class WindowSystem {
   // per landmark; each residual block may touch at most one of them (std::invalid_argument otherwise). Blocks no
   // residual uses and constant blocks get no column (as Ceres' preprocessor drops them).
   void setup(const ceres::Problem& problem, const std::vector<double*>& eliminate);
+  // The same from a list; the blocks of `camera_order` take the first camera columns, in that order (the
+  // marginalization puts the blocks it drops first).
+  void setup(const ResidualList& list, const std::vector<double*>& eliminate, const std::vector<double*>& camera_order);
+  int cameraOffset(const double* block) const;  // first camera column of a free, not eliminated block
 
   int ambientSize() const { return num_ambient_; }
   int cameraSize() const { return num_camera_; }        // tangent columns of the reduced system
@@ -43,6 +65,10 @@ class WindowSystem {
   // Solves (H + diag(reg)) y = g by eliminating the depths, Cholesky of the reduced camera system and back
   // substitution. False if the reduced system is not positive definite.
   bool solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y);
+  // The reduced camera system of the marginalization (eq. 18): S = H_cc - sum_l w_l w_l^T / h_l and
+  // rhs = g_c - sum_l w_l g_l / h_l, landmarks with h_l <= eps left out (MarginalizationInfo's pseudo-inverse);
+  // S full (both triangles).
+  void reducedSystem(double eps, Eigen::MatrixXd* S, Eigen::VectorXd* rhs);
 
  private:
   struct Block {  // a free parameter block
@@ -65,21 +91,51 @@ class WindowSystem {
     const ceres::LossFunction* loss = nullptr;
     int num_residuals = 0, first_param = 0, num_params = 0;
     int landmark = -1;
+    bool small = false;  // 2 or 4 rows, at most kMaxSmallParams blocks, each of tangent 1 or 6: linearizeSmall
+    const MarginalizationFactor* prior = nullptr;  // the prior r_M without a loss: linearizePrior
   };
   struct Segment { int t_off, w_off, len; };  // a contiguous run of a landmark's camera columns
   struct Landmark { int w_off = 0, w_len = 0, first_seg = 0, num_segs = 0; };
 
-  void layoutLandmarks(const std::vector<std::vector<int>>& cams_of_landmark);
+  static constexpr int kMaxSmallParams = 6;
+  template <int NR>
+  using SmallJac = Eigen::Matrix<double, NR, 6>;  // one block's tangent Jacobian; a 1-dim block in column 0
+
+  void readResidual(const ResidualList& list, const ResidualList::Item& item,
+                    const std::unordered_set<const double*>& elim, std::vector<bool>* touched);
+  void layoutColumns(const std::vector<bool>& touched, const std::vector<double*>& eliminate,
+                     const std::vector<double*>& camera_order);
+  void layoutLandmarks();
+  // S_ and rhs_ of solve() / reducedSystem(): eps < 0: (H + diag(reg)), false if an e_l is not positive; else the
+  // landmarks with e_l <= eps are left out.
+  bool reduce(const Eigen::VectorXd& reg, double eps);
+  void subtractOuter(double inv, const Segment& a, const Segment& b, bool diagonal);
+  bool mapPlusJacobians(const Eigen::VectorXd& x);
   bool evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho);
   void accumulate(const Residual& res, int width);
+  // The visual blocks (the bulk of the work) in fixed-size Eigen: Evaluate, tangent map, loss, J^T J.
+  template <int NR>
+  bool linearizeSmall(const Residual& res, const Eigen::VectorXd& x, double* rho);
+  template <int NR>
+  void accumulateSmall(const Residual& res, const SmallJac<NR>* J, const Eigen::Matrix<double, NR, 1>& r);
+  // The prior's J^T J as D^T (J_M^T J_M) D with D the blocks' tangent Jacobians of x [-] x0 (marginalization.h).
+  bool linearizePrior(const Residual& res, const Eigen::VectorXd& x, double* rho);
 
   std::vector<Block> blocks_;
+  std::unordered_map<const double*, int> block_index_;  // free block address -> blocks_ index
+  ResidualList problem_list_;                            // setup(problem): the problem's blocks
   std::vector<Param> params_;
   std::vector<Residual> residuals_;
   std::vector<Landmark> landmarks_;
   std::vector<Segment> segments_;
+  struct LandmarkCam { int t_off, block, w_off; };
+  std::vector<LandmarkCam> lm_cams_;  // layoutLandmarks' scratch: landmark l's in [lm_first_cam_[l], [l + 1])
+  std::vector<int> lm_first_cam_, lm_fill_;
   int num_ambient_ = 0, num_camera_ = 0, num_landmarks_ = 0;
   double fixed_cost_ = 0.0;
+  // Every 7-dim manifold block's PlusJacobian is [I 0; 0 Q] (translation, then a 4x3 quaternion part), as
+  // PoseManifold's is: the small path maps only the quaternion columns. Checked at each linearization.
+  bool pose_like_plus_ = true;
 
   // Linearization: H_cc (upper triangle), g, the depths' h_l and the w_l (all landmarks in one buffer).
   Eigen::MatrixXd Hcc_;
@@ -95,6 +151,10 @@ class WindowSystem {
   Eigen::MatrixXd S_;
   Eigen::VectorXd rhs_;
   Eigen::LLT<Eigen::MatrixXd, Eigen::Upper> llt_;
+  std::vector<Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> prior_minus_;  // linearizePrior's scratch
+  std::vector<Eigen::MatrixXd> prior_d_;
+  Eigen::MatrixXd prior_ad_, prior_dad_;
+  Eigen::VectorXd prior_g_;
 };
 
 }  // namespace vins_estimator

@@ -55,91 +55,150 @@ void rowTimesSparse(const double* A, int k, int m, const WindowSystem::NonZero* 
 }  // namespace
 
 void WindowSystem::setup(const ceres::Problem& problem, const std::vector<double*>& eliminate) {
+  ResidualList& list = problem_list_;
+  list.items.clear();
+  list.params.clear();
+  list.constant.clear();
+  list.manifolds.clear();
+  std::vector<ceres::ResidualBlockId> ids;
+  problem.GetResidualBlocks(&ids);
+  std::vector<double*> ptrs;
+  for (ceres::ResidualBlockId id : ids) {
+    problem.GetParameterBlocksForResidualBlock(id, &ptrs);
+    list.items.push_back({problem.GetCostFunctionForResidualBlock(id), problem.GetLossFunctionForResidualBlock(id),
+                          static_cast<int>(list.params.size()), static_cast<int>(ptrs.size())});
+    list.params.insert(list.params.end(), ptrs.begin(), ptrs.end());
+  }
+  problem.GetParameterBlocks(&ptrs);
+  for (double* b : ptrs) {
+    if (problem.IsParameterBlockConstant(b)) list.constant.insert(b);
+    if (const ceres::Manifold* m = problem.GetManifold(b)) list.manifolds.emplace(b, m);
+  }
+  setup(list, eliminate, {});
+}
+
+void WindowSystem::setup(const ResidualList& list, const std::vector<double*>& eliminate,
+                         const std::vector<double*>& camera_order) {
   blocks_.clear();
   params_.clear();
   residuals_.clear();
   fixed_cost_ = 0.0;
-  std::unordered_set<const double*> elim(eliminate.begin(), eliminate.end());
-  std::unordered_map<const double*, int> index;  // free block address -> blocks_ index
-  std::vector<ceres::ResidualBlockId> ids;
-  problem.GetResidualBlocks(&ids);
-  std::vector<double*> ptrs;
+  block_index_.clear();
   std::vector<bool> touched_by_landmark;
+  const std::unordered_set<const double*> elim(eliminate.begin(), eliminate.end());
+  for (const ResidualList::Item& item : list.items) readResidual(list, item, elim, &touched_by_landmark);
+  layoutColumns(touched_by_landmark, eliminate, camera_order);
   size_t max_jac = 0, max_res = 0, max_width = 0, max_params = 0;
-  for (ceres::ResidualBlockId id : ids) {
-    problem.GetParameterBlocksForResidualBlock(id, &ptrs);
-    Residual res;
-    res.cost = problem.GetCostFunctionForResidualBlock(id);
-    res.loss = problem.GetLossFunctionForResidualBlock(id);
-    res.num_residuals = res.cost->num_residuals();
-    res.first_param = static_cast<int>(params_.size());
-    res.num_params = static_cast<int>(ptrs.size());
+  for (const Residual& res : residuals_) {
     size_t jac = 0, width = 0;
-    int depth_block = -1;
-    for (size_t p = 0; p < ptrs.size(); ++p) {
-      Param par;
-      par.user = ptrs[p];
-      par.size = res.cost->parameter_block_sizes()[p];
-      if (!problem.IsParameterBlockConstant(ptrs[p])) {
-        auto it = index.find(ptrs[p]);
-        if (it == index.end()) {
-          Block b;
-          b.user = ptrs[p];
-          b.size = par.size;
-          b.manifold = problem.GetManifold(ptrs[p]);
-          b.tangent = b.manifold ? b.manifold->TangentSize() : b.size;
-          b.eliminated = elim.count(ptrs[p]) > 0;
-          it = index.emplace(ptrs[p], static_cast<int>(blocks_.size())).first;
-          blocks_.push_back(b);
-          touched_by_landmark.push_back(false);
-        }
-        par.block = it->second;
-        jac += static_cast<size_t>(res.num_residuals) * par.size;
-        width += blocks_[par.block].tangent;
-        if (blocks_[par.block].eliminated) {
-          if (depth_block >= 0) throw std::invalid_argument("WindowSystem: a residual touches two eliminated blocks");
-          depth_block = par.block;
-        }
-      }
-      params_.push_back(par);
+    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
+      if (params_[p].block < 0) continue;
+      jac += static_cast<size_t>(res.num_residuals) * params_[p].size;
+      width += blocks_[params_[p].block].tangent;
     }
-    if (width == 0) {  // constant blocks only: Ceres' fixed cost, never linearized
-      Eigen::VectorXd r(res.num_residuals);
-      std::vector<const double*> cptrs(ptrs.begin(), ptrs.end());
-      if (res.cost->Evaluate(cptrs.data(), r.data(), nullptr))
-        fixed_cost_ += 0.5 * RobustCorrector(res.loss, r.squaredNorm()).rho0;
-      params_.resize(res.first_param);
-      continue;
-    }
-    res.landmark = depth_block;  // block index for now, landmark index after the layout
-    if (depth_block >= 0)
-      for (int p = res.first_param; p < res.first_param + res.num_params; ++p)
-        if (params_[p].block >= 0) touched_by_landmark[params_[p].block] = true;
-    residuals_.push_back(res);
     max_jac = std::max(max_jac, jac);
     max_res = std::max(max_res, static_cast<size_t>(res.num_residuals));
     max_width = std::max(max_width, width);
-    max_params = std::max(max_params, ptrs.size());
+    max_params = std::max(max_params, static_cast<size_t>(res.num_params));
   }
-  // Columns: camera blocks that landmarks touch first (their Schur updates stay in few contiguous runs), then the
-  // rest; ambient state in block order; the landmarks in the order of `eliminate`.
-  num_ambient_ = num_camera_ = 0;
-  int plus_jac = 0;
-  for (int pass = 0; pass < 2; ++pass) {
-    for (size_t b = 0; b < blocks_.size(); ++b) {
-      if (blocks_[b].eliminated || touched_by_landmark[b] != (pass == 0)) continue;
-      blocks_[b].t_off = num_camera_;
-      num_camera_ += blocks_[b].tangent;
+  jac_ambient_.resize(max_jac);
+  ptrs_.resize(max_params);
+  jac_ptrs_.resize(max_params);
+  col_off_.resize(max_params);
+  r_.resize(max_res);
+  Jt_.resize(max_res, max_width);
+}
+
+// One residual block: its free parameter blocks (new ones appended to blocks_), its fast paths; a block with
+// constant parameters only goes into the fixed cost.
+void WindowSystem::readResidual(const ResidualList& list, const ResidualList::Item& item,
+                                const std::unordered_set<const double*>& elim, std::vector<bool>* touched) {
+  Residual res;
+  res.cost = item.cost;
+  res.loss = item.loss;
+  res.num_residuals = res.cost->num_residuals();
+  res.first_param = static_cast<int>(params_.size());
+  res.num_params = item.count;
+  int depth_block = -1, free_params = 0;
+  for (int p = 0; p < item.count; ++p) {
+    double* user = list.params[item.first + p];
+    Param par;
+    par.user = user;
+    par.size = res.cost->parameter_block_sizes()[p];
+    auto it = block_index_.find(user);
+    if (it != block_index_.end() || !list.constant.count(user)) {
+      if (it == block_index_.end()) {
+        Block b;
+        b.user = user;
+        b.size = par.size;
+        const auto m = list.manifolds.find(user);
+        b.manifold = m == list.manifolds.end() ? nullptr : m->second;
+        b.tangent = b.manifold ? b.manifold->TangentSize() : b.size;
+        b.eliminated = elim.count(user) > 0;
+        it = block_index_.emplace(user, static_cast<int>(blocks_.size())).first;
+        blocks_.push_back(b);
+        touched->push_back(false);
+      }
+      par.block = it->second;
+      ++free_params;
+      if (blocks_[par.block].eliminated) {
+        if (depth_block >= 0) throw std::invalid_argument("WindowSystem: a residual touches two eliminated blocks");
+        depth_block = par.block;
+      }
     }
+    params_.push_back(par);
   }
+  if (free_params == 0) {  // constant blocks only: Ceres' fixed cost, never linearized
+    Eigen::VectorXd r(res.num_residuals);
+    std::vector<const double*> cptrs(list.params.begin() + item.first, list.params.begin() + item.first + item.count);
+    if (res.cost->Evaluate(cptrs.data(), r.data(), nullptr))
+      fixed_cost_ += 0.5 * RobustCorrector(res.loss, r.squaredNorm()).rho0;
+    params_.resize(res.first_param);
+    return;
+  }
+  res.landmark = depth_block;  // block index for now, landmark index after the layout
+  res.small = (res.num_residuals == 2 || res.num_residuals == 4) && res.num_params <= kMaxSmallParams;
+  // The prior: its blocks pose-like (7 -> 6, PoseManifold) or Euclidean, as MarginalizationInfo lays them out.
+  res.prior = res.loss ? nullptr : dynamic_cast<const MarginalizationFactor*>(res.cost);
+  for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
+    if (params_[p].block < 0) continue;
+    const Block& b = blocks_[params_[p].block];
+    const bool pose = b.manifold && b.size == 7 && b.tangent == 6;
+    res.small = res.small && (pose || (!b.manifold && (b.size == 1 || b.size == 6)));
+    if (!(b.size == 7 ? pose : !b.manifold)) res.prior = nullptr;
+    if (depth_block >= 0) (*touched)[params_[p].block] = true;
+  }
+  residuals_.push_back(res);
+}
+
+// Columns: `camera_order` first (in its order), then camera blocks that landmarks touch (their Schur updates stay
+// in few contiguous runs), then the rest; ambient state in block order; the landmarks in the order of `eliminate`.
+void WindowSystem::layoutColumns(const std::vector<bool>& touched, const std::vector<double*>& eliminate,
+                                 const std::vector<double*>& camera_order) {
+  num_ambient_ = num_camera_ = 0;
+  std::vector<bool> placed(blocks_.size(), false);
+  auto place = [this, &placed](int b) {
+    if (placed[b] || blocks_[b].eliminated) return;
+    placed[b] = true;
+    blocks_[b].t_off = num_camera_;
+    num_camera_ += blocks_[b].tangent;
+  };
+  for (double* c : camera_order) {
+    const auto it = block_index_.find(c);
+    if (it != block_index_.end()) place(it->second);
+  }
+  for (int pass = 0; pass < 2; ++pass)
+    for (size_t b = 0; b < blocks_.size(); ++b)
+      if (touched[b] == (pass == 0)) place(static_cast<int>(b));
   std::unordered_map<const double*, int> landmark_of;
   for (double* d : eliminate) {
-    auto it = index.find(d);
-    if (it == index.end() || landmark_of.count(d)) continue;  // unused (no residual) or listed twice
+    auto it = block_index_.find(d);
+    if (it == block_index_.end() || landmark_of.count(d)) continue;  // unused (no residual) or listed twice
     blocks_[it->second].t_off = static_cast<int>(landmark_of.size());
     landmark_of.emplace(d, blocks_[it->second].t_off);
   }
   num_landmarks_ = static_cast<int>(landmark_of.size());
+  int plus_jac = 0;
   for (Block& b : blocks_) {
     b.x_off = num_ambient_;
     num_ambient_ += b.size;
@@ -148,57 +207,70 @@ void WindowSystem::setup(const ceres::Problem& problem, const std::vector<double
       plus_jac += b.size * b.tangent;
     }
   }
-  std::vector<std::vector<int>> cams(num_landmarks_);
-  for (Residual& res : residuals_) {
-    if (res.landmark < 0) continue;
-    res.landmark = blocks_[res.landmark].t_off;
-    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
-      const int b = params_[p].block;
-      if (b >= 0 && !blocks_[b].eliminated) cams[res.landmark].push_back(b);
-    }
-  }
-  layoutLandmarks(cams);
-  jac_ambient_.resize(max_jac);
   plus_jac_.resize(plus_jac);
-  ptrs_.resize(max_params);
-  jac_ptrs_.resize(max_params);
-  col_off_.resize(max_params);
-  r_.resize(max_res);
-  Jt_.resize(max_res, max_width);
+  for (Residual& res : residuals_)
+    if (res.landmark >= 0) res.landmark = blocks_[res.landmark].t_off;
+  layoutLandmarks();
 }
 
 // Each landmark's camera blocks sorted by column and merged into contiguous runs (segments); every parameter of
 // its residuals gets its offset in w.
-void WindowSystem::layoutLandmarks(const std::vector<std::vector<int>>& cams_of_landmark) {
+void WindowSystem::layoutLandmarks() {
+  // Every landmark's camera blocks, bucketed by landmark in one flat buffer (setup runs per update: no container
+  // per landmark), each bucket sorted by column and deduplicated.
+  lm_first_cam_.assign(num_landmarks_ + 1, 0);
+  for (const Residual& res : residuals_) {
+    if (res.landmark < 0) continue;
+    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
+      const int b = params_[p].block;
+      if (b >= 0 && !blocks_[b].eliminated) ++lm_first_cam_[res.landmark + 1];
+    }
+  }
+  for (int l = 0; l < num_landmarks_; ++l) lm_first_cam_[l + 1] += lm_first_cam_[l];
+  lm_cams_.resize(lm_first_cam_[num_landmarks_]);
+  std::vector<int>& fill = lm_fill_;
+  fill.assign(lm_first_cam_.begin(), lm_first_cam_.end() - 1);
+  for (const Residual& res : residuals_) {
+    if (res.landmark < 0) continue;
+    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
+      const int b = params_[p].block;
+      if (b >= 0 && !blocks_[b].eliminated) lm_cams_[fill[res.landmark]++] = {blocks_[b].t_off, b, 0};
+    }
+  }
   landmarks_.assign(num_landmarks_, Landmark());
   segments_.clear();
-  std::vector<std::unordered_map<int, int>> w_offsets(num_landmarks_);  // block -> offset in w
-  int w_total = 0;
+  int w_total = 0, out = 0;
   for (int l = 0; l < num_landmarks_; ++l) {
-    std::vector<int> cams = cams_of_landmark[l];
-    std::sort(cams.begin(), cams.end(), [this](int a, int b) { return blocks_[a].t_off < blocks_[b].t_off; });
-    cams.erase(std::unique(cams.begin(), cams.end()), cams.end());
+    const int begin = lm_first_cam_[l], end = lm_first_cam_[l + 1];
+    std::sort(lm_cams_.begin() + begin, lm_cams_.begin() + end,
+              [](const LandmarkCam& a, const LandmarkCam& b) { return a.t_off < b.t_off; });
     Landmark& lm = landmarks_[l];
     lm.w_off = w_total;
     lm.first_seg = static_cast<int>(segments_.size());
-    for (int b : cams) {
-      const Block& blk = blocks_[b];
+    lm_first_cam_[l] = out;
+    for (int k = begin; k < end; ++k) {
+      if (k > begin && lm_cams_[k].block == lm_cams_[k - 1].block) continue;  // seen by several residuals
+      const Block& blk = blocks_[lm_cams_[k].block];
       if (lm.num_segs > 0 && segments_.back().t_off + segments_.back().len == blk.t_off) {
         segments_.back().len += blk.tangent;
       } else {
         segments_.push_back({blk.t_off, w_total, blk.tangent});
         ++lm.num_segs;
       }
-      w_offsets[l][b] = w_total;
+      lm_cams_[out] = lm_cams_[k];
+      lm_cams_[out++].w_off = w_total;
       w_total += blk.tangent;
     }
     lm.w_len = w_total - lm.w_off;
   }
+  lm_first_cam_[num_landmarks_] = out;
   for (const Residual& res : residuals_) {
     if (res.landmark < 0) continue;
     for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
       const int b = params_[p].block;
-      if (b >= 0 && !blocks_[b].eliminated) params_[p].w_off = w_offsets[res.landmark].at(b);
+      if (b < 0 || blocks_[b].eliminated) continue;
+      for (int k = lm_first_cam_[res.landmark]; k < lm_first_cam_[res.landmark + 1]; ++k)
+        if (lm_cams_[k].block == b) params_[p].w_off = lm_cams_[k].w_off;
     }
   }
   w_.resize(w_total);
@@ -226,19 +298,30 @@ bool WindowSystem::plus(const Eigen::VectorXd& x, const Eigen::VectorXd& delta, 
   return true;
 }
 
+// The manifold blocks' PlusJacobians at x, their non-zeros, and whether the 7-dim ones are pose-like.
+bool WindowSystem::mapPlusJacobians(const Eigen::VectorXd& x) {
+  plus_nz_.clear();
+  pose_like_plus_ = true;
+  for (Block& b : blocks_) {
+    if (!b.manifold) continue;
+    double* P = plus_jac_.data() + b.pj_off;
+    if (!b.manifold->PlusJacobian(x.data() + b.x_off, P)) return false;
+    b.nz_off = static_cast<int>(plus_nz_.size());
+    for (int i = 0; i < b.size; ++i)
+      for (int j = 0; j < b.tangent; ++j) {
+        if (P[i * b.tangent + j] != 0.0) plus_nz_.push_back({i, j, P[i * b.tangent + j]});
+        const bool translation = i < 3 && j < 3;
+        if (b.size == 7 && b.tangent == 6 && (i < 3 || j < 3) && P[i * b.tangent + j] != (translation && i == j))
+          pose_like_plus_ = false;
+      }
+    b.nz_count = static_cast<int>(plus_nz_.size()) - b.nz_off;
+  }
+  return true;
+}
+
 bool WindowSystem::evaluate(const Eigen::VectorXd& x, bool linearize, double* cost) {
   if (linearize) {
-    plus_nz_.clear();
-    for (Block& b : blocks_) {
-      if (!b.manifold) continue;
-      double* P = plus_jac_.data() + b.pj_off;
-      if (!b.manifold->PlusJacobian(x.data() + b.x_off, P)) return false;
-      b.nz_off = static_cast<int>(plus_nz_.size());
-      for (int i = 0; i < b.size; ++i)
-        for (int j = 0; j < b.tangent; ++j)
-          if (P[i * b.tangent + j] != 0.0) plus_nz_.push_back({i, j, P[i * b.tangent + j]});
-      b.nz_count = static_cast<int>(plus_nz_.size()) - b.nz_off;
-    }
+    if (!mapPlusJacobians(x)) return false;
     Hcc_.setZero(num_camera_, num_camera_);
     g_.setZero(tangentSize());
     h_.setZero(num_landmarks_);
@@ -257,6 +340,9 @@ bool WindowSystem::evaluate(const Eigen::VectorXd& x, bool linearize, double* co
 // One residual block: Evaluate, the ambient Jacobians mapped to the tangent by PlusJacobian, the loss applied
 // (Ceres' Corrector), then added to the system.
 bool WindowSystem::evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho) {
+  if (linearize && res.small && pose_like_plus_)
+    return res.num_residuals == 2 ? linearizeSmall<2>(res, x, rho) : linearizeSmall<4>(res, x, rho);
+  if (linearize && res.prior) return linearizePrior(res, x, rho);
   const int nr = res.num_residuals;
   size_t jac = 0;
   int width = 0;
@@ -295,6 +381,139 @@ bool WindowSystem::evaluateResidual(const Residual& res, const Eigen::VectorXd& 
   corrector.correctResiduals(r);
   accumulate(res, width);
   return true;
+}
+
+template <int NR>
+bool WindowSystem::linearizeSmall(const Residual& res, const Eigen::VectorXd& x, double* rho) {
+  double ambient[kMaxSmallParams][NR * 7];
+  const double* ptrs[kMaxSmallParams];
+  double* jac_ptrs[kMaxSmallParams];
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    ptrs[p] = par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
+    jac_ptrs[p] = par.block >= 0 ? ambient[p] : nullptr;
+  }
+  Eigen::Matrix<double, NR, 1> r;
+  if (!res.cost->Evaluate(ptrs, r.data(), jac_ptrs)) return false;
+  const RobustCorrector corrector(res.loss, r.squaredNorm());
+  *rho = corrector.rho0;
+  SmallJac<NR> J[kMaxSmallParams];
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    if (par.block < 0) continue;
+    const Block& b = blocks_[par.block];
+    if (b.manifold) {  // [J_t J_q] [I 0; 0 Q] (pose_like_plus_)
+      const Eigen::Map<const Eigen::Matrix<double, NR, 7, Eigen::RowMajor>> Ja(ambient[p]);
+      const Eigen::Map<const Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> P(plus_jac_.data() + b.pj_off);
+      J[p].template leftCols<3>() = Ja.template leftCols<3>();
+      J[p].template rightCols<3>().noalias() = Ja.template rightCols<4>() * P.template bottomRightCorner<4, 3>();
+    } else if (b.size == 6) {
+      J[p] = Eigen::Map<const Eigen::Matrix<double, NR, 6, Eigen::RowMajor>>(ambient[p]);
+    } else {
+      J[p].setZero();
+      J[p].col(0) = Eigen::Map<const Eigen::Matrix<double, NR, 1>>(ambient[p]);
+    }
+    corrector.correctJacobian(r, J[p]);
+  }
+  corrector.correctResiduals(r);
+  accumulateSmall<NR>(res, J, r);
+  return true;
+}
+
+bool WindowSystem::linearizePrior(const Residual& res, const Eigen::VectorXd& x, double* rho) {
+  const MarginalizationInfo& info = res.prior->info();
+  const int n = res.num_residuals;
+  prior_minus_.resize(res.num_params);
+  prior_d_.resize(res.num_params);
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    ptrs_[p] = par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
+  }
+  auto r = r_.head(n);
+  if (!res.prior->evaluateDelta(ptrs_.data(), r.data(), prior_minus_.data())) return false;
+  *rho = r.squaredNorm();
+  // D^T A D over the kept blocks (A = J_M^T J_M, layout of keep_block_idx - m): A D by column blocks, then D^T.
+  const Eigen::MatrixXd& A = info.information();
+  prior_ad_ = A;
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    const int off = info.keep_block_idx[p] - info.m, len = MarginalizationInfo::localSize(par.size);
+    if (par.block < 0) {
+      prior_ad_.middleCols(off, len).setZero();  // constant: no column
+    } else if (par.size == 7) {
+      const Block& b = blocks_[par.block];
+      prior_d_[p].noalias() =
+          prior_minus_[p] * Eigen::Map<const Eigen::Matrix<double, 7, 6, Eigen::RowMajor>>(plus_jac_.data() + b.pj_off);
+      prior_ad_.middleCols(off, len) = A.middleCols(off, len) * prior_d_[p];
+    }
+  }
+  prior_dad_ = prior_ad_;
+  prior_g_.noalias() = info.linearized_jacobians.transpose() * r;
+  for (int p = 0; p < res.num_params; ++p) {
+    const Param& par = params_[res.first_param + p];
+    if (par.block < 0 || par.size != 7) continue;
+    const int off = info.keep_block_idx[p] - info.m;
+    prior_dad_.middleRows(off, 6) = prior_d_[p].transpose() * prior_ad_.middleRows(off, 6);
+    prior_g_.segment(off, 6) = prior_d_[p].transpose() * prior_g_.segment(off, 6).eval();
+  }
+  for (int a = 0; a < res.num_params; ++a) {
+    const Param& pa = params_[res.first_param + a];
+    if (pa.block < 0) continue;
+    const Block& ba = blocks_[pa.block];
+    const int oa = info.keep_block_idx[a] - info.m;
+    g_.segment(ba.t_off, ba.tangent) += prior_g_.segment(oa, ba.tangent);
+    for (int b = 0; b < res.num_params; ++b) {
+      const Param& pb = params_[res.first_param + b];
+      if (pb.block < 0 || blocks_[pb.block].t_off < ba.t_off) continue;
+      const Block& bb = blocks_[pb.block];
+      Hcc_.block(ba.t_off, bb.t_off, ba.tangent, bb.tangent) +=
+          prior_dad_.block(oa, info.keep_block_idx[b] - info.m, ba.tangent, bb.tangent);
+    }
+  }
+  return true;
+}
+
+// accumulate() on fixed-size blocks: 6 columns for a pose-like (or 6-dim) block, column 0 for a 1-dim one.
+template <int NR>
+void WindowSystem::accumulateSmall(const Residual& res, const SmallJac<NR>* J, const Eigen::Matrix<double, NR, 1>& r) {
+  for (int a = 0; a < res.num_params; ++a) {
+    const Param& pa = params_[res.first_param + a];
+    if (pa.block < 0) continue;
+    const Block& ba = blocks_[pa.block];
+    if (ba.eliminated) {
+      const auto ja = J[a].col(0);
+      h_(ba.t_off) += ja.squaredNorm();
+      g_(num_camera_ + ba.t_off) += ja.dot(r);
+      for (int b = 0; b < res.num_params; ++b) {
+        const Param& pb = params_[res.first_param + b];
+        if (pb.block < 0 || blocks_[pb.block].eliminated) continue;
+        if (blocks_[pb.block].tangent == 6)
+          w_.segment<6>(pb.w_off).noalias() += J[b].transpose() * ja;
+        else
+          w_(pb.w_off) += J[b].col(0).dot(ja);
+      }
+      continue;
+    }
+    const bool wide_a = ba.tangent == 6;
+    if (wide_a)
+      g_.segment<6>(ba.t_off).noalias() += J[a].transpose() * r;
+    else
+      g_(ba.t_off) += J[a].col(0).dot(r);
+    for (int b = 0; b < res.num_params; ++b) {
+      const Param& pb = params_[res.first_param + b];
+      if (pb.block < 0 || blocks_[pb.block].eliminated || blocks_[pb.block].t_off < ba.t_off) continue;
+      const int ta = ba.t_off, tb = blocks_[pb.block].t_off;
+      const bool wide_b = blocks_[pb.block].tangent == 6;
+      if (wide_a && wide_b)
+        Hcc_.block<6, 6>(ta, tb).noalias() += J[a].transpose() * J[b];
+      else if (wide_a)
+        Hcc_.block<6, 1>(ta, tb).noalias() += J[a].transpose() * J[b].col(0);
+      else if (wide_b)
+        Hcc_.block<1, 6>(ta, tb).noalias() += J[a].col(0).transpose() * J[b];
+      else
+        Hcc_(ta, tb) += J[a].col(0).dot(J[b].col(0));
+    }
+  }
 }
 
 // J^T J and J^T r of one block into H_cc (upper blocks), h_l, w_l and g.
@@ -363,7 +582,12 @@ double WindowSystem::quadraticForm(const Eigen::VectorXd& v) const {
   return q;
 }
 
-bool WindowSystem::solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y) {
+int WindowSystem::cameraOffset(const double* block) const {
+  const auto it = block_index_.find(block);
+  return it == block_index_.end() || blocks_[it->second].eliminated ? -1 : blocks_[it->second].t_off;
+}
+
+bool WindowSystem::reduce(const Eigen::VectorXd& reg, double eps) {
   S_ = Hcc_;
   S_.diagonal() += reg.head(num_camera_);
   rhs_ = g_.head(num_camera_);
@@ -371,19 +595,41 @@ bool WindowSystem::solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y) {
   for (int l = 0; l < num_landmarks_; ++l) {
     const Landmark& lm = landmarks_[l];
     const double e = h_(l) + reg(num_camera_ + l);
-    if (!(e > 0.0)) return false;
+    if (eps < 0.0 && !(e > 0.0)) return false;
+    if (eps >= 0.0 && !(e > eps)) continue;
     const double inv = 1.0 / e, gl = g_(num_camera_ + l);
     for (int s1 = lm.first_seg; s1 < lm.first_seg + lm.num_segs; ++s1) {
       const Segment& a = segments_[s1];
-      const auto wa = w_.segment(a.w_off, a.len);
-      rhs_.segment(a.t_off, a.len).noalias() -= (inv * gl) * wa;
-      S_.block(a.t_off, a.t_off, a.len, a.len).selfadjointView<Eigen::Upper>().rankUpdate(wa, -inv);
-      for (int s2 = s1 + 1; s2 < lm.first_seg + lm.num_segs; ++s2) {
-        const Segment& b = segments_[s2];
-        S_.block(a.t_off, b.t_off, a.len, b.len).noalias() -= (inv * wa) * w_.segment(b.w_off, b.len).transpose();
-      }
+      rhs_.segment(a.t_off, a.len).noalias() -= (inv * gl) * w_.segment(a.w_off, a.len);
+      for (int s2 = s1; s2 < lm.first_seg + lm.num_segs; ++s2) subtractOuter(inv, a, segments_[s2], s1 == s2);
     }
   }
+  return true;
+}
+
+// S(a, b) -= inv w_a w_b^T, only the upper triangle when a is b. Plain loops: these blocks are 6 to ~60 wide and
+// Eigen's dynamic-size rank update costs more in dispatch than in arithmetic here (measured with perf).
+void WindowSystem::subtractOuter(double inv, const Segment& a, const Segment& b, bool diagonal) {
+  const double* wa = w_.data() + a.w_off;
+  const double* wb = w_.data() + b.w_off;
+  const Eigen::Index ld = S_.rows();
+  for (int j = 0; j < b.len; ++j) {
+    const double c = inv * wb[j];
+    double* col = S_.data() + (b.t_off + j) * ld + a.t_off;
+    const int rows = diagonal ? j + 1 : a.len;
+    for (int i = 0; i < rows; ++i) col[i] -= c * wa[i];
+  }
+}
+
+void WindowSystem::reducedSystem(double eps, Eigen::MatrixXd* S, Eigen::VectorXd* rhs) {
+  reduce(Eigen::VectorXd::Zero(tangentSize()), eps);
+  S_.triangularView<Eigen::StrictlyLower>() = S_.transpose();
+  S->swap(S_);
+  rhs->swap(rhs_);
+}
+
+bool WindowSystem::solve(const Eigen::VectorXd& reg, Eigen::VectorXd* y) {
+  if (!reduce(reg, -1.0)) return false;
   // Cholesky, as Ceres' dense Schur solver: a failure (not positive definite) makes Dogleg raise its mu.
   llt_.compute(S_);
   if (llt_.info() != Eigen::Success) return false;
