@@ -81,21 +81,28 @@ void expectSameTrajectory(EstimatorConfig c, const char* what, double tol = 1e-6
 
 }  // namespace
 
+// The plain window (extrinsics and td held; the shipped config estimates td, the last test covers that).
+static EstimatorConfig plainWindow() {
+  EstimatorConfig c = EstimatorConfig::load(kConfig);
+  c.estimate_extrinsic = false;
+  c.estimate_td = false;
+  return c;
+}
+
 TEST(WindowSolver, SameTrajectoryAsCeresWithDogleg) {
-  expectSameTrajectory(EstimatorConfig::load(kConfig), "dogleg, fixed extrinsics");
+  expectSameTrajectory(plainWindow(), "dogleg, fixed extrinsics and td");
 }
 
 TEST(WindowSolver, SameTrajectoryAsCeresWithLevenbergMarquardt) {
-  EstimatorConfig c = EstimatorConfig::load(kConfig);
+  EstimatorConfig c = plainWindow();
   c.trust_region = TrustRegion::kLevenbergMarquardt;
   expectSameTrajectory(c, "levenberg_marquardt");
 }
 
 // Extrinsics and td as camera-side blocks of the reduced system (shared by every landmark's residuals). The first
-// solve with a prior frees the extrinsics, which that prior does not constrain yet (they were constants when it
-// was made): that system is so ill-conditioned that Ceres itself moves by 0.8 um at that frame and 3 um over 10 s
-// when td starts 1e-12 s off (measured), so rounding alone keeps the solvers apart by more than 1e-6 here. Same
-// steps (iterations) and ATE, trajectories within 0.1 mm.
+// solve with a prior frees the extrinsics. Before the extrinsic prior (extrinsic_prior_factor.h) that prior did not
+// constrain them, and the system was so ill-conditioned that rounding alone kept the solvers 8e-6 m apart; with it,
+// 2e-8 m (measured). Same steps (iterations) and ATE, trajectories within 0.1 mm.
 TEST(WindowSolver, SameStepsAsCeresWithExtrinsicsAndTd) {
   EstimatorConfig c = EstimatorConfig::load(kConfig);
   c.estimate_extrinsic = true;
