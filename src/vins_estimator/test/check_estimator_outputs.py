@@ -180,7 +180,10 @@ class OutputsTest(unittest.TestCase):
         self.assertLess(np.linalg.norm(b_g, axis=1).max(), cfg["estimator"]["max_bias_gyr"])
         self.assertLess(np.linalg.norm(b_a, axis=1).max(), cfg["estimator"]["max_bias_acc"])
         self.assertEqual(bias[-1].orientation_covariance[0], -1.0)  # no orientation in the message
-        self.assertIn(bias[-1].header.stamp, by_stamp)
+        # The bias carries the frame's camera stamp (the tracker pairs it with its frames), the odometry the
+        # state's time on the IMU clock (camera stamp + td): the last bias is the last update's, td apart.
+        last = min(by_stamp, key=lambda t: abs((t - bias[-1].header.stamp).to_sec()))
+        self.assertLess(abs((last - bias[-1].header.stamp).to_sec()), 0.005)
 
         # Timing per update (published for every frame, tracking or not).
         self.assertGreaterEqual(len(timing), n, summary)

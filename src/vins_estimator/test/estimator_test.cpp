@@ -321,7 +321,8 @@ TEST(Estimator, ImuGapOver50msIsMarkedAndWarned) {
   for (const auto& ev : e.takeEvents())
     if (ev.event == "imu_gap") {
       ++gap_events;
-      EXPECT_EQ(ev.stamp_ns, vins_sim::secToNs(2.1));
+      // the frame's time on the IMU clock: camera stamp + td, estimated (the shipped config) from 0
+      EXPECT_NEAR(ev.stamp_ns, vins_sim::secToNs(2.1), vins_sim::secToNs(0.01));
       EXPECT_NE(ev.reason.find("60 ms"), std::string::npos) << ev.reason;  // samples 2.020 -> 2.080 s
     }
   EXPECT_EQ(gap_events, 1);

@@ -105,6 +105,9 @@ def imu_msg(ns, v):
     return m
 
 
+MATCH_NS = 25_000_000  # half the 20 Hz frame period
+
+
 class Latency:
     """Wall time each left frame went out, and the latency of each odometry message."""
 
@@ -122,7 +125,10 @@ class Latency:
         now = time.time()
         ns = msg.header.stamp.secs * 1000000000 + msg.header.stamp.nsecs
         with self.lock:
-            sent = self.published.pop(ns, None)
+            # The odometry is stamped on the IMU clock (camera stamp + td): its frame is the nearest one sent, within
+            # half a frame period.
+            near = min(self.published, key=lambda t: abs(t - ns), default=None)
+            sent = self.published.pop(near) if near is not None and abs(near - ns) < MATCH_NS else None
             # frames answered or dropped long ago: keep the map small over a long run
             for old in [t for t in self.published if t < ns - 10 * 1000000000]:
                 del self.published[old]

@@ -79,7 +79,8 @@ class Estimator {
   int standstillFrames() const { return standstill_frames_; }  // frames given the zero-velocity constraint
 
  private:
-  bool acceptStamp(int64_t stamp_ns);  // false (counted) for a duplicate or out-of-order frame
+  // false (counted) for a duplicate or out-of-order frame; camera_ns the frame's own stamp, stamp_ns re-stamped
+  bool acceptStamp(int64_t camera_ns, int64_t stamp_ns);
   // While tracking: a frame without enough usable features is bridged by the IMU (true: nothing more to do with
   // it) or, past max_feature_gap, resets. The first usable frame after a gap gets the gap's IMU in `imu`.
   bool handleFeatureGap(const vins_core::FeatureFrame& frame, std::vector<vins_core::ImuSample>* imu);
@@ -123,7 +124,7 @@ class Estimator {
   StandstillWindow still_window_;  // read by local_ba_ and prior_
   InitialBiasPrior bias_prior_;     // read by local_ba_ and prior_
 
-  int64_t last_stamp_ = INT64_MIN;
+  int64_t last_stamp_ = INT64_MIN;  // camera stamp of the last accepted frame (acceptStamp)
   bool newest_keyframe_ = false;
   bool gap_just_closed_ = false;  // this frame ended a bridged gap (its long interval has its event already)
   EstimatorStatus status_ = EstimatorStatus::kInitializing;

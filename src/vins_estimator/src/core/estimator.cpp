@@ -121,8 +121,7 @@ void Estimator::restart(int64_t stamp_ns, const std::string& event, const std::s
   clearWindow();
   imu_ = ImuIntervalBuffer(cfg_.imu);
   anchor_ = ResetAnchor(cfg_.imu.g_norm);
-  last_stamp_ = stamp_ns;
-  status_ = EstimatorStatus::kReset;
+  status_ = EstimatorStatus::kReset;  // the callers set last_stamp_ (a camera stamp, acceptStamp)
 }
 
 void Estimator::finishTiming(const Stopwatch& sw_total) {
@@ -139,7 +138,7 @@ EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& camera_fr
   vins_core::FeatureFrame frame = camera_frame;
   frame.stamp_ns += timeOffsetNs();
   timing_ = vins_core::BackendTiming();
-  if (!acceptStamp(frame.stamp_ns)) return status_;
+  if (!acceptStamp(camera_frame.stamp_ns, frame.stamp_ns)) return status_;
   if (status_ == EstimatorStatus::kReset) status_ = EstimatorStatus::kInitializing;
   if (!tracking_) anchor_.feed(imu, frame.stamp_ns);
   std::vector<ImuSample> interval = imu;
@@ -184,19 +183,22 @@ EstimatorStatus Estimator::process(const Measurement& m) {
   return processFrame(m.frame, m.imu);
 }
 
-bool Estimator::acceptStamp(int64_t stamp_ns) {
+// Order, duplicates and clock jumps by the camera stamps: the re-stamped time (stamp + td_k) moves with td between
+// two arrivals, so a duplicate frame after a td update would pass as a new one. Events on the IMU clock.
+bool Estimator::acceptStamp(int64_t camera_ns, int64_t stamp_ns) {
   const int64_t prev = last_stamp_ == INT64_MIN ? -1 : last_stamp_;
-  if (vins_core::classifyStampJump(prev, stamp_ns, cfg_.max_stamp_jump) != vins_core::StampJump::kNone) {
+  if (vins_core::classifyStampJump(prev, camera_ns, cfg_.max_stamp_jump) != vins_core::StampJump::kNone) {
     ++clock_jumps_;
-    restart(stamp_ns, "clock_jump", vins_core::describeStampJump(last_stamp_, stamp_ns, cfg_.max_stamp_jump));
+    restart(stamp_ns, "clock_jump", vins_core::describeStampJump(last_stamp_, camera_ns, cfg_.max_stamp_jump));
+    last_stamp_ = camera_ns;
     return true;
   }
-  if (stamp_ns <= last_stamp_) {
+  if (camera_ns <= last_stamp_) {
     ++dropped_frames_;
-    events_.add(stamp_ns, "dropped_frame", stamp_ns == last_stamp_ ? "duplicate stamp" : "out of order");
+    events_.add(stamp_ns, "dropped_frame", camera_ns == last_stamp_ ? "duplicate stamp" : "out of order");
     return false;
   }
-  last_stamp_ = stamp_ns;
+  last_stamp_ = camera_ns;
   return true;
 }
 
