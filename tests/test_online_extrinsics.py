@@ -16,8 +16,10 @@ the build of 4a6a3b4 gave 0.92 cm against 0.73 cm (1.27x; estimated from the tru
 window's parameter blocks sit in one buffer (0495e14; the solve no longer depends on the heap layout) it gives
 1.00 cm against 0.72 cm (1.38x; from the true extrinsics 1.01 cm). With the extrinsic prior in the first
 marginalization prior (extrinsic_prior_trans_m / _rot_deg; the translation no longer wanders by up to 20 cm after
-the first prior) 0.99 cm (1.37x; from the true extrinsics 0.95 cm). So the bound here is 1.45x and the issue keeps
-the point open. The excess is the cost of estimating 12 more states at all: the perturbed start is absorbed
+the first prior) 0.99 cm (1.37x; from the true extrinsics 0.95 cm). With estimate_td on (the default since the
+issue-12 change) 0.91 cm against 0.75 cm (1.21x; from the true extrinsics 1.12 cm). Over three seeds of the same
+clip (seeds 2 / 3 / 4, rendered outside the suite) the ratio of the means is 1.31x (0.566 -> 0.742 cm; per seed
+1.21 / 1.38 / 1.40x). So the bound here is 1.45x and the issue keeps the point open. The excess is the cost of estimating 12 more states at all: the perturbed start is absorbed
 completely (asserted: at most 1.1x the run estimated from the truth; measured 0.80x and 0.98x).
 """
 from __future__ import annotations

@@ -192,8 +192,13 @@ class OutputsTest(unittest.TestCase):
             self.assertEqual(len(m.data), 8)
             tri, ba, marg, total = m.data[2:6]
             self.assertTrue(min(tri, ba, marg) >= 0.0 and total >= max(tri, ba, marg) - 1e-9, str(m.data))
-        t_stamps = {int(m.data[0]) * 10 ** 9 + int(m.data[1]) for m in timing}
-        self.assertTrue(all(m.header.stamp.to_nsec() in t_stamps for m in odom), "odometry stamp without timing")
+        # timing carries the camera stamp, the odometry the IMU clock (camera stamp + td): one timing per odometry
+        # message within 5 ms (td is well under that on this data).
+        t_stamps = np.array(sorted(int(m.data[0]) * 10 ** 9 + int(m.data[1]) for m in timing))
+        o_stamps = np.array([m.header.stamp.to_nsec() for m in odom])
+        k = np.clip(np.searchsorted(t_stamps, o_stamps), 1, len(t_stamps) - 1)
+        nearest = np.minimum(np.abs(t_stamps[k] - o_stamps), np.abs(t_stamps[k - 1] - o_stamps))
+        self.assertLess(int(nearest.max()), 5000000, "odometry stamp without timing")
         self.assertGreater(max(m.data[3] for m in timing), 0.0, "local BA time never above zero")
 
         # tf world -> body: the odometry pose, at every odometry stamp.
