@@ -57,6 +57,19 @@ sim_fixture_bg() {
   while [ "$(jobs -rp | wc -l)" -ge 2 ]; do wait -n; done
   sim_fixture "$@" &
 }
+# The renders in results/sim_cache that several tests share, made here beside the fixtures rather than by the first
+# test that needs one: the embedded default with its bag (demo, checksum, hover, offline-runner and real-data tests)
+# and soak_loop (tests/test_soak.py, the soak's seed 1). Started first: they are the longest renders.
+sim_cache_bg() {  # NAME PYTHON-STATEMENT
+  while [ "$(jobs -rp | wc -l)" -ge 2 ]; do wait -n; done
+  ( "$ROOT/.venv/bin/python" -c "from vins_py_tools import demo; from vins_py_tools.bench import accuracy; $2" \
+      > "$RESULTS/fixtures/sim_cache_$1.log" 2>&1 \
+    || echo "rendering $1 into results/sim_cache failed (see $RESULTS/fixtures/sim_cache_$1.log)" ) &
+}
+sim_cache_bg embedded_default \
+    "demo.simulate_default(accuracy.SIM_CACHE, demo.DEFAULT_SEED, None, need_bag=True)"
+sim_cache_bg soak_loop \
+    "accuracy.ensure_sequence(accuracy.Sequence('soak_loop', 'soak_loop', 'builtin'), 1, None, accuracy.SIM_CACHE, quiet=True, bag=False)"
 if [ -d "$VINS_SHARED_DATA/euroc_groundtruth" ]; then
   sim_fixture_bg v1_02_synth --trajectory "$VINS_SHARED_DATA/euroc_groundtruth/V1_02_medium.txt" --duration 40 \
       --seed 2 --imu synthetic

@@ -44,9 +44,13 @@ if [ -f "$ROOT/install/setup.bash" ] && [ "$(cat "$STAMPS/build" 2>/dev/null)" =
   log "colcon build: up to date"
 else
   log "colcon build (2 jobs, Release)"
-  (cd "$ROOT" && PATH=/usr/bin:$PATH MAKEFLAGS=-j2 colcon build \
+  # ccache (scripts/apt-packages.txt) serves unchanged translation units from ~/.cache/ccache, also to another
+  # clone: CCACHE_BASEDIR makes the paths under this checkout relative in its keys. A first build is a full one.
+  LAUNCHER=()
+  command -v ccache > /dev/null && LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+  (cd "$ROOT" && PATH=/usr/bin:$PATH MAKEFLAGS=-j2 CCACHE_BASEDIR="$ROOT" colcon build \
       --base-paths src --parallel-workers 2 --event-handlers console_cohesion- status- \
-      --cmake-args -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=ON)
+      --cmake-args -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=ON "${LAUNCHER[@]}")
   echo "$SRCHASH" > "$STAMPS/build"
 fi
 log "ready: source $ROOT/install/setup.bash; tools in $VENV/bin (vins-tools)"

@@ -61,3 +61,26 @@ def require_tool(name: str) -> str:
     path = shutil.which(name)
     require(path is not None, f"tool {name} on PATH")
     return path
+
+
+# A path length that used to change the heap layout, and the result (tests/test_offline_checksum.py).
+LONG_OUTPUT = "output_folder_" * 8
+
+
+@pytest.fixture(scope="session")
+def embedded_default_run(tmp_path_factory):
+    """One `vins_offline` run of the embedded default (hover_then_fly, seed 1, 65 s, from its ASL folder, shipped
+    config) shared by the tests that judge it: its checksum, the error on the floor, and the nodelet pipeline
+    against it. The run is deterministic, so one run serves all three (it took 35 s each). Returns (demo inputs,
+    run folder); the render is cached in results/sim_cache (scripts/run_tests.sh renders it before pytest)."""
+    from vins_py_tools import demo
+    from vins_py_tools.bench.accuracy import run_offline
+    from vins_py_tools.paths import default_config, offline_runner
+
+    exe = offline_runner()
+    require(exe.is_file(), f"{exe} (colcon build of vins_offline)")
+    inputs = demo.simulate_default(REPO_ROOT / "results" / "sim_cache", demo.DEFAULT_SEED, None, need_bag=True)
+    out = tmp_path_factory.mktemp("embedded_default") / LONG_OUTPUT
+    r = run_offline(exe, default_config(), inputs.asl, out, ["--quiet"])
+    assert r.exit_code == 0, r.log.read_text()[-2000:]
+    return inputs, out

@@ -37,6 +37,10 @@ def _run(source: Path, gt: Path, out: Path, flag: str) -> tuple[dict, list[dict]
     require(exe.is_file(), f"{exe} (colcon build of vins_offline)")
     r = run_offline(exe, CONFIG, source, out, ["--quiet"], source_flag=flag)
     assert r.exit_code == 0, r.log.read_text()[-2000:]
+    return _judge(out, gt)
+
+
+def _judge(out: Path, gt: Path) -> tuple[dict, list[dict]]:
     ev = evaluate(gt, out / "trajectory.tum", align="posyaw", keep_arrays=True)
     events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines() if x.strip()]
     return ev, events
@@ -74,11 +78,9 @@ def test_hover_builtin_error_grows_at_most_1cm_over_the_hover(tmp_path: Path) ->
     assert drift <= 0.01
 
 
-def test_hover_then_fly_error_grows_at_most_1cm_on_the_floor(tmp_path: Path) -> None:
-    from vins_py_tools import demo
-
-    inputs = demo.simulate_default(REPO_ROOT / "results" / "sim_cache", demo.DEFAULT_SEED, None, need_bag=True)
-    ev, events = _run(inputs.asl, inputs.gt, tmp_path / "out", "--asl")
+def test_hover_then_fly_error_grows_at_most_1cm_on_the_floor(embedded_default_run) -> None:
+    inputs, out = embedded_default_run   # the session's one run of the embedded default (conftest.py)
+    ev, events = _judge(out, inputs.gt)
     growth, drift, t_first = _span_errors(ev, 0.0, 0.0, 5.0)
     resets = [e for e in events if e.get("event") == "reset"]
     still = [e for e in events if e.get("event") == "standstill"]

@@ -24,7 +24,8 @@ a 144-character one). Now one result for every path: hover_then_fly 4a6ba3e3, po
 variants were 1.06 and 1.17); v1_01_real_imu 9396a231, 1.10 -> 1.07 cm. Changed when `estimate_td: true` became
 the default (td a window state from 0; issue 12): hover_then_fly 4a6ba3e3 -> 9f1b1705, posyaw ATE 1.13 -> 1.00 cm;
 v1_01_real_imu 9396a231 -> db6f2db3, 1.07 -> 0.94 cm. The runs below write into a long output path on purpose, the
-case that used to move the result.
+case that used to move the result. The embedded default's run is the session's shared one (conftest.py
+`embedded_default_run`, also judged by tests/test_hover_standstill.py and tests/test_offline_runner.py).
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ import subprocess
 from pathlib import Path
 
 
-from conftest import require
+from conftest import LONG_OUTPUT, require
 from vins_py_tools.paths import REPO_ROOT, offline_runner
 
 CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
@@ -46,27 +47,26 @@ SHA256 = {
 }
 
 
-LONG = "output_folder_" * 8  # a path length that used to change the heap layout, and the result
-
-
 def run_and_hash(source: list[str], out: Path) -> str:
     require(EXE.is_file(), f"{EXE} (colcon build of vins_offline)")
     env = {k: v for k, v in os.environ.items() if k != "LD_LIBRARY_PATH"}  # RPATH finds the libraries
     r = subprocess.run([str(EXE), "--config", str(CONFIG), *source, "--output", str(out), "--quiet"],
                        capture_output=True, text=True, timeout=900, env=env)
     assert r.returncode == 0, r.stderr[-2000:]
+    return hash_trajectory(out)
+
+
+def hash_trajectory(out: Path) -> str:
     traj = out / "trajectory.tum"
     # An empty or short trajectory would hash just as stably: demand that the run tracked the sequence.
     assert len(traj.read_text().splitlines()) > 1000, f"{traj}: too few poses"
     return hashlib.sha256(traj.read_bytes()).hexdigest()
 
 
-def test_embedded_default_trajectory_is_unchanged(tmp_path: Path) -> None:
-    from vins_py_tools import demo
-
-    # need_bag: the same cache entry as test_offline_runner's ROS run, so it is rendered once per suite.
-    inputs = demo.simulate_default(REPO_ROOT / "results" / "sim_cache", demo.DEFAULT_SEED, None, need_bag=True)
-    assert run_and_hash(["--asl", str(inputs.asl)], tmp_path / LONG) == SHA256["hover_then_fly"]
+def test_embedded_default_trajectory_is_unchanged(embedded_default_run) -> None:
+    _, out = embedded_default_run   # run from the ASL folder into a LONG_OUTPUT path
+    assert out.name == LONG_OUTPUT
+    assert hash_trajectory(out) == SHA256["hover_then_fly"]
 
 
 def test_v1_01_real_imu_trajectory_is_unchanged(tmp_path: Path) -> None:
@@ -74,6 +74,6 @@ def test_v1_01_real_imu_trajectory_is_unchanged(tmp_path: Path) -> None:
     bag = Path(fixtures) / "v1_01_real_imu" / "sim.bag"
     # Skips only outside CI (with the reason); with CI=true a missing fixture fails.
     require(bool(fixtures) and bag.is_file(), f"{bag} (scripts/run_tests.sh renders it; set VINS_TEST_FIXTURES)")
-    assert run_and_hash(["--bag", str(bag)], tmp_path / LONG) == SHA256["v1_01_real_imu"]
+    assert run_and_hash(["--bag", str(bag)], tmp_path / LONG_OUTPUT) == SHA256["v1_01_real_imu"]
 
 

@@ -171,21 +171,17 @@ def test_missing_input_and_bad_arguments_are_refused(vins_offline: Path, tmp_pat
 
 
 # --------------------------------------------------------------------------------------------- offline vs ROS
-def test_offline_runner_matches_nodelet_pipeline_on_embedded_default(vins_offline: Path, tmp_path: Path) -> None:
+def test_offline_runner_matches_nodelet_pipeline_on_embedded_default(embedded_default_run, tmp_path: Path) -> None:
     """Issue 6: on the embedded default (hover_then_fly, seed 1, the main job's input) the offline runner's posyaw
     ATE differs from the nodelet pipeline's at rate 1 by less than 1 cm. The sequence is rendered once into
-    results/sim_cache (shared with `vins-tools demo`)."""
+    results/sim_cache (shared with `vins-tools demo`); the offline run is the session's (conftest.py)."""
     from vins_py_tools import demo
-    from vins_py_tools.bench.accuracy import run_offline
     from vins_py_tools.eval.metrics import evaluate
 
     require(Path("/usr/bin/roslaunch").is_file(), "/usr/bin/roslaunch (Debian ROS)")
     launch = REPO_ROOT / "launch" / "vins_stereo_bag.launch"
     demo.check_ros(launch)
-    inputs = demo.simulate_default(REPO_ROOT / "results" / "sim_cache", demo.DEFAULT_SEED, None, need_bag=True)
-
-    off = run_offline(vins_offline, CONFIG, inputs.asl, tmp_path / "offline")
-    assert off.exit_code == 0, off.log.read_text()[-2000:]
+    inputs, offline_dir = embedded_default_run
     sup = demo.Supervisor()
     port = demo.free_port()
     try:
@@ -193,7 +189,8 @@ def test_offline_runner_matches_nodelet_pipeline_on_embedded_default(vins_offlin
                           tmp_path / "ros", demo.ros_env(tmp_path / "ros_home", port), 600.0, "roslaunch")
     finally:
         assert sup.shutdown() == []
-    ate = {k: evaluate(inputs.gt, tmp_path / k / "trajectory.tum", align="posyaw") for k in ("offline", "ros")}
+    ate = {k: evaluate(inputs.gt, d / "trajectory.tum", align="posyaw")
+           for k, d in (("offline", offline_dir), ("ros", tmp_path / "ros"))}
     a_off, a_ros = ate["offline"]["ate_trans_rmse_m"], ate["ros"]["ate_trans_rmse_m"]
     print(f"embedded default: ATE posyaw offline {a_off:.4f} m, ROS pipeline {a_ros:.4f} m, "
           f"difference {abs(a_off - a_ros) * 100:.2f} cm")

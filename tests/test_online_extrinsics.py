@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import os
 import re
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -103,15 +104,15 @@ def test_perturbed_extrinsics_converge(v1_02, tmp_path):
     exe = offline_runner()
     require(exe.is_file(), f"{exe} (colcon build of vins_offline)")
     gt = v1_02 / "sim.gt.tum"
-    ref = run_offline(exe, CONFIG, v1_02, tmp_path / "true")
-    assert ref.exit_code == 0, ref.log.read_text()[-2000:]
     cfg, truth = write_config(tmp_path)
-    est = run_offline(exe, cfg, v1_02, tmp_path / "estimated")
-    assert est.exit_code == 0, est.log.read_text()[-2000:]
     from_true = tmp_path / "config_ext_from_true.yaml"
     from_true.write_text(re.sub(r"(?m)^(\s+estimate_extrinsic:)\s*\S+", r"\g<1> true", CONFIG.read_text()))
-    est_true = run_offline(exe, from_true, v1_02, tmp_path / "estimated_from_true")
-    assert est_true.exit_code == 0, est_true.log.read_text()[-2000:]
+    # Three independent single-threaded runs, two at a time on the 2 cores (the runs are deterministic).
+    runs = {"true": CONFIG, "estimated": cfg, "estimated_from_true": from_true}
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        done = dict(zip(runs, pool.map(lambda kv: run_offline(exe, kv[1], v1_02, tmp_path / kv[0]), runs.items())))
+    for name, r in done.items():
+        assert r.exit_code == 0, f"{name}: " + r.log.read_text()[-2000:]
 
     t, errs = extrinsic_errors(tmp_path / "estimated" / "extrinsics.csv", truth)
     assert len(t) > 500, "too few tracking updates"
