@@ -98,7 +98,9 @@ TEST(SlidingWindow, ParameterBlocksLieInWindowOrderInOneBuffer) {
   SlidingWindow w(10, calib());
   const double* prev = nullptr;
   auto next = [&prev](const double* block, int prev_size) {
-    if (prev) EXPECT_EQ(block, prev + prev_size);
+    if (prev) {
+      EXPECT_EQ(block, prev + prev_size);
+    }
     prev = block;
   };
   int prev_size = 0;

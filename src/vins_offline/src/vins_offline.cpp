@@ -144,9 +144,7 @@ class OfflinePipeline {
     // FrameGate releases a held pair after its wait too), so the buffer declares the outage as it happens
     // (imu_outage) and drops them, and the images are not held in memory until the IMU returns.
     if (last_imu_ns_ != INT64_MIN && t + tracker_.timeOffsetNs() - last_imu_ns_ > imu_timeout_ns_) {
-      for (const Pair& p : pending_) trackPair(p);
-      pending_.clear();
-      drain();
+      flushPending();
       takeFaultEvents();
     }
   }
@@ -164,9 +162,7 @@ class OfflinePipeline {
   }
 
   void finish() {
-    for (const Pair& p : pending_) trackPair(p);
-    pending_.clear();
-    drain();
+    flushPending();
     takeFaultEvents();
     summary_->dropped_frames += buffer_.droppedFrames();
     summary_->dropped_imu += buffer_.droppedImu();
@@ -187,12 +183,17 @@ class OfflinePipeline {
   // IMU clock jumped back (sequences played back to back): pairs of the old timeline are tracked with what IMU
   // they had, the propagator stops; tracker and estimator reset on the first pair of the new timeline.
   void restartImuTimeline(int64_t t) {
-    for (const Pair& p : pending_) trackPair(p);
-    pending_.clear();
-    drain();
+    flushPending();
     out_->addEvent(t, "clock_jump", "IMU " + vins_core::describeStampJump(last_imu_ns_, t, 1e9));
     propagator_.clear();
     last_imu_ns_ = INT64_MIN;
+  }
+
+  // Every waiting pair tracked with the IMU it has (the rest of its gyro interval is not coming), then solved.
+  void flushPending() {
+    for (const Pair& p : pending_) trackPair(p);
+    pending_.clear();
+    drain();
   }
 
   // Overflow and outage events of the buffer and the propagator, into events.jsonl.

@@ -45,6 +45,9 @@ class WindowPrior {
   // Schur-complements info (eq. 18) and makes it the prior, its kept blocks moved by shift; drops it if unusable.
   void adopt(const std::shared_ptr<MarginalizationInfo>& info, std::unordered_map<long, double*>& shift);
 
+  // The initial bias prior and the extrinsic guess, which only the first prior carries (window_prior.cpp).
+  void addFirstPriorTerms(MarginalizationInfo* info, SlidingWindow& w) const;
+
   // Observation o of lm (anchored in frame 0) with the td block (estimate_td): pose 0 and the depth marginalized.
   void addTimeOffsetResidual(MarginalizationInfo* info, SlidingWindow& w, const ImageMotion& m, Landmark& lm,
                              size_t o, ceres::LossFunction* loss) const;

@@ -42,6 +42,17 @@ void WindowPrior::clear() {
 }
 
 // Frame 0 and what is anchored in it leave the window into the prior of eq. 18.
+// What only the first prior carries, once (the later priors inherit it): the prior on the initialized biases
+// (bias_prior_factor.h), and the configured extrinsics with their uncertainty, since they become free after it
+// (local_ba.cpp) and were held constant until now.
+void WindowPrior::addFirstPriorTerms(MarginalizationInfo* info, SlidingWindow& w) const {
+  if (bias_prior_ && bias_prior_->armed())
+    info->addResidualBlock(ResidualBlockInfo(bias_prior_->newFactor(), nullptr, {w.speedBias(0)}, {0}));
+  for (int c = 0; c < 2 && estimate_extrinsic_; ++c)
+    info->addResidualBlock(ResidualBlockInfo(new ExtrinsicPriorFactor(w.extrinsic(c), ext_sigma_trans_, ext_sigma_rot_),
+                                             nullptr, {w.extrinsic(c)}, {}));
+}
+
 void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& fm, const Eigen::Vector3d& g_w) {
   auto info = std::make_shared<MarginalizationInfo>();
   info->setUseWindowSystem(window_system_);
@@ -55,14 +66,7 @@ void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& f
       if (blocks_[b] == w.pose(0) || blocks_[b] == w.speedBias(0)) drop.push_back(int(b));
     info->addResidualBlock(ResidualBlockInfo(new MarginalizationFactor(prior_), nullptr, blocks_, drop));
   } else {
-    if (bias_prior_ && bias_prior_->armed())
-      info->addResidualBlock(ResidualBlockInfo(bias_prior_->newFactor(), nullptr, {w.speedBias(0)}, {0}));
-    // The first prior: the extrinsics become free after it (local_ba.cpp), so it carries their configured guess
-    // (held constant until now) with its uncertainty, once; the later priors inherit it.
-    for (int c = 0; c < 2 && estimate_extrinsic_; ++c)
-      info->addResidualBlock(ResidualBlockInfo(new ExtrinsicPriorFactor(w.extrinsic(c), ext_sigma_trans_,
-                                                                        ext_sigma_rot_), nullptr,
-                                               {w.extrinsic(c)}, {}));
+    addFirstPriorTerms(info.get(), w);
   }
   if (standstill_) standstill_->addToMarginalization(info.get(), w);
   if (w.pre(1))  // never dropped: keyframe_policy.h bounds the interval

@@ -1,7 +1,8 @@
 """`vins-tools bench timing`: Table 2 layout for one full sequence, and CPU seconds per second of data.
 
 1. Offline runner on the sequence (as fast as the CPU allows): per-module mean, median, p95 and rate (timing.py),
-   the whole process's CPU seconds (rusage, all threads) per second of data, and the speed as a multiple of real time.
+   the whole process's CPU seconds (rusage, all threads) per second of data, and the speed as a multiple of real time;
+   once from the ASL folder (PNG decoding included) and once from the bag (raw images: the figure without decoding).
 2. ROS pipeline (launch/vins_stereo_bag.launch, rosbag play at --rate, private roscore port): the same table from the
    nodelets' CSVs and the CPU seconds of every process of the launch (psutil at 2 Hz, per process) per second of data.
 Default sequence: the embedded default (hover_then_fly, 65 s); `--sequence NAME` takes one of the accuracy suite.
@@ -33,8 +34,17 @@ def table_for(run_dir: Path) -> tuple[str, str, float]:
     return timing.format_table(groups), timing.format_table(groups, markdown=True), data_s
 
 
-def bench_offline(args, asl: Path, out: Path) -> dict:
-    res = accuracy.run_offline(Path(args.runner), Path(args.config), asl, out / "offline")
+# CPU targets of issue 14 [CPU s per s of data]: the offline runner without image decoding (run from the bag, whose
+# images are raw), and VINS-Stereo's own processes in the ROS pipeline. Printed as ratios.
+OFFLINE_NO_DECODE_TARGET = 0.25
+ROS_VINS_TARGET = 0.30
+
+
+def bench_offline(args, source: Path, out: Path, from_bag: bool = False) -> dict:
+    """The offline runner on the ASL folder (PNG decoding included), or on the bag (raw images: no decoding)."""
+    run_dir = out / ("offline_bag" if from_bag else "offline")
+    res = accuracy.run_offline(Path(args.runner), Path(args.config), source, run_dir,
+                               source_flag="--bag" if from_bag else "--asl")
     status = "ok"
     if res.exit_code != 0:
         # still tabulate what it wrote (a crash at exit leaves complete CSVs), but say so and fail the command
@@ -42,7 +52,8 @@ def bench_offline(args, asl: Path, out: Path) -> dict:
                   else f"runner exit {res.exit_code}") + f" (see {res.log})"
         print(f"WARNING: {status}", file=sys.stderr)
     text, md, data_s = table_for(res.run_dir)
-    return {"pipeline": "offline runner", "status": status, "table": text, "markdown": md, "data_s": data_s,
+    name = "offline runner from the bag (raw images, no decoding)" if from_bag else "offline runner"
+    return {"pipeline": name, "status": status, "from_bag": from_bag, "table": text, "markdown": md, "data_s": data_s,
             "wall_s": res.wall_s,
             "cpu_s": res.cpu_s, "cpu_per_data_s": res.cpu_s / data_s, "x_real_time": data_s / res.wall_s,
             "per_process": {"vins_offline": res.cpu_s}}
@@ -86,8 +97,12 @@ def cpu_lines(r: dict, markdown: bool) -> str:
     s = (f"{r['pipeline']}: {r['cpu_s']:.1f} CPU s for {r['data_s']:.1f} s of data = "
          f"**{r['cpu_per_data_s']:.2f} CPU s per s of data** (wall {r['wall_s']:.1f} s, "
          f"{r['x_real_time']:.1f}x real time)")
+    if r.get("from_bag"):
+        s += (f"; {r['cpu_per_data_s'] / OFFLINE_NO_DECODE_TARGET:.2f}x the target of {OFFLINE_NO_DECODE_TARGET:g} "
+              "without image decoding")
     if "vins_cpu_per_data_s" in r:
-        s += f"; VINS-Stereo processes alone (no roscore, roslaunch, rosbag) {r['vins_cpu_per_data_s']:.2f} CPU s per s"
+        s += (f"; VINS-Stereo processes alone (no roscore, roslaunch, rosbag) {r['vins_cpu_per_data_s']:.2f} CPU s per s"
+              f" = {r['vins_cpu_per_data_s'] / ROS_VINS_TARGET:.2f}x the target of {ROS_VINS_TARGET:g}")
     s += "; per process: " + ", ".join(f"{k} {v:.1f} s" for k, v in sorted(r["per_process"].items(),
                                                                            key=lambda kv: -kv[1]))
     return s if markdown else s.replace("**", "")
@@ -103,10 +118,12 @@ def run(args: argparse.Namespace) -> int:
     asl = accuracy.asl_root(sim)
     results = []
     ros_failed = False
+    bags = sorted(sim.rglob("*.bag"))
     if not args.no_offline:
         results.append(bench_offline(args, asl, out))
+        if bags:
+            results.append(bench_offline(args, bags[0], out, from_bag=True))
     if not args.no_ros:
-        bags = sorted(sim.rglob("*.bag"))
         if not bags:
             raise ToolError(f"{sim}: the simulator wrote no .bag for the ROS pipeline")
         try:
