@@ -76,13 +76,42 @@ def test_real_imu_april_within_limits(runner, april_features, tmp_path):
     """Issue 11: initialized within 1 s, no reset, position ATE (SE3) <= 1.5 cm, rotation RMSE <= 0.7 deg
     (VINS-Fusion on the same features: 1.6 cm / 1.0 deg)."""
     r: RealResult = run_real(april_features, april_features / "groundtruth.tum", CONFIG, tmp_path / "run", runner)
-    print(f"imu_april 36 s: ATE SE3 {100 * r.ate_se3_m:.2f} cm, rotation RMSE {r.rot_rmse_deg:.2f} deg, final "
-          f"{r.rot_final_deg:.2f} deg, init {r.init_time_s:.2f} s, resets {r.resets}")
+    print(f"imu_april 36 s: ATE SE3 {100 * r.ate_se3_m:.2f} cm (cam0 {100 * r.ate_cam0_se3_m:.2f} cm), rotation RMSE "
+          f"{r.rot_rmse_deg:.2f} deg, final {r.rot_final_deg:.2f} deg, init {r.init_time_s:.2f} s, resets {r.resets}")
     assert r.frames == 720
     assert 0 <= r.init_time_s <= 1.0
     assert r.resets == 0
     assert r.ate_se3_m <= 0.015
+    assert r.ate_cam0_se3_m <= 0.015
     assert r.rot_rmse_deg <= 0.7
+
+
+def test_camera_trajectories_map_each_pose_through_the_extrinsic_of_its_time(tmp_path):
+    """bench real's cam0 evaluation: a pose before the first extrinsics.csv row takes the configured T_b_c0, later
+    ones the latest row at or before their stamp; the ground truth is mapped through the configured one."""
+    from scipy.spatial.transform import Rotation
+
+    from vins_py_tools.bench.real import camera_trajectories
+
+    T_b_c0 = np.eye(4)
+    T_b_c0[:3, :3] = Rotation.from_euler("z", 90, degrees=True).as_matrix()
+    T_b_c0[:3, 3] = [0.1, 0.0, 0.0]
+    t = np.array([1.0, 2.0, 3.0])
+    body = np.column_stack([t, np.zeros((3, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (3, 1))])   # identity poses
+    np.savetxt(tmp_path / "gt.tum", body)
+    run = tmp_path / "run"
+    run.mkdir()
+    np.savetxt(run / "trajectory.tum", body)
+    q = Rotation.from_matrix(T_b_c0[:3, :3]).as_quat()
+    (run / "extrinsics.csv").write_text(
+        "stamp_ns,camera,px,py,pz,qx,qy,qz,qw\n"
+        f"1500000000,0,0.1,0.02,0,{q[0]},{q[1]},{q[2]},{q[3]}\n"        # from 1.5 s: 2 cm off in y
+        f"1500000000,1,9,9,9,0,0,0,1\n"                                  # camera 1: ignored
+        f"2500000000,0,0.1,0.05,0,{q[0]},{q[1]},{q[2]},{q[3]}\n")
+    gt_c, est_c = camera_trajectories(run, tmp_path / "gt.tum", T_b_c0, tmp_path / "cam0")
+    g, e = np.loadtxt(gt_c), np.loadtxt(est_c)
+    assert np.allclose(g[:, 1:4], [0.1, 0.0, 0.0]) and np.allclose(np.abs(g[:, 4:8]), np.abs(q))
+    assert np.allclose(e[:, 1:4], [[0.1, 0.0, 0.0], [0.1, 0.02, 0.0], [0.1, 0.05, 0.0]])
 
 
 def max_rotation_from_first_deg(traj: Path) -> tuple[float, float]:

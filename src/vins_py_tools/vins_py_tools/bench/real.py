@@ -6,6 +6,11 @@ detections of both cameras and the real ADIS16448 IMU, hand-held, up to 3.5 rad/
 against the PnP pseudo ground truth with SE3 alignment (the grid frame is not gravity-aligned): position ATE,
 rotation RMSE, attitude error at the end, initialization time, resets, back-end time per frame (wall, one
 thread) and CPU seconds per second of data.
+
+The body ground truth is the PnP camera pose mapped through the configuration's T_b_c0, so with
+`estimate_extrinsic: true` it favours the configured extrinsics. The left camera's trajectory is what PnP measured:
+`ATE cam0` compares it with the estimated body poses mapped through the extrinsics the estimator had at each
+pose (extrinsics.csv), which judges a configuration with and without online extrinsics on the same footing.
 """
 from __future__ import annotations
 
@@ -16,7 +21,10 @@ import statistics
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from ..dataset.april import april_to_features
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..dataset.april import april_to_features, load_cameras_config
 from ..errors import ToolError
 from ..eval.metrics import evaluate
 from ..paths import REPO_ROOT, default_config, offline_runner, shared_data_dir
@@ -32,6 +40,7 @@ class RealResult:
     resets: int
     feature_gaps: int
     ate_se3_m: float
+    ate_cam0_se3_m: float
     rot_rmse_deg: float
     rot_final_deg: float
     backend_ms_median: float
@@ -52,6 +61,39 @@ def median_backend_ms(run_dir: Path) -> float:
     return statistics.median(vals) if vals else float("nan")
 
 
+def _poses(t: np.ndarray) -> np.ndarray:
+    """(n, 4, 4) from TUM rows (stamp, p xyz, q xyzw)."""
+    T = np.tile(np.eye(4), (len(t), 1, 1))
+    T[:, :3, :3] = Rotation.from_quat(t[:, 4:8]).as_matrix()
+    T[:, :3, 3] = t[:, 1:4]
+    return T
+
+
+def _write_tum(path: Path, stamps: np.ndarray, T: np.ndarray) -> None:
+    q = Rotation.from_matrix(T[:, :3, :3]).as_quat()
+    np.savetxt(path, np.column_stack([stamps, T[:, :3, 3], q]), fmt="%.9f")
+
+
+def camera_trajectories(run_dir: Path, gt_body: Path, T_b_c0: np.ndarray, out: Path) -> tuple[Path, Path]:
+    """TUM files of cam0: the ground truth (the PnP poses: body ground truth times T_b_c0) and the estimate (each
+    body pose times the latest body_T_cam0 of extrinsics.csv at its stamp, the configured one before the first)."""
+    gt = np.loadtxt(gt_body, ndmin=2)
+    est = np.loadtxt(run_dir / "trajectory.tum", ndmin=2)
+    ext = np.loadtxt(run_dir / "extrinsics.csv", delimiter=",", skiprows=1, ndmin=2)
+    ext = ext[ext[:, 1] == 0]
+    if not len(ext):
+        raise ToolError(f"{run_dir}/extrinsics.csv: no rows of camera 0")
+    T_ext = np.tile(np.eye(4), (len(ext), 1, 1))
+    T_ext[:, :3, :3] = Rotation.from_quat(ext[:, 5:9]).as_matrix()
+    T_ext[:, :3, 3] = ext[:, 2:5]
+    k = np.searchsorted(ext[:, 0] * 1e-9, est[:, 0], side="right") - 1
+    T_bc = np.where((k >= 0)[:, None, None], T_ext[np.clip(k, 0, None)], T_b_c0)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_tum(out / "groundtruth_cam0.tum", gt[:, 0], _poses(gt) @ T_b_c0)
+    _write_tum(out / "trajectory_cam0.tum", est[:, 0], _poses(est) @ T_bc)
+    return out / "groundtruth_cam0.tum", out / "trajectory_cam0.tum"
+
+
 def run_real(features: Path, gt: Path, config: Path, run_dir: Path, runner: Path | None = None) -> RealResult:
     """One deterministic run on a features folder and its evaluation (shared with tests/test_real_data.py)."""
     res = run_offline(runner or offline_runner(), config, features, run_dir, source_flag="--features")
@@ -59,10 +101,14 @@ def run_real(features: Path, gt: Path, config: Path, run_dir: Path, runner: Path
         raise ToolError(f"vins_offline --features failed (exit {res.exit_code}); see {res.log}")
     summary = json.loads((run_dir / "summary.json").read_text())
     ev = evaluate(gt, run_dir / "trajectory.tum", align="se3")
+    cam0, _ = load_cameras_config(config)
+    gt_c, est_c = camera_trajectories(run_dir, gt, cam0.T_b_c, run_dir / "cam0")
+    ev_c = evaluate(gt_c, est_c, align="se3")
     gaps = sum(1 for line in (run_dir / "events.jsonl").read_text().splitlines()
                if json.loads(line).get("event") == "feature_gap_end")
     return RealResult(frames=summary["frames"], init_time_s=summary["init_time_s"], resets=summary["resets"],
-                      feature_gaps=gaps, ate_se3_m=ev["ate_trans_rmse_m"], rot_rmse_deg=ev["ate_rot_rmse_deg"],
+                      feature_gaps=gaps, ate_se3_m=ev["ate_trans_rmse_m"],
+                      ate_cam0_se3_m=ev_c["ate_trans_rmse_m"], rot_rmse_deg=ev["ate_rot_rmse_deg"],
                       rot_final_deg=ev["ate_rot_final_deg"], backend_ms_median=median_backend_ms(run_dir),
                       cpu_s=res.cpu_s, data_s=summary["data_s"])
 
@@ -79,9 +125,9 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(asdict(r), indent=1))
         return 0
     print(f"real data: {april.name} ({conv['feature_rows']} observations, {r.frames} frames, {r.data_s:.1f} s)")
-    print("| ATE SE3 [cm] | rot RMSE [deg] | attitude error at the end [deg] | init [s] | resets | gaps bridged "
+    print("| ATE SE3 [cm] | ATE SE3 cam0 [cm] | rot RMSE [deg] | attitude error at the end [deg] | init [s] | resets | gaps bridged "
           "| back end median [ms/frame] | CPU [s per s of data] |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|")
-    print(f"| {100 * r.ate_se3_m:.2f} | {r.rot_rmse_deg:.2f} | {r.rot_final_deg:.2f} | {r.init_time_s:.2f} "
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print(f"| {100 * r.ate_se3_m:.2f} | {100 * r.ate_cam0_se3_m:.2f} | {r.rot_rmse_deg:.2f} | {r.rot_final_deg:.2f} | {r.init_time_s:.2f} "
           f"| {r.resets} | {r.feature_gaps} | {r.backend_ms_median:.2f} | {r.cpu_s / max(r.data_s, 1e-9):.3f} |")
     return 0
