@@ -23,7 +23,10 @@ trajectory depended on the heap layout (the old binary gave 8aeb59bc for a 7-cha
 a 144-character one). Now one result for every path: hover_then_fly 4a6ba3e3, posyaw ATE 1.13 cm (the heap-dependent
 variants were 1.06 and 1.17); v1_01_real_imu 9396a231, 1.10 -> 1.07 cm. Changed when `estimate_td: true` became
 the default (td a window state from 0; issue 12): hover_then_fly 4a6ba3e3 -> 9f1b1705, posyaw ATE 1.13 -> 1.00 cm;
-v1_01_real_imu 9396a231 -> db6f2db3, 1.07 -> 0.94 cm. The runs below write into a long output path on purpose, the
+v1_01_real_imu 9396a231 -> db6f2db3, 1.07 -> 0.94 cm. Changed when `ba_solver: schur` became the default (issue 14:
+the hand-written solver on the depth-eliminated system, the same window solution as Ceres to 1e-6 but other
+rounding, which the closed loop carries on): hover_then_fly 9f1b1705 -> 3e127d6b, posyaw ATE 1.00 -> 0.99 cm;
+v1_01_real_imu db6f2db3 -> 100d53fc, 0.94 -> 0.92 cm. The runs below write into a long output path on purpose, the
 case that used to move the result. The embedded default's run is the session's shared one (conftest.py
 `embedded_default_run`, also judged by tests/test_hover_standstill.py and tests/test_offline_runner.py).
 """
@@ -42,8 +45,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "9f1b17055093e4b3ac1932671ab9b3b94c763bbf062ccd311fcf2e250f9972eb",
-    "v1_01_real_imu": "db6f2db394510e8510c86bceb8a691b559062557cda494534466623a463e6a22",
+    "hover_then_fly": "3e127d6bd5a2884b0434fa5e1546843dee1e0bfa5e197b3ba99f69ceeb99bef8",
+    "v1_01_real_imu": "100d53fc9f759361ba06f772bd67c618dfeef130de964f29c76df487c214dd9b",
 }
 
 

@@ -202,8 +202,13 @@ def test_rendered_blind_cameras_are_bridged(runner, tmp_path):
     print("events:", [e for e in ev if e["event"] != "dropped_frame"])
     assert kinds == ["feature_gap", "feature_gap_end"]
     start, end = (e["stamp_ns"] for e in ev if e["event"] in ("feature_gap", "feature_gap_end"))
-    # Event stamps are on the IMU clock (camera stamp + td): with estimate_td they move by td (well under 1 ms here).
-    assert lo - 1_000_000 <= start <= lo + 100_000_000 and hi - 1_000_000 <= end <= hi + 100_000_000
+    # Event stamps are on the IMU clock (camera stamp + td): taken back to the camera clock with the run's own td
+    # estimate (time_offset.csv; on this render, td = 0, it sits at -1.1..-1.4 ms through the hover of 10-37 s).
+    to = np.loadtxt(tmp_path / "run" / "time_offset.csv", delimiter=",", skiprows=1, ndmin=2)
+    td_ns = {k: 1e9 * np.interp(v, to[:, 0], to[:, 1]) for k, v in (("start", start), ("end", end))}
+    print(f"td at the hole: {td_ns['start'] / 1e6:+.2f} ms, at its end {td_ns['end'] / 1e6:+.2f} ms")
+    assert lo - 100_000 <= start - td_ns["start"] <= lo + 100_000_000
+    assert hi - 100_000 <= end - td_ns["end"] <= hi + 100_000_000
 
     e = evaluate(inputs.gt, tmp_path / "run" / "trajectory.tum", align="posyaw", keep_arrays=True)
     t, err = e["_arrays"]["t"], e["_arrays"]["trans_err"]
