@@ -75,6 +75,9 @@ const BadValue kBadValues[] = {
     {"max_queued_pairs: 10", "max_queued_pairs: 1", "feature_tracker.max_queued_pairs"},  // 2..1000 pairs
     {"max_queued_pairs: 10", "max_queued_pairs: 2.5", "feature_tracker.max_queued_pairs"},
     {"  max_queued_pairs: 10[^\n]*\n", "", "feature_tracker.max_queued_pairs"},
+    {"opencv_threads: 1 ", "opencv_threads: 0 ", "feature_tracker.opencv_threads"},   // 1..16
+    {"opencv_threads: 1 ", "opencv_threads: 17 ", "feature_tracker.opencv_threads"},
+    {"  opencv_threads: 1[^\n]*\n", "", "feature_tracker.opencv_threads"},
 };
 
 TEST(TrackerConfig, RefusesBadValuesNamingTheKey) {
@@ -126,6 +129,7 @@ TEST(TrackerConfig, LoadsAndChecksThePyramidLevelKeys) {
 TEST(TrackerConfig, LoadsTheFaultKeys) {
   EXPECT_EQ(TrackerConfig::load(kConfig).image_bit_depth, 16);
   EXPECT_EQ(TrackerConfig::load(kConfig).max_queued_pairs, 10);
+  EXPECT_EQ(TrackerConfig::load(kConfig).opencv_threads, 1);
   EXPECT_DOUBLE_EQ(TrackerConfig::load(kConfig).max_stamp_jump, 5.0);
   EXPECT_EQ(TrackerConfig::load(mutated("image_bit_depth: 16", "image_bit_depth: 12")).image_bit_depth, 12);
 }

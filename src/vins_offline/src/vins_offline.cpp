@@ -17,6 +17,7 @@
 #include <memory>
 #include <string>
 
+#include "feature_tracker/opencv_threads.h"
 #include "feature_tracker/tracker.h"
 #include "feature_source.h"
 #include "vins_core/dataset_source.h"
@@ -338,6 +339,7 @@ int main(int argc, char** argv) {
     std::cerr << "vins_offline: error: " << e.what() << "\n";
     return 2;
   }
+  feature_tracker::setOpenCvThreads(tcfg.opencv_threads);
   std::map<std::string, std::string> overrides = {{"output_path", "\"" + args.output + "\""}};
   if (!args.imu_prediction) {
     tcfg.use_imu_prediction = false;

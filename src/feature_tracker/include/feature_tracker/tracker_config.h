@@ -38,6 +38,7 @@ struct TrackerConfig {
   bool publish_debug_image = true;
   // Stereo pairs the node holds for the IMU or the bias (frame_gate.h); one more drops the oldest (issue 15).
   int max_queued_pairs = 10;
+  int opencv_threads = 1;  // OpenCV's worker threads (opencv_threads.h), set by the shells; 1 = none
   int image_bit_depth = 16;  // significant bits of mono16 images (12 for a 12-bit camera); 8-bit images ignore it
   double max_stamp_jump = 5.0;  // [s] (top-level key) a pair this far after the previous one, or a stamp going back, resets
 

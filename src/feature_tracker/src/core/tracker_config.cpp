@@ -13,7 +13,7 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
                          "klt_window", "klt_pyramid_levels", "klt_pyramid_levels_predicted", "stereo_pyramid_levels",
                          "stereo_sync_tolerance_ms", "equalize", "stereo_gain_compensation",
                          "max_mono_frames", "stereo_aware_detection",
-                         "publish_debug_image", "image_bit_depth", "max_queued_pairs"});
+                         "publish_debug_image", "image_bit_depth", "max_queued_pairs", "opencv_threads"});
   TrackerConfig c;
   c.source_file = path;
   c.imu_topic = cfg.getString("imu_topic");
@@ -58,6 +58,8 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
     cfg.fail(s + "image_bit_depth", "must be 8..16 (significant bits of mono16 images, e.g. 12)");
   c.max_queued_pairs = cfg.getPositiveInt(s + "max_queued_pairs");
   if (c.max_queued_pairs < 2 || c.max_queued_pairs > 1000) cfg.fail(s + "max_queued_pairs", "must be 2..1000 pairs");
+  c.opencv_threads = cfg.getPositiveInt(s + "opencv_threads");
+  if (c.opencv_threads > 16) cfg.fail(s + "opencv_threads", "must be 1..16");
   c.max_stamp_jump = vins_core::loadMaxStampJump(cfg);
   return c;
 }

@@ -12,6 +12,7 @@
 #include "vins_core/ros/feature_msg.h"
 #include "vins_core/ros/image_msg.h"
 #include "feature_tracker/memory_policy.h"
+#include "feature_tracker/opencv_threads.h"
 
 namespace feature_tracker {
 
@@ -33,6 +34,7 @@ TrackerRos::TrackerRos(ros::NodeHandle nh, ros::NodeHandle pnh) {
   cfg_ = TrackerConfig::load(config_file);  // throws vins_core::ConfigError naming file and key
   bool use_pred = cfg_.use_imu_prediction;
   if (pnh.getParam("use_imu_prediction", use_pred)) cfg_.use_imu_prediction = use_pred;  // ROS overrides YAML
+  setOpenCvThreads(cfg_.opencv_threads);  // process-wide, as the memory policy below
   tracker_ = std::make_unique<StereoTracker>(cfg_);
   // Per-frame OpenCV temporaries recycled, not page-faulted in again (memory_policy.h); the whole process is affected.
   const bool retained = retainFreedMemory();
