@@ -223,17 +223,20 @@ def test_supervisor_stops_when_roslaunch_cannot_start_a_node(tmp_path):
     from vins_py_tools.errors import ToolError
 
     log = tmp_path / "pipeline.log"
+    # exec: the SIGINT of the shutdown reaches the sleep itself (a bash waiting on it would hold the signal until
+    # the grace period ends); the bound is on the wait, not on the shutdown after it.
     script = ("echo started; echo 'ERROR: cannot launch node of type [vins_py_tools/soak_player.py]: Cannot "
-              "locate node' ; sleep 60")
+              "locate node' ; exec sleep 60")
     sup = demo.Supervisor()
     proc = sup.start(["bash", "-c", script], log, cwd=tmp_path)
     t0 = time.monotonic()
     try:
         with pytest.raises(ToolError, match=r"soak_player\.py"):
             sup.wait(proc, 50.0, log)
+        waited = time.monotonic() - t0
     finally:
         sup.shutdown()
-    assert time.monotonic() - t0 < 10.0
+    assert waited < 10.0
 
 
 # --------------------------------------------------------------------------------------------- bad input (issue 6)

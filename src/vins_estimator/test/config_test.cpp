@@ -31,7 +31,7 @@ TEST(EstimatorConfig, LoadsTheEurocConfig) {
   EXPECT_EQ(c.window_size, 10);
   EXPECT_EQ(c.max_num_iterations, 5);
   EXPECT_EQ(c.trust_region, vins_estimator::TrustRegion::kDogleg);
-  EXPECT_EQ(c.ba_solver, vins_estimator::BaSolver::kCeres);
+  EXPECT_EQ(c.ba_solver, vins_estimator::BaSolver::kSchur);
   EXPECT_DOUBLE_EQ(c.imu.acc_w, 3.0e-3);
   EXPECT_FALSE(c.pose_covariance);
   EXPECT_NEAR(c.calib.cam1.T_b_c(1, 3), 0.0453689425024, 1e-12);
@@ -64,8 +64,8 @@ TEST(EstimatorConfig, RefusesZeroImageSize) { expectRefusal(mutated("image_heigh
 TEST(EstimatorConfig, RefusesUnknownKeyAndStrategy) {
   expectRefusal(mutated("  window_size: 10", "  window_size: 10\n  windowsize: 11"), "estimator.windowsize");
   expectRefusal(mutated("trust_region: dogleg", "trust_region: newton"), "estimator.trust_region");
-  expectRefusal(mutated("ba_solver: ceres", "ba_solver: lapack"), "estimator.ba_solver");
-  expectRefusal(mutated("  ba_solver: ceres[^\n]*\n", ""), "estimator.ba_solver");
+  expectRefusal(mutated("ba_solver: schur", "ba_solver: lapack"), "estimator.ba_solver");
+  expectRefusal(mutated("  ba_solver: schur[^\n]*\n", ""), "estimator.ba_solver");
 }
 
 // Paper 3.1 solver settings as the local BA receives them: Dogleg, at most 5 iterations, the time cap, a Schur solver.
