@@ -53,15 +53,16 @@ sim_fixture() {  # NAME SIMULATE-ARGS...
   ln -sfn "$cache" "$RESULTS/fixtures/$name"
 }
 # Renders are single-threaded: two at a time on the 2 cores (each fixture has its own cache folder and log).
+wait_for_slot() { while [ "$(jobs -rp | wc -l)" -ge 2 ]; do wait -n; done; }
 sim_fixture_bg() {
-  while [ "$(jobs -rp | wc -l)" -ge 2 ]; do wait -n; done
+  wait_for_slot
   sim_fixture "$@" &
 }
 # The renders in results/sim_cache that several tests share, made here beside the fixtures rather than by the first
 # test that needs one: the embedded default with its bag (demo, checksum, hover, offline-runner and real-data tests)
 # and soak_loop (tests/test_soak.py, the soak's seed 1). Started first: they are the longest renders.
 sim_cache_bg() {  # NAME PYTHON-STATEMENT
-  while [ "$(jobs -rp | wc -l)" -ge 2 ]; do wait -n; done
+  wait_for_slot
   ( "$ROOT/.venv/bin/python" -c "from vins_py_tools import demo; from vins_py_tools.bench import accuracy; $2" \
       > "$RESULTS/fixtures/sim_cache_$1.log" 2>&1 \
     || echo "rendering $1 into results/sim_cache failed (see $RESULTS/fixtures/sim_cache_$1.log)" ) &

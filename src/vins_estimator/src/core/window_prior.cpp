@@ -41,7 +41,6 @@ void WindowPrior::clear() {
   blocks_.clear();
 }
 
-// Frame 0 and what is anchored in it leave the window into the prior of eq. 18.
 // What only the first prior carries, once (the later priors inherit it): the prior on the initialized biases
 // (bias_prior_factor.h), and the configured extrinsics with their uncertainty, since they become free after it
 // (local_ba.cpp) and were held constant until now.
@@ -53,6 +52,7 @@ void WindowPrior::addFirstPriorTerms(MarginalizationInfo* info, SlidingWindow& w
                                              nullptr, {w.extrinsic(c)}, {}));
 }
 
+// Frame 0 and what is anchored in it leave the window into the prior of eq. 18.
 void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& fm, const Eigen::Vector3d& g_w) {
   auto info = std::make_shared<MarginalizationInfo>();
   info->setUseWindowSystem(window_system_);

@@ -27,6 +27,7 @@ from scipy.spatial.transform import Rotation
 from ..dataset.april import april_to_features, load_cameras_config
 from ..errors import ToolError
 from ..eval.metrics import evaluate
+from ..eval.trajectory import load_trajectory, write_tum
 from ..paths import REPO_ROOT, default_config, offline_runner, shared_data_dir
 from .accuracy import run_offline
 
@@ -61,37 +62,33 @@ def median_backend_ms(run_dir: Path) -> float:
     return statistics.median(vals) if vals else float("nan")
 
 
-def _poses(t: np.ndarray) -> np.ndarray:
-    """(n, 4, 4) from TUM rows (stamp, p xyz, q xyzw)."""
-    T = np.tile(np.eye(4), (len(t), 1, 1))
-    T[:, :3, :3] = Rotation.from_quat(t[:, 4:8]).as_matrix()
-    T[:, :3, 3] = t[:, 1:4]
+def _se3(p: np.ndarray, q_xyzw: np.ndarray) -> np.ndarray:
+    """(n, 4, 4) poses from positions (n, 3) and quaternions x, y, z, w (n, 4)."""
+    T = np.tile(np.eye(4), (len(p), 1, 1))
+    T[:, :3, :3] = Rotation.from_quat(q_xyzw).as_matrix()
+    T[:, :3, 3] = p
     return T
 
 
-def _write_tum(path: Path, stamps: np.ndarray, T: np.ndarray) -> None:
-    q = Rotation.from_matrix(T[:, :3, :3]).as_quat()
-    np.savetxt(path, np.column_stack([stamps, T[:, :3, 3], q]), fmt="%.9f")
+def _write_poses(path: Path, stamps_s: np.ndarray, T: np.ndarray) -> Path:
+    write_tum(path, stamps_s, T[:, :3, 3], Rotation.from_matrix(T[:, :3, :3]).as_quat())
+    return path
 
 
 def camera_trajectories(run_dir: Path, gt_body: Path, T_b_c0: np.ndarray, out: Path) -> tuple[Path, Path]:
     """TUM files of cam0: the ground truth (the PnP poses: body ground truth times T_b_c0) and the estimate (each
     body pose times the latest body_T_cam0 of extrinsics.csv at its stamp, the configured one before the first)."""
-    gt = np.loadtxt(gt_body, ndmin=2)
-    est = np.loadtxt(run_dir / "trajectory.tum", ndmin=2)
-    ext = np.loadtxt(run_dir / "extrinsics.csv", delimiter=",", skiprows=1, ndmin=2)
+    t_gt, p_gt, q_gt = load_trajectory(gt_body)
+    t_est, p_est, q_est = load_trajectory(run_dir / "trajectory.tum")
+    ext = np.loadtxt(run_dir / "extrinsics.csv", delimiter=",", skiprows=1, ndmin=2)  # stamp_ns,camera,p xyz,q xyzw
     ext = ext[ext[:, 1] == 0]
     if not len(ext):
         raise ToolError(f"{run_dir}/extrinsics.csv: no rows of camera 0")
-    T_ext = np.tile(np.eye(4), (len(ext), 1, 1))
-    T_ext[:, :3, :3] = Rotation.from_quat(ext[:, 5:9]).as_matrix()
-    T_ext[:, :3, 3] = ext[:, 2:5]
-    k = np.searchsorted(ext[:, 0] * 1e-9, est[:, 0], side="right") - 1
+    T_ext = _se3(ext[:, 2:5], ext[:, 5:9])
+    k = np.searchsorted(ext[:, 0] * 1e-9, t_est, side="right") - 1
     T_bc = np.where((k >= 0)[:, None, None], T_ext[np.clip(k, 0, None)], T_b_c0)
-    out.mkdir(parents=True, exist_ok=True)
-    _write_tum(out / "groundtruth_cam0.tum", gt[:, 0], _poses(gt) @ T_b_c0)
-    _write_tum(out / "trajectory_cam0.tum", est[:, 0], _poses(est) @ T_bc)
-    return out / "groundtruth_cam0.tum", out / "trajectory_cam0.tum"
+    return (_write_poses(out / "groundtruth_cam0.tum", t_gt, _se3(p_gt, q_gt) @ T_b_c0),
+            _write_poses(out / "trajectory_cam0.tum", t_est, _se3(p_est, q_est) @ T_bc))
 
 
 def run_real(features: Path, gt: Path, config: Path, run_dir: Path, runner: Path | None = None) -> RealResult:
@@ -125,9 +122,10 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(asdict(r), indent=1))
         return 0
     print(f"real data: {april.name} ({conv['feature_rows']} observations, {r.frames} frames, {r.data_s:.1f} s)")
-    print("| ATE SE3 [cm] | ATE SE3 cam0 [cm] | rot RMSE [deg] | attitude error at the end [deg] | init [s] | resets | gaps bridged "
-          "| back end median [ms/frame] | CPU [s per s of data] |")
+    print("| ATE SE3 [cm] | ATE SE3 cam0 [cm] | rot RMSE [deg] | attitude error at the end [deg] | init [s] | resets "
+          "| gaps bridged | back end median [ms/frame] | CPU [s per s of data] |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    print(f"| {100 * r.ate_se3_m:.2f} | {100 * r.ate_cam0_se3_m:.2f} | {r.rot_rmse_deg:.2f} | {r.rot_final_deg:.2f} | {r.init_time_s:.2f} "
-          f"| {r.resets} | {r.feature_gaps} | {r.backend_ms_median:.2f} | {r.cpu_s / max(r.data_s, 1e-9):.3f} |")
+    print(f"| {100 * r.ate_se3_m:.2f} | {100 * r.ate_cam0_se3_m:.2f} | {r.rot_rmse_deg:.2f} | {r.rot_final_deg:.2f} "
+          f"| {r.init_time_s:.2f} | {r.resets} | {r.feature_gaps} | {r.backend_ms_median:.2f} "
+          f"| {r.cpu_s / max(r.data_s, 1e-9):.3f} |")
     return 0

@@ -101,8 +101,8 @@ def cpu_lines(r: dict, markdown: bool) -> str:
         s += (f"; {r['cpu_per_data_s'] / OFFLINE_NO_DECODE_TARGET:.2f}x the target of {OFFLINE_NO_DECODE_TARGET:g} "
               "without image decoding")
     if "vins_cpu_per_data_s" in r:
-        s += (f"; VINS-Stereo processes alone (no roscore, roslaunch, rosbag) {r['vins_cpu_per_data_s']:.2f} CPU s per s"
-              f" = {r['vins_cpu_per_data_s'] / ROS_VINS_TARGET:.2f}x the target of {ROS_VINS_TARGET:g}")
+        s += (f"; VINS-Stereo processes alone (no roscore, roslaunch, rosbag) {r['vins_cpu_per_data_s']:.2f} "
+              f"CPU s per s = {r['vins_cpu_per_data_s'] / ROS_VINS_TARGET:.2f}x the target of {ROS_VINS_TARGET:g}")
     s += "; per process: " + ", ".join(f"{k} {v:.1f} s" for k, v in sorted(r["per_process"].items(),
                                                                            key=lambda kv: -kv[1]))
     return s if markdown else s.replace("**", "")
