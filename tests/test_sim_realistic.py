@@ -4,6 +4,9 @@
   of the same figure measured here on the real EuRoC V1_01 frames of the shared data;
 - exposure: the gain applied to each frame, measured from output gray vs. the renderer's radiance, changes over time,
   agrees with the auto-exposure's log and drops inside the dark stretches;
+- calibration: stereo matches (KLT left -> right) lie as far off the config's epipolar lines in rendered V1_01 pairs
+  as in the real EuRoC pairs of the shared data (median within 2x, no more matches beyond the front end's 1.5 px
+  check than 2x the real share), and the CLI records the rig's error;
 - timing: the image content lags its stamp by td (best-matching render time), stamps jitter, pairs are dropped;
 - IMU: Allan deviation at 1 s of a static rendered IMU matches the noise options; rotor lines in the spectrum;
 - the CLI writes the preset's values, the calibration error and the nominal sensor.yaml.
@@ -11,6 +14,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import subprocess
 import sys
 
@@ -65,9 +69,9 @@ def v101_flight(groundtruth_dir):
     frames = []
     for k in range(0, len(p["render_ns"]), 20):
         t = (int(p["render_ns"][k]) - p["t_begin"]) * 1e-9
-        left, _ = src.pair(k, t)
+        left, right = src.pair(k, t)
         sharp = src.renderer.render(0, *src.camera_pose(t, 0))   # radiance, no blur: the exposure reference
-        frames.append((t, left, sharp))
+        frames.append((t, left, sharp, right))
     yield p, src, frames
     src.close()
 
@@ -78,12 +82,57 @@ def test_blank_wall_fraction_is_within_20_percent_of_the_real_euroc_frames(share
     real = blank_fraction(cv2.imread(str(f), cv2.IMREAD_GRAYSCALE) for f in files)
     p, _, frames = v101_flight
     assert p["scene"].texture_source.startswith("EuRoC frames"), p["scene"].texture_source
-    rendered = blank_fraction(img for _, img, _ in frames)
+    rendered = blank_fraction(img for _, img, _, _ in frames)
     ideal = _ideal_blank_fraction(p)
     print(f"blank-cell fraction: real EuRoC {real:.3f} ({len(files)} frames), realistic render {rendered:.3f} "
           f"({len(frames)} frames), ideal render {ideal:.3f}")
     assert abs(rendered - real) <= 0.2 * real
     assert ideal < 0.8 * real      # the procedural room is the one that is too textured
+
+
+def epipolar_px(pairs) -> np.ndarray:
+    """Distance [px] of each stereo match (Shi-Tomasi in cam0, KLT into cam1, forward-backward within 0.5 px) from
+    its epipolar line under the config's calibration, as the front end's check (eq. 14) measures it."""
+    cam0, cam1, _ = load_cameras(default_config())
+    T = np.linalg.inv(cam1.T_b_c) @ cam0.T_b_c
+    t = T[:3, 3]
+    E = np.array([[0, -t[2], t[1]], [t[2], 0, -t[0]], [-t[1], t[0], 0]]) @ T[:3, :3]
+    out = []
+    for left, right in pairs:
+        pts = cv2.goodFeaturesToTrack(left, 300, 0.01, 20)
+        if pts is None:
+            continue
+        nxt, st, _ = cv2.calcOpticalFlowPyrLK(left, right, pts, None, winSize=(21, 21), maxLevel=3)
+        back, st2, _ = cv2.calcOpticalFlowPyrLK(right, left, nxt, None, winSize=(21, 21), maxLevel=3)
+        good = (st.ravel() == 1) & (st2.ravel() == 1) & (np.linalg.norm(back - pts, axis=2).ravel() < 0.5)
+        h0 = np.c_[cam0.undistort_pixels(pts.reshape(-1, 2)[good].astype(float)), np.ones(good.sum())]
+        h1 = np.c_[cam1.undistort_pixels(nxt.reshape(-1, 2)[good].astype(float)), np.ones(good.sum())]
+        lines = h0 @ E.T
+        d = np.abs(np.sum(lines * h1, axis=1)) / np.linalg.norm(lines[:, :2], axis=1) * cam1.fx
+        out.append(d[d < 5.0])   # beyond 5 px: a wrong match, not calibration
+    return np.concatenate(out)
+
+
+def test_stereo_epipolar_error_matches_the_real_euroc_pairs(shared_data, v101_flight):
+    real_pairs = []
+    for d in (shared_data / "euroc_v101_moving10", shared_data / "euroc_micro" / "mav0"):
+        left = sorted((d / "cam0").rglob("*.jpg")) + sorted((d / "cam0").rglob("*.png"))
+        for f in left[::5] if "micro" in str(d) else left:
+            r = Path(str(f).replace("cam0", "cam1"))
+            if r.is_file():
+                real_pairs.append((cv2.imread(str(f), cv2.IMREAD_GRAYSCALE), cv2.imread(str(r), cv2.IMREAD_GRAYSCALE)))
+    require(len(real_pairs) >= 20, f"EuRoC stereo pairs in {shared_data}/euroc_v101_moving10 and euroc_micro")
+    real = epipolar_px(real_pairs)
+    p, _, frames = v101_flight
+    rendered = epipolar_px((left, right) for _, left, _, right in frames)
+    print(f"stereo epipolar distance, median: real EuRoC {np.median(real):.3f} px ({len(real)} matches in "
+          f"{len(real_pairs)} pairs, {np.mean(real > 1.5):.3f} beyond 1.5 px), realistic render "
+          f"{np.median(rendered):.3f} px ({len(rendered)} matches, {np.mean(rendered > 1.5):.3f} beyond 1.5 px)")
+    assert len(real) > 1000 and len(rendered) > 1000
+    # Measured: real 0.132 px / 3.1 %, render 0.217 px / 1.4 % (the render's KLT floor under blur and noise is the
+    # rest); independent 0.2 deg per camera (the preset before the rig model) gave 1.17 px / 39 %.
+    assert 0.5 * np.median(real) <= np.median(rendered) <= 2.0 * np.median(real)
+    assert np.mean(rendered > 1.5) <= 2.0 * np.mean(real > 1.5)
 
 
 def _ideal_blank_fraction(p) -> float:
@@ -101,7 +150,7 @@ def test_exposure_changes_over_time_and_matches_the_auto_exposure(v101_flight):
     p, src, frames = v101_flight
     vmap = src.photometry.vmaps[0]
     gains = []
-    for _, img, sharp in frames:
+    for _, img, sharp, _ in frames:
         ref = 255.0 * vmap * sharp
         ok = (img > 15) & (img < 240) & (ref > 20)        # neither clipped nor lost in noise
         gains.append(float(np.median(img[ok] / ref[ok])))
@@ -109,8 +158,8 @@ def test_exposure_changes_over_time_and_matches_the_auto_exposure(v101_flight):
     logged = np.array([e * light for t, e, light in src.photometry.log])
     rel = np.abs(gains / logged - 1.0)
     stretches = src.photometry.stretches
-    dark = np.array([illumination(t, stretches, REALISTIC["dark_level"]) < 0.5 for t, _, _ in frames])
-    mean_gray = np.array([img.mean() for _, img, _ in frames])
+    dark = np.array([illumination(t, stretches, REALISTIC["dark_level"]) < 0.5 for t, _, _, _ in frames])
+    mean_gray = np.array([img.mean() for _, img, _, _ in frames])
     print(f"measured gain {gains.min():.3f} .. {gains.max():.3f} (x{gains.max() / gains.min():.2f}); vs the AE log: "
           f"median {np.median(rel) * 100:.1f} %, 90th pct {np.percentile(rel, 90) * 100:.1f} %; dark stretches "
           f"{stretches}, mean gray inside {mean_gray[dark].mean() if dark.any() else float('nan'):.1f} "
@@ -229,8 +278,12 @@ def test_cli_writes_the_preset_the_calibration_error_and_the_nominal_sensor_yaml
     cal = eff["calibration"]["cam0"]
     print(f"cam0 calibration error: {cal['rotation_error_deg']} deg, {cal['translation_error_mm']} mm, focal "
           f"{cal['focal_error_pct']} %, centre {cal['center_error_px']} px")
-    assert cal["rotation_error_deg"] == pytest.approx(REALISTIC["calib_rot_deg"], abs=1e-3)
-    assert cal["translation_error_mm"] == pytest.approx(REALISTIC["calib_trans_mm"], abs=1e-3)
+    # the rig's error on the IMU, plus the rotation that absorbs the principal point error (at most ~0.1 deg)
+    assert cal["rotation_error_deg"] == pytest.approx(REALISTIC["calib_rot_deg"], abs=0.15)
+    assert cal["translation_error_mm"] == pytest.approx(REALISTIC["calib_trans_mm"], abs=0.3)
+    stereo = eff["calibration"]["stereo"]
+    print(f"stereo (cam1 in cam0) calibration error: {stereo}")
+    assert 0.0 < stereo["rotation_error_deg"] < 0.2 and 0.0 < stereo["translation_error_mm"] < 1.0
     yaml_text = (out / "mav0" / "cam0" / "sensor.yaml").read_text()
     assert f"intrinsics: [{cam0.fx!r}, {cam0.fy!r}, {cam0.cx!r}, {cam0.cy!r}]" in yaml_text   # nominal, not true
     assert len(list((out / "mav0" / "cam0" / "data").glob("*.png"))) == m["frames"] > 0

@@ -58,8 +58,10 @@ EFFECTS = [
     ("--imu-misalign-mrad", float, "MRAD", "IMU axis misalignment sigma [mrad]"),
     ("--vibration-acc", float, "M_S2", "rotor vibration amplitude while airborne [m/s^2]"),
     ("--vibration-gyr", float, "RAD_S", "rotor vibration amplitude while airborne [rad/s]"),
-    ("--calib-rot-deg", float, "DEG", "rendered camera-IMU rotation differs from the config's by this [deg]"),
-    ("--calib-trans-mm", float, "MM", "rendered camera-IMU translation differs by this [mm]"),
+    ("--calib-rot-deg", float, "DEG", "rendered rig's rotation on the IMU (both cameras) differs by this [deg]"),
+    ("--calib-trans-mm", float, "MM", "rendered rig's translation on the IMU (both cameras) differs by this [mm]"),
+    ("--calib-stereo-rot-deg", float, "DEG", "rendered cam1-in-cam0 rotation differs by this [deg]"),
+    ("--calib-stereo-trans-mm", float, "MM", "rendered cam1-in-cam0 translation differs by this [mm]"),
     ("--calib-focal-pct", float, "PCT", "rendered focal lengths differ by N(0, PCT percent)"),
     ("--calib-center-px", float, "PX", "rendered principal points differ by N(0, PX^2)"),
 ]

@@ -23,7 +23,7 @@ from ..errors import ToolError
 from ..paths import default_config, shared_data_dir
 from . import writer
 from .builtins import BUILTINS, builtin_samples
-from .calibration import calibration_summary, perturb_camera
+from .calibration import calibration_summary, perturb_rig, stereo_summary
 from .imu import ImuErrors, ImuNoise, add_errors, load_real_imu, synthesize
 from .photometry import Photometry
 from .render import StereoRenderer, load_cameras
@@ -84,6 +84,8 @@ class SimOptions:
     vibration_gyr: float = 0.0
     calib_rot_deg: float = 0.0
     calib_trans_mm: float = 0.0
+    calib_stereo_rot_deg: float = 0.0
+    calib_stereo_trans_mm: float = 0.0
     calib_focal_pct: float = 0.0
     calib_center_px: float = 0.0
 
@@ -115,7 +117,8 @@ def _check_effects(o: SimOptions) -> None:
     positive = ("ae_tau_s", "bias_tau_s", "imu_noise_scale", "imu_walk_scale")
     non_negative = ("shot_noise", "stamp_jitter_ms", "gyr_bias_instability", "acc_bias_instability",
                     "imu_scale_ppm", "imu_misalign_mrad", "vibration_acc", "vibration_gyr", "calib_rot_deg",
-                    "calib_trans_mm", "calib_focal_pct", "calib_center_px")
+                    "calib_trans_mm", "calib_stereo_rot_deg", "calib_stereo_trans_mm", "calib_focal_pct",
+                    "calib_center_px")
     for key in positive:
         if not getattr(o, key) > 0:
             raise ToolError(f"--{key.replace('_', '-')} must be > 0, got {getattr(o, key)}")
@@ -267,11 +270,12 @@ def _imu_stream(opts: SimOptions, imu_cfg: dict, seg, traj, t_begin: int, t_end:
 
 
 def _true_cameras(opts: SimOptions, cam0, cam1):
-    if not any(v > 0 for v in (opts.calib_rot_deg, opts.calib_trans_mm, opts.calib_focal_pct, opts.calib_center_px)):
+    if not any(v > 0 for v in (opts.calib_rot_deg, opts.calib_trans_mm, opts.calib_stereo_rot_deg,
+                               opts.calib_stereo_trans_mm, opts.calib_focal_pct, opts.calib_center_px)):
         return cam0, cam1
     rng = np.random.default_rng([opts.seed, 41])
-    return tuple(perturb_camera(c, opts.calib_rot_deg, opts.calib_trans_mm, opts.calib_focal_pct,
-                                opts.calib_center_px, rng) for c in (cam0, cam1))
+    return perturb_rig(cam0, cam1, opts.calib_rot_deg, opts.calib_trans_mm, opts.calib_stereo_rot_deg,
+                       opts.calib_stereo_trans_mm, opts.calib_focal_pct, opts.calib_center_px, rng)
 
 
 def prepare(opts: SimOptions, with_renderer: bool = True):
@@ -358,6 +362,8 @@ def _effects_manifest(opts: SimOptions, p: dict) -> dict:
            "imu_errors": p["imu_errors"],
            "calibration": {f"cam{i}": calibration_summary(n, r.cam)
                            for i, (n, r) in enumerate(zip(p["nominal_cams"], p["renderer"].cams))}}
+    out["calibration"]["stereo"] = stereo_summary(tuple(p["nominal_cams"][:2]),
+                                                  tuple(r.cam for r in p["renderer"].cams[:2]))
     if p.get("photometry") is not None and p["photometry"].active:
         out["photometry"] = p["photometry"].summary()
     return out

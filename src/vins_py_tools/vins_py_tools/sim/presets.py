@@ -37,8 +37,10 @@ IDEAL: dict = {
     "vibration_acc": 0.0,        # rotor vibration amplitude per axis while airborne [m/s^2]
     "vibration_gyr": 0.0,        # [rad/s]
     # calibration: rendered cameras differ from the config's
-    "calib_rot_deg": 0.0,        # camera-IMU rotation error [deg]
-    "calib_trans_mm": 0.0,       # camera-IMU translation error [mm]
+    "calib_rot_deg": 0.0,        # camera-IMU rotation error, the rig as a whole [deg]
+    "calib_trans_mm": 0.0,       # camera-IMU translation error, the rig as a whole [mm]
+    "calib_stereo_rot_deg": 0.0,  # cam1-in-cam0 rotation error [deg]
+    "calib_stereo_trans_mm": 0.0,  # cam1-in-cam0 translation error [mm]
     "calib_focal_pct": 0.0,      # focal length error sigma [%]
     "calib_center_px": 0.0,      # principal point error sigma [px]
 }
@@ -70,8 +72,10 @@ REALISTIC: dict = dict(
     vibration_gyr=0.01,
     calib_rot_deg=0.2,
     calib_trans_mm=2.0,
-    calib_focal_pct=0.3,
-    calib_center_px=1.0,
+    calib_stereo_rot_deg=0.01,   # with the rest, stereo matches as far off the epipolar lines as on real EuRoC
+    calib_stereo_trans_mm=0.2,
+    calib_focal_pct=0.03,
+    calib_center_px=0.3,
 )
 
 PRESETS: dict[str, dict] = {"ideal": IDEAL, "realistic": REALISTIC}
