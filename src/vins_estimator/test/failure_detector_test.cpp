@@ -44,7 +44,8 @@ TEST(FailureDetector, HealthyUpdatePasses) { EXPECT_EQ(detectFailure(healthy(), 
 TEST(FailureDetector, EachCauseIsNamedWithItsNumbers) {
   FailureCheckInput in = healthy();
   in.tracked = 9;
-  expectCause(in, "too few tracked features (9 < 10)");
+  expectCause(in, "too few tracked features after the solve (9 < 10; the rest failed the depth and reprojection "
+                  "checks)");
   in = healthy();
   in.tracked = 10;  // at the bound: still fine
   EXPECT_EQ(detectFailure(in, bounds()), "");

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "feature_tracker/opencv_threads.h"
+#include "feature_tracker/stereo_calibration_check.h"
 #include "feature_tracker/tracker.h"
 #include "feature_source.h"
 #include "vins_core/dataset_source.h"
@@ -165,6 +166,10 @@ class OfflinePipeline {
   void finish() {
     flushPending();
     takeFaultEvents();
+    summary_->stereo_matches = calib_check_.matches();
+    summary_->stereo_epipolar_median_px = calib_check_.medianPx();
+    summary_->stereo_epipolar_rejected_share = calib_check_.rejectedShare();
+    summary_->stereo_calibration_warnings = calib_check_.warnings();
     summary_->dropped_frames += buffer_.droppedFrames();
     summary_->dropped_imu += buffer_.droppedImu();
     summary_->queue_overflow_frames = buffer_.overflowFrames();
@@ -213,6 +218,11 @@ class OfflinePipeline {
       return;
     }
     out_->addFrontendTiming(p.t, tracker_.lastTiming());
+    const std::string calib = calib_check_.add(tracker_.lastStats());
+    if (!calib.empty()) {
+      out_->addEvent(p.t, "stereo_calibration", calib);
+      std::cerr << "vins_offline: warning: " << calib << "\n";
+    }
     // Through the feature message's float32 encoding, as the nodelets exchange it: same input, same numbers, so
     // the offline trajectory equals the pipeline's instead of drifting apart from rounding at 1e-8.
     buffer_.addFrame(vins_core::decode(vins_core::encode(frame)), arrival);
@@ -243,6 +253,7 @@ class OfflinePipeline {
   vins_estimator::ImuPropagator propagator_;
   vins_estimator::RunOutputs* out_;
   vins_estimator::RunSummary* summary_;
+  feature_tracker::StereoCalibrationCheck calib_check_;
   std::deque<Pair> pending_;
   int64_t last_imu_ns_ = INT64_MIN;
   bool quiet_;

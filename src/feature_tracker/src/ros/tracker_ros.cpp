@@ -215,6 +215,8 @@ void TrackerRos::processPair(const sensor_msgs::ImageConstPtr& left_msg, const s
     return refuse(0, e.what());
   }
   if (tracker_->clockJumps() != jumps) ROS_WARN("feature_tracker: %s", tracker_->lastClockJump().c_str());
+  const std::string calib = calib_check_.add(tracker_->lastStats());
+  if (!calib.empty()) ROS_WARN("feature_tracker: %s", calib.c_str());
   ++pairs_;
   gate_->onTracked(stamp);
   if (cfg_.use_imu_prediction && tracker_->lastStats().prev_features > 0) {

@@ -16,6 +16,7 @@
 
 #include "feature_tracker/frame_gate.h"
 #include "feature_tracker/input_guard.h"
+#include "feature_tracker/stereo_calibration_check.h"
 #include "feature_tracker/tracker.h"
 
 namespace feature_tracker {
@@ -68,6 +69,7 @@ class TrackerRos {
   std::unique_ptr<FrameGate<ImagePair>> gate_;
   ros::WallTimer gate_timer_;  // releases held pairs when IMU or bias stall
   ImuWatch imu_watch_;
+  StereoCalibrationCheck calib_check_;  // warns when the stereo matches disagree with the calibration
   RefusalLog refusals_;
   bool logged_unpaired_ = false, logged_imu_skip_ = false, logged_imu_gap_ = false;
   std::ofstream timing_csv_;

@@ -39,6 +39,12 @@ struct RunSummary {
   double data_s = 0.0;             // span of the data processed [s]
   double wall_s = 0.0, cpu_s = 0.0;  // process wall and CPU time spent in the run
   bool imu_prediction = true;
+  // Front end's stereo calibration check (feature_tracker/stereo_calibration_check.h), where the runner has the
+  // tracker in process: accepted stereo matches, their median epipolar distance, the share the check rejected,
+  // and how many windows of frames warned.
+  int64_t stereo_matches = 0;
+  double stereo_epipolar_median_px = 0.0, stereo_epipolar_rejected_share = 0.0;
+  int64_t stereo_calibration_warnings = 0;
 };
 
 // Process CPU time (user + system) [s], for summary.json and the real-time factor.

@@ -327,7 +327,8 @@ bool Estimator::update(int idx, const vins_core::FeatureFrame& frame, const std:
   const int tracked = fm_.trackedIn(idx);
   if (tracked < cfg_.min_tracked_features) {
     std::ostringstream s;
-    s << "too few tracked features (" << tracked << " < " << cfg_.min_tracked_features << ")";
+    s << "too few tracked features before the solve (" << tracked << " triangulated in the newest frame < "
+      << cfg_.min_tracked_features << ")";
     reset(frame.stamp_ns, s.str(), imu);
     return false;
   }

@@ -9,7 +9,8 @@ std::string detectFailure(const FailureCheckInput& in, const EstimatorConfig& cf
   std::ostringstream s;
   if (!in.state_finite) return "non-finite state after the solve";
   if (in.tracked < cfg.min_tracked_features) {
-    s << "too few tracked features (" << in.tracked << " < " << cfg.min_tracked_features << ")";
+    s << "too few tracked features after the solve (" << in.tracked << " < " << cfg.min_tracked_features
+      << "; the rest failed the depth and reprojection checks)";
     return s.str();
   }
   if (in.b_a.norm() > cfg.max_bias_acc) {

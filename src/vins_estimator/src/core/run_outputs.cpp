@@ -175,7 +175,13 @@ void RunOutputs::writeSummary(const RunSummary& s) {
         << "  \"data_s\": " << vins_core::jsonNumber(s.data_s) << ",\n"
         << "  \"wall_s\": " << vins_core::jsonNumber(s.wall_s) << ",\n"
         << "  \"cpu_s\": " << vins_core::jsonNumber(s.cpu_s) << ",\n"
-        << "  \"imu_prediction\": " << (s.imu_prediction ? "true" : "false") << "\n"
+        << "  \"imu_prediction\": " << (s.imu_prediction ? "true" : "false") << ",\n"
+        << "  \"stereo_matches\": " << s.stereo_matches << ",\n"
+        << "  \"stereo_epipolar_median_px\": "
+        << (s.stereo_matches > 0 ? vins_core::jsonNumber(s.stereo_epipolar_median_px) : "null") << ",\n"
+        << "  \"stereo_epipolar_rejected_share\": "
+        << (s.stereo_matches > 0 ? vins_core::jsonNumber(s.stereo_epipolar_rejected_share) : "null") << ",\n"
+        << "  \"stereo_calibration_warnings\": " << s.stereo_calibration_warnings << "\n"
         << "}\n";
   }
   fs::rename(tmp, path);  // readers never see a half-written summary
