@@ -19,8 +19,12 @@ marginalization prior (extrinsic_prior_trans_m / _rot_deg; the translation no lo
 the first prior) 0.99 cm (1.37x; from the true extrinsics 0.95 cm). With estimate_td on (the default since the
 issue-12 change) 0.91 cm against 0.75 cm (1.21x; from the true extrinsics 1.12 cm). Over three seeds of the same
 clip (seeds 2 / 3 / 4, rendered outside the suite) the ratio of the means is 1.31x (0.566 -> 0.742 cm; per seed
-1.21 / 1.38 / 1.40x). So the bound here is 1.45x and the issue keeps the point open. The excess is the cost of estimating 12 more states at all: the perturbed start is absorbed
-completely (asserted: at most 1.1x the run estimated from the truth; measured 0.80x and 0.98x).
+1.21 / 1.38 / 1.40x); on main 3da9922 (2026-12-17) 1.34x (0.563 -> 0.752 cm; 1.24 / 1.19 / 1.74x). A tight prior on
+the stereo pair's T_c0_c1 (0.5 mm / 0.02 deg, leaving 6 extrinsic states instead of 12) gave 1.42x and was dropped;
+the excess stays spread over the whole run, not in the first seconds, with the translation settled 1.1-2.6 mm off.
+So the bound here is 1.45x and the issue keeps the point open. The excess is the cost of estimating 12 more states
+at all: the perturbed start is absorbed completely (asserted: at most 1.1x the run estimated from the truth;
+measured 0.80x and 0.98x).
 """
 from __future__ import annotations
 

@@ -22,8 +22,9 @@ def _summary(run_dir: Path) -> dict:
 
 
 def _print(name: str, s: dict) -> None:
-    print(f"{name}: {s['stereo_matches']} stereo matches, median epipolar distance {s['stereo_epipolar_median_px']} px, "
-          f"{100 * s['stereo_epipolar_rejected_share']:.1f} % rejected, {s['stereo_calibration_warnings']} warnings")
+    print(f"{name}: {s['stereo_matches']} stereo matches, median epipolar distance "
+          f"{s['stereo_epipolar_median_px']} px, {100 * s['stereo_epipolar_rejected_share']:.1f} % rejected, "
+          f"{s['stereo_calibration_warnings']} warnings")
 
 
 def test_real_euroc_and_the_embedded_default_pass(euroc_micro: Path, embedded_default_run, tmp_path: Path) -> None:

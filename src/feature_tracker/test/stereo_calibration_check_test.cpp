@@ -1,5 +1,5 @@
 // StereoCalibrationCheck: median and rejected share against hand-counted statistics, a warning only at the end of
-// a window past the bounds, none for good figures or too few matches.
+// a window whose median is past the bound, none for good figures, a high rejected share alone, or too few matches.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -48,22 +48,23 @@ TEST(StereoCalibrationCheck, OffCalibrationWarnsOncePerWindowWithTheFigures) {
   EXPECT_NE(last.find("40 %"), std::string::npos) << last;
 }
 
-TEST(StereoCalibrationCheck, EitherFigureAloneWarns) {
-  StereoCalibrationCheck median_only, share_only;
+TEST(StereoCalibrationCheck, OnlyTheMedianDecides) {
+  StereoCalibrationCheck off, mismatched;
   std::string a, b;
   for (int k = 0; k < StereoCalibrationCheck::kWindowFrames; ++k) {
-    a = median_only.add(frame(0.8, 100, 0));
-    b = share_only.add(frame(0.1, 80, 20));
+    a = off.add(frame(0.8, 100, 0));           // no rejections, but the accepted matches sit 0.8 px off
+    b = mismatched.add(frame(0.1, 70, 30));    // 30 % rejected (blank or repeated texture), median 0.1 px
   }
   EXPECT_FALSE(a.empty());
-  EXPECT_FALSE(b.empty());
+  EXPECT_TRUE(b.empty()) << b;
+  EXPECT_NEAR(mismatched.rejectedShare(), 0.3, 1e-12);  // still reported
 }
 
 TEST(StereoCalibrationCheck, TooFewMatchesGiveNoVerdict) {
   StereoCalibrationCheck c;
   std::string w;
   for (int k = 0; k < StereoCalibrationCheck::kWindowFrames; ++k) w = c.add(frame(3.0, k < 2 ? 100 : 0, 0));
-  EXPECT_EQ(w, "");  // 200 matches in the window: below kMinMatches
+  EXPECT_EQ(w, "");  // 200 accepted matches in the window: below kMinMatches
   EXPECT_NEAR(c.medianPx(), 1.505, 1e-9);  // beyond 1.5 px: the overflow bin
 }
 

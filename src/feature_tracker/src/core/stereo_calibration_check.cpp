@@ -35,13 +35,13 @@ std::string StereoCalibrationCheck::add(const TrackingStats& s) {
   if (++window_frames_ < kWindowFrames) return "";
   std::string warning;
   const double median = window_.medianPx(), share = window_.rejectedShare();
-  if (window_.accepted + window_.rejected >= kMinMatches && (median > kWarnMedianPx || share > kWarnRejectedShare)) {
+  if (window_.accepted >= kMinMatches && median > kWarnMedianPx) {
     char buf[400];
     std::snprintf(buf, sizeof(buf),
                   "stereo calibration looks off: over the last %d frames the stereo matches lie %.2f px (median) "
-                  "from the config's epipolar lines and %.0f %% fail the epipolar check (a good calibration: under "
-                  "%.1f px and %.0f %%); check cam1's body_T_cam against cam0's and both intrinsics",
-                  window_frames_, median, 100.0 * share, kWarnMedianPx, 100.0 * kWarnRejectedShare);
+                  "from the config's epipolar lines (a good calibration: under %.1f px; real EuRoC 0.14 px) and "
+                  "%.0f %% fail the epipolar check; check cam1's body_T_cam against cam0's and both intrinsics",
+                  window_frames_, median, kWarnMedianPx, 100.0 * share);
     warning = buf;
     ++warnings_;
   }
