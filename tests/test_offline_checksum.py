@@ -26,7 +26,10 @@ the default (td a window state from 0; issue 12): hover_then_fly 4a6ba3e3 -> 9f1
 v1_01_real_imu 9396a231 -> db6f2db3, 1.07 -> 0.94 cm. Changed when `ba_solver: schur` became the default (issue 14:
 the hand-written solver on the depth-eliminated system, the same window solution as Ceres to 1e-6 but other
 rounding, which the closed loop carries on): hover_then_fly 9f1b1705 -> 3e127d6b, posyaw ATE 1.00 -> 0.99 cm;
-v1_01_real_imu db6f2db3 -> 100d53fc, 0.94 -> 0.92 cm. The runs below write into a long output path on purpose, the
+v1_01_real_imu db6f2db3 -> 100d53fc, 0.94 -> 0.92 cm. Changed with the machine (2026-12-17, a fresh one): there
+da32333's own simulator and runner give hover_then_fly e8a3effc (byte-identical render and trajectory to 2d00947's),
+posyaw ATE 0.99 -> 1.09 cm, while v1_01_real_imu keeps 100d53fc; the pin holds per machine image, not across
+machines. The runs below write into a long output path on purpose, the
 case that used to move the result. The embedded default's run is the session's shared one (conftest.py
 `embedded_default_run`, also judged by tests/test_hover_standstill.py and tests/test_offline_runner.py).
 """
@@ -45,7 +48,7 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "3e127d6bd5a2884b0434fa5e1546843dee1e0bfa5e197b3ba99f69ceeb99bef8",
+    "hover_then_fly": "e8a3effce66032afd4a8f1ff25a397497ba4f9d5b5c6766018ee9a33aa4a3160",
     "v1_01_real_imu": "100d53fc9f759361ba06f772bd67c618dfeef130de964f29c76df487c214dd9b",
 }
 
