@@ -30,6 +30,7 @@ from vins_py_tools.sim.presets import IDEAL, REALISTIC, ROTOR_HZ
 from vins_py_tools.sim.render import load_cameras
 
 from conftest import require
+from stereo_epipolar import epipolar_distances_px
 
 BLANK_ENERGY = 2.0     # mean squared gradient [gray^2 / px^2] of a cell after a sigma = 1 px Gaussian blur
 CELL = 8
@@ -91,26 +92,11 @@ def test_blank_wall_fraction_is_within_20_percent_of_the_real_euroc_frames(share
 
 
 def epipolar_px(pairs) -> np.ndarray:
-    """Distance [px] of each stereo match (Shi-Tomasi in cam0, KLT into cam1, forward-backward within 0.5 px) from
-    its epipolar line under the config's calibration, as the front end's check (eq. 14) measures it."""
+    """Epipolar distances [px] of the stereo matches of all pairs under the config's calibration; beyond 5 px a
+    match is wrong, not off by calibration, and left out."""
     cam0, cam1, _ = load_cameras(default_config())
-    T = np.linalg.inv(cam1.T_b_c) @ cam0.T_b_c
-    t = T[:3, 3]
-    E = np.array([[0, -t[2], t[1]], [t[2], 0, -t[0]], [-t[1], t[0], 0]]) @ T[:3, :3]
-    out = []
-    for left, right in pairs:
-        pts = cv2.goodFeaturesToTrack(left, 300, 0.01, 20)
-        if pts is None:
-            continue
-        nxt, st, _ = cv2.calcOpticalFlowPyrLK(left, right, pts, None, winSize=(21, 21), maxLevel=3)
-        back, st2, _ = cv2.calcOpticalFlowPyrLK(right, left, nxt, None, winSize=(21, 21), maxLevel=3)
-        good = (st.ravel() == 1) & (st2.ravel() == 1) & (np.linalg.norm(back - pts, axis=2).ravel() < 0.5)
-        h0 = np.c_[cam0.undistort_pixels(pts.reshape(-1, 2)[good].astype(float)), np.ones(good.sum())]
-        h1 = np.c_[cam1.undistort_pixels(nxt.reshape(-1, 2)[good].astype(float)), np.ones(good.sum())]
-        lines = h0 @ E.T
-        d = np.abs(np.sum(lines * h1, axis=1)) / np.linalg.norm(lines[:, :2], axis=1) * cam1.fx
-        out.append(d[d < 5.0])   # beyond 5 px: a wrong match, not calibration
-    return np.concatenate(out)
+    d = np.concatenate([epipolar_distances_px(left, right, cam0, cam1) for left, right in pairs])
+    return d[d < 5.0]
 
 
 def test_stereo_epipolar_error_matches_the_real_euroc_pairs(shared_data, v101_flight):

@@ -11,6 +11,8 @@ from vins_py_tools.sim.pipeline import FrameSource, SimOptions, prepare
 from vins_py_tools.sim.render import StereoRenderer, load_cameras
 from vins_py_tools.sim.scene import TEX_SIZE, Scene, pack_textures
 
+from stereo_epipolar import epipolar_distances_px
+
 SQUARE = 64  # checker square [texels]
 
 
@@ -75,24 +77,11 @@ def flight():
 def test_stereo_matches_satisfy_the_epipolar_constraint(flight, cameras):
     p, src = flight
     cam0, cam1, _ = cameras
-    T_c1_c0 = np.linalg.inv(cam1.T_b_c) @ cam0.T_b_c
-    R, t = T_c1_c0[:3, :3], T_c1_c0[:3, 3]
-    E = np.array([[0, -t[2], t[1]], [t[2], 0, -t[0]], [-t[1], t[0], 0]]) @ R
     dists = []
     for k, ts in enumerate((12.0, 27.0, 44.0)):
         left, right = src.pair(k, ts)
-        pts = cv2.goodFeaturesToTrack(left, 300, 0.01, 20)
-        nxt, st, _ = cv2.calcOpticalFlowPyrLK(left, right, pts, None, winSize=(21, 21), maxLevel=3)
-        back, st2, _ = cv2.calcOpticalFlowPyrLK(right, left, nxt, None, winSize=(21, 21), maxLevel=3)
-        good = (st.ravel() == 1) & (st2.ravel() == 1) & (np.linalg.norm(back - pts, axis=2).ravel() < 0.5)
-        x0 = cam0.undistort_pixels(pts.reshape(-1, 2)[good].astype(float))
-        x1 = cam1.undistort_pixels(nxt.reshape(-1, 2)[good].astype(float))
-        h0 = np.c_[x0, np.ones(len(x0))]
-        h1 = np.c_[x1, np.ones(len(x1))]
-        lines = h0 @ E.T                                      # epipolar lines in cam1's normalized plane
-        d = np.abs(np.sum(lines * h1, axis=1)) / np.linalg.norm(lines[:, :2], axis=1)
-        dists.append(d * cam1.fx)                             # in pixels
-        assert good.sum() > 100
+        dists.append(epipolar_distances_px(left, right, cam0, cam1))
+        assert len(dists[-1]) > 100
     d = np.concatenate(dists)
     assert np.median(d) < 0.3, f"median {np.median(d):.3f} px"
 

@@ -69,12 +69,6 @@ def perturb_rig(cam0: CameraModel, cam1: CameraModel, rot_deg: float, trans_mm: 
     return true0, true1
 
 
-def _relative(T: np.ndarray, U: np.ndarray) -> tuple[float, float]:
-    """Rotation [deg] and translation [mm] of U against T."""
-    d = np.linalg.inv(T) @ U
-    return float(np.degrees(Rotation.from_matrix(d[:3, :3]).magnitude())), float(1e3 * np.linalg.norm(d[:3, 3]))
-
-
 def calibration_summary(nominal: CameraModel, true: CameraModel) -> dict:
     dR = Rotation.from_matrix(nominal.T_b_c[:3, :3].T @ true.T_b_c[:3, :3])
     return {"intrinsics_true": [round(x, 4) for x in (true.fx, true.fy, true.cx, true.cy)],
@@ -88,5 +82,6 @@ def calibration_summary(nominal: CameraModel, true: CameraModel) -> dict:
 def stereo_summary(nominal: tuple[CameraModel, CameraModel], true: tuple[CameraModel, CameraModel]) -> dict:
     """Error of the stereo extrinsics T_c0_c1 (what the epipolar check sees)."""
     rel = [np.linalg.inv(a.T_b_c) @ b.T_b_c for a, b in (nominal, true)]
-    rot, trans = _relative(rel[0], rel[1])
+    d = np.linalg.inv(rel[0]) @ rel[1]  # the true T_c0_c1 against the nominal one
+    rot, trans = float(np.degrees(Rotation.from_matrix(d[:3, :3]).magnitude())), float(1e3 * np.linalg.norm(d[:3, 3]))
     return {"rotation_error_deg": round(rot, 4), "translation_error_mm": round(trans, 4)}
