@@ -10,21 +10,13 @@ left one, about 11 px of epipolar error, which no stereo front end matches throu
 The estimate, written per tracking update into `extrinsics.csv`, must be within 0.2 deg / 5 mm of the truth for
 both cameras from 20 s after initialization on (measured: 0.04 deg / 2.2 mm at 20 s, 0.007 deg / 1.3 mm at the end).
 
-ATE: the issue asks for 1.2x the run with the true extrinsics held constant. Not met, and the single-run ratio is
-not stable: the estimated-extrinsics runs move with last-bit changes of the solve. On this one 40 s clip (seed 2),
-the build of 4a6a3b4 gave 0.92 cm against 0.73 cm (1.27x; estimated from the true extrinsics 1.15 cm). Since the
-window's parameter blocks sit in one buffer (0495e14; the solve no longer depends on the heap layout) it gives
-1.00 cm against 0.72 cm (1.38x; from the true extrinsics 1.01 cm). With the extrinsic prior in the first
-marginalization prior (extrinsic_prior_trans_m / _rot_deg; the translation no longer wanders by up to 20 cm after
-the first prior) 0.99 cm (1.37x; from the true extrinsics 0.95 cm). With estimate_td on (the default since the
-issue-12 change) 0.91 cm against 0.75 cm (1.21x; from the true extrinsics 1.12 cm). Over three seeds of the same
-clip (seeds 2 / 3 / 4, rendered outside the suite) the ratio of the means is 1.31x (0.566 -> 0.742 cm; per seed
-1.21 / 1.38 / 1.40x); on main 3da9922 (2026-12-17) 1.34x (0.563 -> 0.752 cm; 1.24 / 1.19 / 1.74x). A tight prior on
-the stereo pair's T_c0_c1 (0.5 mm / 0.02 deg, leaving 6 extrinsic states instead of 12) gave 1.42x and was dropped;
-the excess stays spread over the whole run, not in the first seconds, with the translation settled 1.1-2.6 mm off.
-So the bound here is 1.45x and the issue keeps the point open. The excess is the cost of estimating 12 more states
-at all: the perturbed start is absorbed completely (asserted: at most 1.1x the run estimated from the truth;
-measured 0.80x and 0.98x).
+ATE: the issue's 1.2x of the run with the true extrinsics held is a statement about a mean. One run's ATE is
+chaotic in its inputs: the true extrinsics held but moved by 0.01 / 0.05 / 0.2 / 1 mm gave 0.362 / 0.428 / 0.485 /
+0.380 cm (seed 4), and the ratio estimated / held ranged 0.83-1.74x over seeds 2-10 of this clip. `vins-tools bench
+extrinsics` runs the nine seeds and reports the ratio of the mean ATEs (docs/benchmarks.md "Online extrinsics").
+This test runs seed 2 alone and bounds its ratio by 1.45x (measured 1.24x on 3da9922): that catches an estimator
+that loses the trajectory while estimating, which a bound at the mean's 1.2x would confuse with the seed's luck.
+The perturbed start is absorbed completely: at most 1.1x the run estimated from the truth (measured 0.80x / 0.98x).
 """
 from __future__ import annotations
 
@@ -35,64 +27,25 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 from conftest import require
 from vins_py_tools.bench.accuracy import run_offline
+from vins_py_tools.bench.extrinsics import extrinsic_errors, perturbed_config_text
 from vins_py_tools.eval.metrics import evaluate
 from vins_py_tools.paths import default_config, offline_runner
 
 CONFIG = default_config()
-# The rig's mounting error: rotation vector direction, angle [deg], translation [m] (|dp| = 2 cm), body side.
-RIG_AXIS, RIG_DEG, RIG_DP = np.array([1.0, 2.0, -1.0]), 1.0, np.array([0.012, -0.012, 0.0107])
+# The rig's mounting error (body side, both cameras): 1 deg and bench/extrinsics.py's default 2.0 cm (TRANS_MM).
+RIG_DEG = 1.0
 SETTLE_S = 20.0
-
-
-def body_T_cam(text: str, cam: int) -> tuple[np.ndarray, tuple[int, int]]:
-    """The 4x4 body_T_cam of camera `cam` in the config text and the span of its list."""
-    sec = re.search(rf"(?m)^cam{cam}:\s*$", text)
-    assert sec, f"cam{cam} section"
-    m = re.compile(r"body_T_cam:\s*\[([^\]]*)\]").search(text, sec.end())
-    assert m, f"cam{cam}.body_T_cam"
-    return np.array([float(v) for v in m.group(1).split(",")]).reshape(4, 4), m.span(1)
-
-
-def perturbed(T: np.ndarray) -> np.ndarray:
-    """dT T: the camera moved with the rig by the mounting error dT (body side)."""
-    dT = np.eye(4)
-    dT[:3, :3] = Rotation.from_rotvec(np.deg2rad(RIG_DEG) * RIG_AXIS / np.linalg.norm(RIG_AXIS)).as_matrix()
-    dT[:3, 3] = RIG_DP
-    return dT @ T
 
 
 def write_config(tmp: Path) -> tuple[Path, dict[int, np.ndarray]]:
     """Config with both extrinsics perturbed and estimate_extrinsic on; returns it and the true T_b_c."""
-    text = CONFIG.read_text()
-    truth = {}
-    for cam in (0, 1):
-        T, (a, b) = body_T_cam(text, cam)
-        truth[cam] = T
-        text = text[:a] + ", ".join(f"{v:.12g}" for v in perturbed(T).ravel()) + text[b:]
-    text, n = re.subn(r"(?m)^(\s+estimate_extrinsic:)\s*\S+", r"\g<1> true", text)
-    assert n == 1
+    text, truth = perturbed_config_text(CONFIG.read_text(), RIG_DEG)
     out = tmp / "config_ext.yaml"
     out.write_text(text)
     return out, truth
-
-
-def extrinsic_errors(csv: Path, truth: dict[int, np.ndarray]) -> tuple[np.ndarray, dict[int, np.ndarray]]:
-    """Stamps [s] and per camera the (rotation [deg], translation [m]) error of each row of extrinsics.csv."""
-    rows = np.loadtxt(csv, delimiter=",", skiprows=1)
-    assert rows.ndim == 2 and rows.shape[1] == 9, f"{csv}: stamp_ns,camera,px,py,pz,qx,qy,qz,qw"
-    errs = {}
-    t = None
-    for cam in (0, 1):
-        r = rows[rows[:, 1] == cam]
-        t = r[:, 0] * 1e-9
-        R = Rotation.from_quat(r[:, 5:9])
-        rot = np.rad2deg((Rotation.from_matrix(truth[cam][:3, :3]).inv() * R).magnitude())
-        errs[cam] = np.stack([rot, np.linalg.norm(r[:, 2:5] - truth[cam][:3, 3], axis=1)], axis=1)
-    return t, errs
 
 
 @pytest.fixture(scope="module")

@@ -14,6 +14,7 @@ KINDS = {
     "accuracy": "ATE/RPE over the simulated EuRoC-trajectory suite",
     "timing": "Table 2 layout per module and CPU seconds per second of data",
     "real": "the estimator on real EuRoC measurements (imu_april AprilGrid features + real IMU) against PnP",
+    "extrinsics": "online extrinsics from a perturbed rig against the true ones held, over several seeds",
 }
 
 

@@ -450,9 +450,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seeds", type=int, help="seeds per sequence: --seed, --seed + 1, ... [3 realistic, 1 ideal]")
     p.add_argument("--cache-limit-gb", type=float, default=10.0,
                    help="least recently used renders are removed beyond this [10 GB]")
+    add_run_arguments(p, "bench_accuracy")
+
+
+def add_run_arguments(p: argparse.ArgumentParser, out_name: str) -> None:
+    """The options of a bench that renders sequences and runs vins_offline on them (accuracy, extrinsics)."""
     p.add_argument("--config", default=str(default_config()))
     p.add_argument("--runner", default=str(offline_runner()), help="vins_offline executable")
-    p.add_argument("--out", default=str(REPO_ROOT / "results" / "bench_accuracy"))
+    p.add_argument("--out", default=str(REPO_ROOT / "results" / out_name))
     p.add_argument("--cache", default=str(SIM_CACHE), help="simulated sequences, reused when the options match")
     p.add_argument("--write-docs", action="store_true", help="write the table into docs/benchmarks.md")
     p.add_argument("--docs", default=str(DOCS), help=argparse.SUPPRESS)
