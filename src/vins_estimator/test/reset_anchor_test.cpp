@@ -60,6 +60,29 @@ TEST(ResetAnchor, PlacesTheNewFirstPoseOnTheDeadReckonedState) {
   EXPECT_TRUE(R.isIdentity());
 }
 
+// The EuRoC body frame (x up: pitch -1.2 rad) sits near the Euler singularity. A new initialization whose tilt is
+// 6 deg off the anchor's must still get the anchor's heading: the Euler-yaw difference of the two poses would be
+// 0.96 rad here instead of 0.70.
+TEST(ResetAnchor, PlacementYawIsWellDefinedForABodyWithItsXAxisUp) {
+  ResetAnchor a(9.81);
+  const Eigen::Matrix3d body = vins_estimator::rotationFromYawPitchRoll(Eigen::Vector3d(0.0, -1.2, -3.02));
+  NavState last;
+  last.t_ns = 1000 * kMs;
+  last.q = Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()).toRotationMatrix() * body);
+  a.start(last);
+  a.openWindow();
+  const Eigen::Matrix3d R_new = Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                                Eigen::AngleAxisd(6.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                                body;
+  Eigen::Matrix3d R;
+  Eigen::Vector3d t;
+  a.place(R_new, Eigen::Vector3d::Zero(), &R, &t);
+  const Eigen::Vector3d ypr = vins_estimator::yawPitchRoll(R);
+  EXPECT_NEAR(ypr.x(), 0.7, 0.005);  // measured 0.699
+  EXPECT_NEAR(ypr.y(), 0.0, 1e-12);  // yaw only: gravity keeps the new window's tilt
+  EXPECT_NEAR(ypr.z(), 0.0, 1e-12);
+}
+
 TEST(ResetAnchor, DeadReckonsForAtMostThreeSeconds) {
   ResetAnchor a(9.81);
   NavState last;

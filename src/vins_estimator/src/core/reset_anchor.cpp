@@ -31,9 +31,12 @@ void ResetAnchor::place(const Eigen::Matrix3d& R_w_b0, const Eigen::Vector3d& p_
   *R = Eigen::Matrix3d::Identity();
   *t = Eigen::Vector3d::Zero();
   if (have_window_anchor_) {
-    const double yaw_old = yawPitchRoll(window_anchor_.q.toRotationMatrix()).x();
-    const double yaw_new = yawPitchRoll(R_w_b0).x();
-    *R = rotationFromYawPitchRoll(Eigen::Vector3d(yaw_old - yaw_new, 0, 0));
+    // The yaw of the correction R_old R_new^T, not the difference of the two poses' Euler yaws: the EuRoC body
+    // (x up, pitch near -70 deg) is close to the Euler singularity, where a few degrees of tilt between the
+    // anchor and the new initialization move each Euler yaw by many (6 deg of roll became 9.7 deg of yaw on a
+    // realistic MH_05 render; 0.71 m ATE instead of 0.055 m). The correction itself is near a pure z rotation.
+    const Eigen::Matrix3d dR = window_anchor_.q.toRotationMatrix() * R_w_b0.transpose();
+    *R = rotationFromYawPitchRoll(Eigen::Vector3d(yawPitchRoll(dR).x(), 0, 0));
     *t = window_anchor_.p - *R * p_w_b0;
   }
   active_ = have_window_anchor_ = false;
