@@ -152,11 +152,9 @@ def run(args: argparse.Namespace) -> int:
     seq = select(suite(), [args.sequence])[0]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    if len(args.trans_mm) != 3:
-        raise ToolError(f"--trans-mm takes 3 values (x y z in the body frame), got {len(args.trans_mm)}")
-    text, truth = perturbed_config_text(config.read_text(), args.rot_deg, args.trans_mm)
+    cfg_text, truth = perturbed_config_text(config.read_text(), args.rot_deg, args.trans_mm)
     cfg_est = out / "config_estimated.yaml"
-    cfg_est.write_text(text)
+    cfg_est.write_text(cfg_text)
     seeds = [args.seed + i for i in range(args.seeds)]
     print(f"bench extrinsics: {seq.name}, {args.duration:g} s, preset {args.preset}, seeds {seeds[0]}-{seeds[-1]}; "
           f"estimated from the rig {args.rot_deg:g} deg / {np.linalg.norm(args.trans_mm):.1f} mm off ({cfg_est})", flush=True)
@@ -165,9 +163,8 @@ def run(args: argparse.Namespace) -> int:
         ensure_sequence(seq, s, args.duration, Path(args.cache), quiet=True, bag=False, preset=args.preset)
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         results = list(pool.map(lambda s: _one_seed(s, args, seq, truth, cfg_est, out), seeds))
-    text = format_table(results)
     print()
-    print(text)
+    print(format_table(results))
     (out / "results.json").write_text(json.dumps([dict(r.__dict__, ratio=r.ratio) for r in results], indent=2) + "\n")
     if args.write_docs:
         cmd = "vins-tools bench extrinsics " + " ".join(sys.argv[3:]) if len(sys.argv) > 3 else \
