@@ -508,6 +508,38 @@ TEST(ImageMotion, VelocityMatchesTheDifferenceOfTheProjection) {
   EXPECT_LT(worst, 1e-6);
 }
 
+// ImageMotion keeps the last landmark's anchor point: asking for two landmarks in turn, and for one whose depth
+// changed in place (the same object, as after a solve), gives what a fresh ImageMotion gives for each.
+TEST(ImageMotion, AnchorMemoFollowsTheLandmarkAskedFor) {
+  const vins_core::StereoCalib calib = vins_sim::simCalib();
+  SlidingWindow w(3, calib);
+  for (int k = 0; k < 3; ++k) {
+    setPose(w.pose(k), Eigen::Vector3d(0.1 * k, 0.05 * k, 1.0),
+            Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * k, Eigen::Vector3d::UnitZ())));
+    Eigen::Map<Eigen::Vector3d>(w.speedBias(k)) = Eigen::Vector3d(0.5, -0.2, 0.1 * k);
+    w.setGyro(k, Eigen::Vector3d(0.3, -0.1 * k, 0.2));
+  }
+  w.setFrames(3);
+  auto landmark = [](int start, double x, double inv_depth) {
+    Landmark lm;
+    lm.start_frame = start;
+    lm.obs.resize(3 - start);
+    lm.obs[0].left = Eigen::Vector3d(x, -0.1, 1.0);
+    lm.inv_depth = inv_depth;
+    return lm;
+  };
+  Landmark a = landmark(0, 0.2, 0.4), b = landmark(1, -0.3, 0.25);
+  const ImageMotion m(w, 2);
+  auto fresh = [&](const Landmark& lm, size_t o) { return ImageMotion(w, 2).velocity(lm, o); };
+  for (size_t o = 0; o < 2; ++o) {
+    EXPECT_EQ(m.velocity(a, o), fresh(a, o));
+    EXPECT_EQ(m.velocity(b, o), fresh(b, o));
+  }
+  a.inv_depth = 0.5;  // moved by a solve: the memo must not return the old point
+  EXPECT_EQ(m.velocity(a, 1), fresh(a, 1));
+  EXPECT_NE(m.velocity(a, 1), ImageMotion(w, 2).velocity(landmark(0, 0.2, 0.4), 1));
+}
+
 // The local BA's pool hands the same objects out again after restart(), re-set with the new measurement.
 // The initializer's bias prior: zero at its centre, one sigma gives a unit residual, Jacobian vs differences; the
 // holder centres it on the oldest frame's biases as they stand when armed.

@@ -40,6 +40,20 @@ struct WindowPoses {
   Eigen::Vector3d p_w_c(int k, int cam) const { return R[k] * p_b_c[cam] + p[k]; }
 };
 
+// WindowPoses' camera poses computed once per frame (the same products, so the same values): for loops over
+// every observation of the window, which would otherwise multiply R_k R_b_c again for each.
+class CameraPoses {
+ public:
+  CameraPoses() = default;
+  explicit CameraPoses(const WindowPoses& w);
+  const Eigen::Matrix3d& R_w_c(int k, int cam) const { return R_[cam][k]; }
+  const Eigen::Vector3d& p_w_c(int k, int cam) const { return p_[cam][k]; }
+
+ private:
+  std::vector<Eigen::Matrix3d> R_[2];
+  std::vector<Eigen::Vector3d> p_[2];
+};
+
 // What observation o of a landmark moved between its frame's state time and the image's (td x its image velocity,
 // time_offset.h), on the normalized plane; subtracted before the reprojection check. Empty: no shift.
 using ObservationShift = std::function<Eigen::Vector2d(const Landmark& lm, size_t o)>;
@@ -70,6 +84,8 @@ class FeatureManager {
 
   // Reprojection error [px] of every observation of a triangulated landmark (left and right).
   std::vector<double> reprojectionErrorsPx(const Landmark& lm, const WindowPoses& poses,
+                                          const ObservationShift& shift = {}) const;
+  std::vector<double> reprojectionErrorsPx(const Landmark& lm, const CameraPoses& cams,
                                           const ObservationShift& shift = {}) const;
   // Removes triangulated landmarks whose mean reprojection error exceeds outlier_reproj_px; returns the count.
   // shift: the observations as the local BA saw them (with a time offset td); unshifted, a fast feature's td x

@@ -20,7 +20,10 @@ namespace vins_estimator {
 // estimator_test's flight, 0.05 px noise: +3.3 ms at 10 Hz, +7 ms at 20 Hz with td 0; 0.0 ms with noise-free
 // velocities). For the left camera of frame j with body rate w_b = gyro - b_g, velocity v_w and the landmark at
 // P_c in that camera: dP_c/dt = -w_c x P_c - R_c_b (R_b_w v_w + w_b x p_b_c), and d(x/z, y/z)/dt follows.
-// Held constant during a solve (recomputed at each), as the tracker's velocities were.
+// Held constant during a solve (recomputed at each), as the tracker's velocities were. The per-frame terms are
+// computed once in update() and the anchor's world point once per landmark (its observations are asked for in a
+// row): the same products as per observation, so the same values, at ~1/10 of the cost.
+// Not thread-safe: velocity() keeps the last landmark's anchor point.
 class ImageMotion {
  public:
   ImageMotion() = default;
@@ -34,9 +37,18 @@ class ImageMotion {
   Eigen::Vector2d shift(const Landmark& lm, size_t o, double td) const;
 
  private:
-  WindowPoses poses_;
-  std::vector<Eigen::Vector3d> v_w_, w_b_;  // per frame: velocity in the world, body rate (bias removed)
+  const Eigen::Vector3d& anchorPoint(const Landmark& lm) const;  // lm's anchor in the world (memo of the last)
+
+  CameraPoses cams_;
+  // Per frame, in cam0: the body rate R_c_b w_b and the velocity term R_c_b (R_b_w v_w + w_b x p_b_c).
+  std::vector<Eigen::Vector3d> w_c_, v_c_;
   std::vector<double> frame_td_;
+  struct AnchorMemo {  // keyed by what the point depends on (not the landmark's address, which is reused)
+    int frame = -1;
+    double inv_depth = 0.0;
+    Eigen::Vector3d left = Eigen::Vector3d::Zero(), X = Eigen::Vector3d::Zero();
+  };
+  mutable AnchorMemo memo_;
 };
 
 // Observation o of lm shifted to its frame's state time with a constant td (estimate_td false: no shift unless td

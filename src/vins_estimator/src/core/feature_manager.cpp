@@ -83,10 +83,27 @@ Eigen::Vector3d FeatureManager::worldPoint(const Landmark& lm, const WindowPoses
   return poses.R_w_c(a, 0) * (lm.obs[0].left / lm.inv_depth) + poses.p_w_c(a, 0);
 }
 
+CameraPoses::CameraPoses(const WindowPoses& w) {
+  for (int cam = 0; cam < 2; ++cam) {
+    R_[cam].reserve(w.R.size());
+    p_[cam].reserve(w.R.size());
+    for (size_t k = 0; k < w.R.size(); ++k) {
+      R_[cam].push_back(w.R_w_c(static_cast<int>(k), cam));
+      p_[cam].push_back(w.p_w_c(static_cast<int>(k), cam));
+    }
+  }
+}
+
 std::vector<double> FeatureManager::reprojectionErrorsPx(const Landmark& lm, const WindowPoses& poses,
+                                                         const ObservationShift& shift) const {
+  return reprojectionErrorsPx(lm, CameraPoses(poses), shift);
+}
+
+std::vector<double> FeatureManager::reprojectionErrorsPx(const Landmark& lm, const CameraPoses& poses,
                                                          const ObservationShift& shift) const {
   std::vector<double> err;
   if (!lm.triangulated) return err;
+  err.reserve(2 * lm.obs.size());
   auto moved = [&](size_t k) { return shift ? shift(lm, k) : Eigen::Vector2d::Zero(); };
   const Eigen::Vector2d d0 = moved(0);
   const Eigen::Vector3d anchor(lm.obs[0].left.x() - d0.x(), lm.obs[0].left.y() - d0.y(), 1.0);
@@ -107,8 +124,9 @@ std::vector<double> FeatureManager::reprojectionErrorsPx(const Landmark& lm, con
 
 int FeatureManager::removeOutliers(const WindowPoses& poses, const ObservationShift& shift) {
   int removed = 0;
+  const CameraPoses cams(poses);
   for (auto it = landmarks_.begin(); it != landmarks_.end();) {
-    const std::vector<double> e = reprojectionErrorsPx(it->second, poses, shift);
+    const std::vector<double> e = reprojectionErrorsPx(it->second, cams, shift);
     double mean = 0.0;
     for (double v : e) mean += v;
     if (!e.empty() && mean / e.size() > opt_.outlier_reproj_px) {

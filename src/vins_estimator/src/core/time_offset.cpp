@@ -4,28 +4,40 @@
 namespace vins_estimator {
 
 void ImageMotion::update(const SlidingWindow& w, int idx) {
-  poses_ = w.poses(idx);
-  v_w_.resize(idx + 1);
-  w_b_.resize(idx + 1);
+  const WindowPoses poses = w.poses(idx);
+  cams_ = CameraPoses(poses);
+  const Eigen::Matrix3d R_c_b = poses.R_b_c[0].transpose();
+  w_c_.resize(idx + 1);
+  v_c_.resize(idx + 1);
   frame_td_.resize(idx + 1);
   for (int k = 0; k <= idx; ++k) {
     frame_td_[k] = w.frameTd(k);
     const NavState s = w.state(k);
-    v_w_[k] = s.v;
-    w_b_[k] = w.gyro(k) - s.b_g;
+    const Eigen::Vector3d w_b = w.gyro(k) - s.b_g;
+    w_c_[k] = R_c_b * w_b;
+    v_c_[k] = R_c_b * (poses.R[k].transpose() * s.v + w_b.cross(poses.p_b_c[0]));
   }
+  memo_ = AnchorMemo();
+}
+
+const Eigen::Vector3d& ImageMotion::anchorPoint(const Landmark& lm) const {
+  const Eigen::Vector3d& left = lm.obs[0].left;
+  if (memo_.frame != lm.start_frame || memo_.inv_depth != lm.inv_depth || memo_.left != left) {
+    memo_.frame = lm.start_frame;
+    memo_.inv_depth = lm.inv_depth;
+    memo_.left = left;
+    memo_.X = cams_.R_w_c(lm.start_frame, 0) * (left / lm.inv_depth) + cams_.p_w_c(lm.start_frame, 0);
+  }
+  return memo_.X;
 }
 
 Eigen::Vector2d ImageMotion::velocity(const Landmark& lm, size_t o) const {
-  const int a = lm.start_frame, j = a + static_cast<int>(o);
-  if (lm.inv_depth <= 0.0 || j >= static_cast<int>(v_w_.size())) return Eigen::Vector2d::Zero();
-  const Eigen::Vector3d X = poses_.R_w_c(a, 0) * (lm.obs[0].left / lm.inv_depth) + poses_.p_w_c(a, 0);
-  const Eigen::Matrix3d R_c_b = poses_.R_b_c[0].transpose();
-  const Eigen::Vector3d P = poses_.R_w_c(j, 0).transpose() * (X - poses_.p_w_c(j, 0));
+  const int j = lm.start_frame + static_cast<int>(o);
+  if (lm.inv_depth <= 0.0 || j >= static_cast<int>(w_c_.size())) return Eigen::Vector2d::Zero();
+  const Eigen::Vector3d P = cams_.R_w_c(j, 0).transpose() * (anchorPoint(lm) - cams_.p_w_c(j, 0));
   if (P.z() <= 1e-3) return Eigen::Vector2d::Zero();
-  const Eigen::Vector3d w_b = w_b_[j];
-  const Eigen::Vector3d dP =
-      -(R_c_b * w_b).cross(P) - R_c_b * (poses_.R[j].transpose() * v_w_[j] + w_b.cross(poses_.p_b_c[0]));
+  // dP_c/dt = -w_c x P_c - R_c_b (R_b_w v_w + w_b x p_b_c)
+  const Eigen::Vector3d dP = -w_c_[j].cross(P) - v_c_[j];
   return Eigen::Vector2d(dP.x() - P.x() / P.z() * dP.z(), dP.y() - P.y() / P.z() * dP.z()) / P.z();
 }
 
