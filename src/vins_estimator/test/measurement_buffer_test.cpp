@@ -1,6 +1,7 @@
 // MeasurementBuffer: pairing frames with IMU samples, dropping out-of-order and duplicate inputs, thread safety.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <thread>
 
 #include "vins_estimator/measurement_buffer.h"
@@ -119,6 +120,42 @@ TEST(MeasurementBuffer, ProducerAndConsumerThreads) {
   EXPECT_EQ(imu_total, 401);  // every sample handed over exactly once up to its frame
   b.close();
   EXPECT_FALSE(b.waitPop(&m, std::chrono::milliseconds(10)));
+}
+
+// The consumer is woken only by a completed measurement (not by every IMU sample), and then at once: by the IMU
+// sample that reaches the stamp, and by a time offset that moves the stamp back within the buffered IMU.
+TEST(MeasurementBuffer, WaiterWakesWhenTheMeasurementCompletes) {
+  using clock = std::chrono::steady_clock;
+  auto waitedMs = [](MeasurementBuffer& b, const std::function<void()>& produce, bool* popped) {
+    Measurement m;
+    std::thread producer([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      produce();
+    });
+    const auto t0 = clock::now();
+    *popped = b.waitPop(&m, std::chrono::milliseconds(3000));
+    const double ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+    producer.join();
+    return ms;
+  };
+  MeasurementBuffer a;
+  bool popped = false;
+  const double by_imu = waitedMs(a, [&] {
+    a.addFrame(frame(100));
+    for (int t = 0; t <= 100; t += 5) a.addImu(imu(t));  // the last sample completes the frame
+  }, &popped);
+  EXPECT_TRUE(popped);
+  EXPECT_LT(by_imu, 1500.0);  // woken, not timed out (3 s)
+
+  MeasurementBuffer b;
+  b.setTimeOffsetNs(20000000);  // td 20 ms: frame 100 needs IMU up to 120 ms
+  for (int t = 0; t <= 110; t += 5) b.addImu(imu(t));
+  b.addFrame(frame(100));
+  Measurement m;
+  EXPECT_FALSE(b.tryPop(&m));
+  const double by_td = waitedMs(b, [&] { b.setTimeOffsetNs(5000000); }, &popped);
+  EXPECT_TRUE(popped);
+  EXPECT_LT(by_td, 1500.0);
 }
 
 // A restarted bag (vins_core/stamp_jump.h): a frame and IMU jumping back 10 s are queued (the old timeline is

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "tracker_ros.h"
+#include "vins_core/ros/callback_thread.h"
 
 namespace feature_tracker {
 
@@ -13,8 +14,9 @@ class FeatureTrackerNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
     try {
-      // getNodeHandle (not the MT one): this nodelet's callbacks run one at a time.
-      shell_ = std::make_unique<TrackerRos>(getNodeHandle(), getPrivateNodeHandle());
+      // This nodelet's callbacks run one at a time, on its own thread (vins_core/ros/callback_thread.h).
+      shell_ = std::make_unique<TrackerRos>(thread_.handle(getNodeHandle()), getPrivateNodeHandle());
+      thread_.start();
     } catch (const std::exception& e) {
       // A nodelet cannot exit the manager's process by itself; shutting ROS down ends the manager with the error
       // logged, and roslaunch (required="true") stops the launch instead of hanging.
@@ -23,6 +25,10 @@ class FeatureTrackerNodelet : public nodelet::Nodelet {
     }
   }
   std::unique_ptr<TrackerRos> shell_;
+  vins_core::CallbackThread thread_;  // destroyed first: no callback runs while the shell goes
+
+ public:
+  ~FeatureTrackerNodelet() override { thread_.stop(); }
 };
 
 }  // namespace feature_tracker

@@ -26,6 +26,7 @@ void MeasurementBuffer::restartImuTimelineLocked(int64_t hole_end_ns) {
 }
 
 void MeasurementBuffer::addImu(const vins_core::ImuSample& s, int64_t arrival_ns) {
+  bool ready = false;
   {
     std::lock_guard<std::mutex> lk(mu_);
     if (vins_core::classifyStampJump(last_imu_ns_, s.t_ns, 1e9) == vins_core::StampJump::kBack) {
@@ -54,8 +55,11 @@ void MeasurementBuffer::addImu(const vins_core::ImuSample& s, int64_t arrival_ns
     }
     imu_.push_back(s);
     imu_arrivals_.add(s.t_ns, arrival_ns);
+    ready = readyLocked();
   }
-  cv_.notify_one();
+  // Only a completed measurement wakes the consumer: a wake-up per IMU sample (200 Hz) found nothing to pop
+  // almost every time, and each cost a context switch (waitPop's timeout still drains the events).
+  if (ready) cv_.notify_one();
 }
 
 size_t MeasurementBuffer::dropWaitingLocked(int64_t after_ns, int64_t before_ns) {
@@ -111,6 +115,7 @@ bool MeasurementBuffer::imuOutageLocked(const vins_core::FeatureFrame& f) {
 }
 
 void MeasurementBuffer::addFrame(const vins_core::FeatureFrame& f, int64_t arrival_ns) {
+  bool ready = false;
   {
     std::lock_guard<std::mutex> lk(mu_);
     if (vins_core::classifyStampJump(last_frame_ns_, f.stamp_ns, 1e9) == vins_core::StampJump::kBack) {
@@ -141,16 +146,19 @@ void MeasurementBuffer::addFrame(const vins_core::FeatureFrame& f, int64_t arriv
     if (imu_arrivals_.arrivalAt(f.stamp_ns + td_ns_, &imu_at)) capture_ns = std::min(capture_ns, imu_at);
     frames_.push_back({f, arrival_ns, capture_ns});
     max_pending_ = std::max(max_pending_, frames_.size());
+    ready = readyLocked();
   }
-  cv_.notify_one();
+  if (ready) cv_.notify_one();
 }
 
 void MeasurementBuffer::setTimeOffsetNs(int64_t td_ns) {
+  bool ready = false;
   {
     std::lock_guard<std::mutex> lk(mu_);
     td_ns_ = td_ns;
+    ready = readyLocked();
   }
-  cv_.notify_one();
+  if (ready) cv_.notify_one();
 }
 
 bool MeasurementBuffer::readyLocked() const {

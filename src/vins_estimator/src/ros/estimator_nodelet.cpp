@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "estimator_ros.h"
+#include "vins_core/ros/callback_thread.h"
 
 namespace vins_estimator {
 
@@ -13,14 +14,20 @@ class EstimatorNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
     try {
-      // Single-threaded callback queue; the solve runs on EstimatorRos's own thread.
-      shell_ = std::make_unique<EstimatorRos>(getNodeHandle(), getPrivateNodeHandle(), "nodelet");
+      // The callbacks one at a time on a thread of this nodelet (vins_core/ros/callback_thread.h); the solve runs
+      // on EstimatorRos's own thread.
+      shell_ = std::make_unique<EstimatorRos>(thread_.handle(getNodeHandle()), getPrivateNodeHandle(), "nodelet");
+      thread_.start();
     } catch (const std::exception& e) {
       NODELET_FATAL("vins_estimator cannot start: %s", e.what());
       ros::requestShutdown();  // ends the manager: roslaunch (required="true") stops instead of hanging
     }
   }
   std::unique_ptr<EstimatorRos> shell_;
+  vins_core::CallbackThread thread_;  // destroyed first: no callback runs while the shell goes
+
+ public:
+  ~EstimatorNodelet() override { thread_.stop(); }
 };
 
 }  // namespace vins_estimator
