@@ -25,10 +25,9 @@ class FeatureTrackerNodelet : public nodelet::Nodelet {
     }
   }
   std::unique_ptr<TrackerRos> shell_;
-  vins_core::CallbackThread thread_;  // destroyed first: no callback runs while the shell goes
-
- public:
-  ~FeatureTrackerNodelet() override { thread_.stop(); }
+  // Declared after the shell, so destroyed before it: its destructor joins the thread, and no callback runs while
+  // the shell goes.
+  vins_core::CallbackThread thread_;
 };
 
 }  // namespace feature_tracker

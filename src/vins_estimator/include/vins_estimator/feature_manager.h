@@ -83,8 +83,6 @@ class FeatureManager {
   void clearDepths();
 
   // Reprojection error [px] of every observation of a triangulated landmark (left and right).
-  std::vector<double> reprojectionErrorsPx(const Landmark& lm, const WindowPoses& poses,
-                                          const ObservationShift& shift = {}) const;
   std::vector<double> reprojectionErrorsPx(const Landmark& lm, const CameraPoses& cams,
                                           const ObservationShift& shift = {}) const;
   // Removes triangulated landmarks whose mean reprojection error exceeds outlier_reproj_px; returns the count.

@@ -94,11 +94,6 @@ CameraPoses::CameraPoses(const WindowPoses& w) {
   }
 }
 
-std::vector<double> FeatureManager::reprojectionErrorsPx(const Landmark& lm, const WindowPoses& poses,
-                                                         const ObservationShift& shift) const {
-  return reprojectionErrorsPx(lm, CameraPoses(poses), shift);
-}
-
 std::vector<double> FeatureManager::reprojectionErrorsPx(const Landmark& lm, const CameraPoses& poses,
                                                          const ObservationShift& shift) const {
   std::vector<double> err;

@@ -24,10 +24,9 @@ class EstimatorNodelet : public nodelet::Nodelet {
     }
   }
   std::unique_ptr<EstimatorRos> shell_;
-  vins_core::CallbackThread thread_;  // destroyed first: no callback runs while the shell goes
-
- public:
-  ~EstimatorNodelet() override { thread_.stop(); }
+  // Declared after the shell, so destroyed before it: its destructor joins the thread, and no callback runs while
+  // the shell goes.
+  vins_core::CallbackThread thread_;
 };
 
 }  // namespace vins_estimator
