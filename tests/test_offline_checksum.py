@@ -29,7 +29,10 @@ rounding, which the closed loop carries on): hover_then_fly 9f1b1705 -> 3e127d6b
 v1_01_real_imu db6f2db3 -> 100d53fc, 0.94 -> 0.92 cm. Changed with the machine (2026-12-17, a fresh one): there
 da32333's own simulator and runner give hover_then_fly e8a3effc (byte-identical render and trajectory to 2d00947's),
 posyaw ATE 0.99 -> 1.09 cm, while v1_01_real_imu keeps 100d53fc; the pin holds per machine image, not across
-machines. The runs below write into a long output path on purpose, the
+machines. Changed when a keyframe's prior came from the local BA's own last linearization (issue 14,
+`marginalize_from_solve`: keyframe updates 9.1 -> 6.5 ms in `bench backend`; accuracy suite 0.85x on the EuRoC
+trajectories over three seeds, docs/benchmarks.md "Back end"): hover_then_fly e8a3effc -> 570bc394, posyaw ATE
+1.09 -> 1.16 cm; v1_01_real_imu 100d53fc -> e27220ac, 0.92 -> 1.01 cm. The runs below write into a long output path on purpose, the
 case that used to move the result. The embedded default's run is the session's shared one (conftest.py
 `embedded_default_run`, also judged by tests/test_hover_standstill.py and tests/test_offline_runner.py).
 """
@@ -48,8 +51,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "e8a3effce66032afd4a8f1ff25a397497ba4f9d5b5c6766018ee9a33aa4a3160",
-    "v1_01_real_imu": "100d53fc9f759361ba06f772bd67c618dfeef130de964f29c76df487c214dd9b",
+    "hover_then_fly": "570bc394e1e928f92cfe816866e5bc3b56981331301f50056b1cbf646cfaec43",
+    "v1_01_real_imu": "e27220acabea97eccd5f50eb8191efa7ea12c371c088045c1ae13fe652db6492",
 }
 
 

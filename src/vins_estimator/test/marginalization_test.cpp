@@ -16,6 +16,7 @@
 #include "jacobian_check.h"
 #include "vins_estimator/marginalization.h"
 #include "vins_estimator/math_utils.h"
+#include "vins_estimator/window_system.h"
 
 namespace vins_estimator {
 namespace {
@@ -576,4 +577,203 @@ TEST(Marginalization, WindowSystemGivesTheDensePrior) {
   }
 }
 
+
+namespace {
+// A window of four frames for the marginalization from the solve: poses (PoseManifold) and speed-biases chained by
+// 15-row linear factors, a linear prior-like factor on frame 0, stereo pairs under a Cauchy loss of 30 landmarks
+// anchored in frame 0 and of 30 anchored in frame 1 (fixed extrinsics, constant blocks), each seen by the later
+// frames. Built into a ResidualList (as the local BA's) and, for the reference, the blocks that touch frame 0 or
+// its landmarks into a MarginalizationInfo with their drop sets (WindowPrior::marginalizeOldest's way).
+struct SolvedWindow {
+  std::vector<std::vector<double>> poses, sbs, depths;
+  std::vector<double> ext0{0, 0, 0, 0, 0, 0, 1}, ext1{0.11, 0, 0, 0, 0, 0, 1};
+  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+  ceres::CauchyLoss loss{1.0};
+  PoseManifold manifold;
+  ResidualList list;
+  std::vector<double*> eliminate;
+  std::shared_ptr<MarginalizationInfo> reference = std::make_shared<MarginalizationInfo>();
+
+  SolvedWindow() {
+    std::mt19937 rng(11);
+    std::normal_distribution<double> n(0.0, 1.0);
+    std::uniform_real_distribution<double> u(-0.4, 0.4);
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Quaterniond q = expQ(Eigen::Vector3d(0.05 * k, 0.1 - 0.03 * k, 0.02));
+      poses.push_back({0.3 * k, 0.05 * k, 0.02 * k, q.x(), q.y(), q.z(), q.w()});
+      sbs.push_back(std::vector<double>(9));
+      for (double& v : sbs.back()) v = 0.1 * n(rng);
+    }
+    depths.assign(60, std::vector<double>(1));
+    for (auto& d : depths) d[0] = 1.0 / (2.0 + 8.0 * (u(rng) + 0.4));
+    reference->setUseWindowSystem(true);
+    reference->setConstantBlock(ext0.data());
+    reference->setConstantBlock(ext1.data());
+    list.constant = {ext0.data(), ext1.data()};
+    for (auto& p : poses) list.manifolds.emplace(p.data(), &manifold);
+    std::srand(13);
+    auto linear = [&](std::vector<double*> blocks, bool drops) {
+      std::vector<Eigen::MatrixXd> A;
+      for (double* b : blocks) A.push_back(Eigen::MatrixXd::Random(15, b == poses[0].data() || b == poses[1].data() ||
+                                                                           b == poses[2].data() || b == poses[3].data()
+                                                                       ? 7 : 9));
+      add(new LinearCost(A, Eigen::VectorXd::Random(15)), nullptr, blocks, drops);
+    };
+    linear({poses[0].data(), sbs[0].data()}, true);  // stands in for the prior r_M
+    for (int k = 0; k < 3; ++k)
+      linear({poses[k].data(), sbs[k].data(), poses[k + 1].data(), sbs[k + 1].data()}, k == 0);
+    for (int l = 0; l < 60; ++l) {
+      const int anchor = l < 30 ? 0 : 1;
+      eliminate.push_back(depths[l].data());
+      const Eigen::Vector3d pi(u(rng), u(rng), 1.0);
+      for (int j = anchor + 1; j < 4; ++j) {
+        // 2-5 px of noise at a focal of 460: most blocks in the Cauchy loss' curved part.
+        const Eigen::Vector3d lj(u(rng), u(rng), 1.0), rj = lj + Eigen::Vector3d(-0.02, 0.004 * n(rng), 0);
+        add(new StereoPairFactor(pi, lj, rj, 460.0 / 1.5), &loss,
+            {poses[anchor].data(), poses[j].data(), ext0.data(), ext1.data(), depths[l].data()}, anchor == 0);
+      }
+    }
+    reference->preMarginalize();
+    reference->marginalize();
+  }
+  // Into the list; into the reference if it touches frame 0 (drop set: pose 0, sb 0 and the depth).
+  void add(ceres::CostFunction* cost, ceres::LossFunction* l, const std::vector<double*>& blocks, bool marginalized) {
+    costs.emplace_back(cost);
+    list.items.push_back({cost, l, static_cast<int>(list.params.size()), static_cast<int>(blocks.size())});
+    list.params.insert(list.params.end(), blocks.begin(), blocks.end());
+    if (!marginalized) return;
+    std::vector<int> drop;
+    for (size_t b = 0; b < blocks.size(); ++b)
+      if (blocks[b] == poses[0].data() || blocks[b] == sbs[0].data() || (blocks.size() == 5 && b == 4))
+        drop.push_back(static_cast<int>(b));
+    reference->addResidualBlock(ResidualBlockInfo(
+        std::shared_ptr<ceres::CostFunction>(std::shared_ptr<void>(), cost), l, blocks, drop));
+  }
+};
+
+// J^T J and J^T r of a prior in the tangent order of `blocks` (each kept block's columns moved there).
+void priorSystem(const MarginalizationInfo& info, const std::vector<double*>& blocks, Eigen::MatrixXd* H,
+                 Eigen::VectorXd* g) {
+  std::vector<int> cols;
+  for (double* b : blocks) {
+    const auto it = std::find(info.keep_block_addr.begin(), info.keep_block_addr.end(), b);
+    ASSERT_NE(it, info.keep_block_addr.end());
+    const size_t i = it - info.keep_block_addr.begin();
+    for (int k = 0; k < MarginalizationInfo::localSize(info.keep_block_size[i]); ++k)
+      cols.push_back(info.keep_block_idx[i] - info.m + k);
+  }
+  ASSERT_EQ(static_cast<int>(cols.size()), info.n);
+  const Eigen::MatrixXd& A = info.information();
+  const Eigen::VectorXd b = info.linearized_jacobians.transpose() * info.linearized_residuals;
+  H->resize(info.n, info.n);
+  g->resize(info.n);
+  for (int i = 0; i < info.n; ++i) {
+    (*g)(i) = b(cols[i]);
+    for (int j = 0; j < info.n; ++j) (*H)(i, j) = A(cols[i], cols[j]);
+  }
+}
+}  // namespace
+
+// The prior from the solve's own system (WindowSystem::setMarginalized, MarginalizationInfo::marginalizeSolved)
+// equals the prior of the blocks that touch frame 0 linearized on their own: J^T J and J^T r within 1e-9
+// (relative); the landmarks anchored in frame 1 stay out, and the solve's H is the sum of both parts.
+TEST(Marginalization, SolvedSystemGivesThePriorOfTheBlocksThatTouchTheDroppedFrame) {
+  SolvedWindow win;
+  WindowSystem sys;
+  sys.setup(win.list, win.eliminate, {});
+  Eigen::VectorXd x;
+  sys.readState(&x);
+  double cost_plain = 0.0, cost_split = 0.0;
+  ASSERT_TRUE(sys.evaluate(x, true, &cost_plain));
+  const Eigen::VectorXd g_plain = sys.gradient(), d_plain = sys.diagonal();
+  sys.setMarginalized({win.poses[0].data(), win.sbs[0].data()});
+  ASSERT_TRUE(sys.marginalizing());
+  ASSERT_TRUE(sys.evaluate(x, true, &cost_split));
+  EXPECT_NEAR(cost_split, cost_plain, 1e-12 * cost_plain);
+  EXPECT_LT((sys.gradient() - g_plain).norm(), 1e-12 * g_plain.norm());
+  EXPECT_LT((sys.diagonal() - d_plain).norm(), 1e-12 * d_plain.norm());
+
+  MarginalizationInfo solved;
+  solved.marginalizeSolved(sys);
+  ASSERT_TRUE(solved.valid && win.reference->valid);
+  ASSERT_EQ(solved.n, win.reference->n);
+  ASSERT_EQ(solved.m, win.reference->m - 30);  // the reference counts its 30 depths in m
+  // Kept: what the IMU factor 0 -> 1 and frame 0's landmarks reach; sb 2 and sb 3 only the rest does.
+  const std::vector<double*> kept{win.poses[1].data(), win.sbs[1].data(), win.poses[2].data(), win.poses[3].data()};
+  const std::vector<int> kept_size{7, 9, 7, 7};
+  Eigen::MatrixXd Hs, Hr;
+  Eigen::VectorXd gs, gr;
+  priorSystem(solved, kept, &Hs, &gs);
+  priorSystem(*win.reference, kept, &Hr, &gr);
+  const double dH = (Hs - Hr).norm() / Hr.norm(), dg = (gs - gr).norm() / gr.norm();
+  std::printf("solved prior (m %d, n %d) against the re-linearized one: |dH|/|H| %.2e, |dg|/|g| %.2e\n", solved.m,
+              solved.n, dH, dg);
+  EXPECT_LT(dH, 1e-9);
+  EXPECT_LT(dg, 1e-9);
+  for (size_t i = 0; i < kept.size(); ++i)  // the linearization point: the blocks' values
+    EXPECT_EQ(solved.keep_block_data[std::find(solved.keep_block_addr.begin(), solved.keep_block_addr.end(),
+                                               kept[i]) - solved.keep_block_addr.begin()],
+              Eigen::Map<const Eigen::VectorXd>(kept[i], kept_size[i]));
+
+  sys.setMarginalized({});
+  EXPECT_FALSE(sys.marginalizing());
+  EXPECT_THROW(sys.marginalSystem(1e-8, &Hs, &gs, nullptr, nullptr), std::logic_error);
+}
+
+// moveGauge: the prior moved with the states (yaw about z and a translation, as the gauge anchor moves the window)
+// has the residual it had before the move, to 1e-10, at states away from its linearization point.
+TEST(Marginalization, PriorMovedWithTheGaugeKeepsItsResidual) {
+  SolvedWindow win;
+  auto prior = win.reference;
+  std::vector<double*> blocks = prior->keep_block_addr;
+  std::vector<std::vector<double>> states;
+  std::mt19937 rng(17);
+  std::normal_distribution<double> n(0.0, 0.02);
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    states.emplace_back(blocks[i], blocks[i] + prior->keep_block_size[i]);
+    if (prior->keep_block_size[i] == 7) {
+      for (int k = 0; k < 3; ++k) states.back()[k] += n(rng);
+      Eigen::Map<Eigen::Quaterniond> q(states.back().data() + 3);
+      q = (expQ(Eigen::Vector3d(n(rng), n(rng), n(rng))) * q).normalized();
+    } else {
+      for (double& v : states.back()) v += n(rng);
+    }
+  }
+  auto residual = [&](const std::shared_ptr<MarginalizationInfo>& info) {
+    std::vector<const double*> ptrs;
+    for (auto& st : states) ptrs.push_back(st.data());
+    Eigen::VectorXd r(info->n);
+    MarginalizationFactor(info).Evaluate(ptrs.data(), r.data(), nullptr);
+    return r;
+  };
+  const Eigen::VectorXd before = residual(prior);
+  const Eigen::Matrix3d dR = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d p_from(0.2, -0.1, 0.05), p_to(1.0, 2.0, -0.5);
+  std::vector<const double*> poses, speed_biases;
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    std::vector<double>& st = states[i];
+    if (prior->keep_block_size[i] == 7) {
+      poses.push_back(blocks[i]);
+      Eigen::Map<Eigen::Vector3d> p(st.data());
+      Eigen::Map<Eigen::Quaterniond> q(st.data() + 3);
+      p = dR * (p - p_from) + p_to;
+      q = Eigen::Quaterniond(dR * q.toRotationMatrix()).normalized();
+    } else {
+      speed_biases.push_back(blocks[i]);
+      Eigen::Map<Eigen::Vector3d> v(st.data());
+      v = dR * v;
+    }
+  }
+  const auto unmoved = std::make_shared<MarginalizationInfo>(*prior);
+  prior->moveGauge(dR, p_from, p_to, poses, speed_biases);
+  const Eigen::VectorXd after = residual(prior);
+  std::printf("prior residual before / after the move: |r| %.4f / %.4f, |dr| %.2e\n", before.norm(), after.norm(),
+              (after - before).norm());
+  EXPECT_GT(before.norm(), 1e-3);
+  EXPECT_LT((after - before).norm(), 1e-10 * before.norm() + 1e-12);
+  // The prior left where it was sees the move as a displacement of the states.
+  EXPECT_GT((residual(unmoved) - before).norm(), 0.1 * before.norm());
+}
+
 }  // namespace vins_estimator
+

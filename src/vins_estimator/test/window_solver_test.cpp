@@ -25,7 +25,7 @@ const std::string kConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_
 struct Run {
   std::vector<Eigen::Vector3d> est, gt;
   std::vector<Eigen::Quaterniond> q;
-  int solves = 0, iterations = 0;
+  int solves = 0, iterations = 0, keyframes = 0, solved_marginalizations = 0;
 };
 
 Run runFlight(EstimatorConfig c, const vins_sim::SimOptions& so, const vins_sim::SimData& d) {
@@ -42,12 +42,14 @@ Run runFlight(EstimatorConfig c, const vins_sim::SimOptions& so, const vins_sim:
     if (e.lastTiming().local_ba_ms > 0) {
       ++r.solves;
       r.iterations += e.lastTiming().ba_iterations;
+      r.keyframes += e.lastTiming().keyframe;
     }
     if (s != EstimatorStatus::kTracking) continue;
     r.est.push_back(e.latestState().p);
     r.q.push_back(e.latestState().q);
     r.gt.push_back(d.truth[f].p);
   }
+  r.solved_marginalizations = e.solvedMarginalizations();
   return r;
 }
 
@@ -60,6 +62,7 @@ void expectSameTrajectory(EstimatorConfig c, const char* what, double tol = 1e-6
   c.ba_solver = BaSolver::kCeres;
   const Run ref = runFlight(c, so, d);
   c.ba_solver = BaSolver::kSchur;
+  c.marginalize_from_solve = false;  // the solvers alone: both priors linearized after the solve
   const Run sch = runFlight(c, so, d);
   ASSERT_EQ(ref.est.size(), sch.est.size()) << what;
   ASSERT_GT(ref.est.size(), d.frames.size() * 9 / 10) << what << ": tracked too few frames";
@@ -108,6 +111,44 @@ TEST(WindowSolver, SameStepsAsCeresWithExtrinsicsAndTd) {
   c.estimate_extrinsic = true;
   c.estimate_td = true;
   expectSameTrajectory(c, "dogleg, extrinsics and td estimated", 1e-4);
+}
+
+// The keyframe prior from the local BA's own last linearization (marginalize_from_solve) against the prior
+// linearized once more after the solve, gauge anchor and outlier removal: the same flight tracked, every keyframe
+// of a full window but the first takes the solved prior, and the ATE is no worse (at most 1.25x; measured 5.6 mm
+// against 9.0 mm). The two priors differ (the old prior's residual at the anchored states, the outliers removed
+// after the solve, the td velocities of the solve's start), and the closed loop carries that: the trajectories
+// move apart by up to 13 mm (measured), bounded here at 3 cm and 10 mrad.
+TEST(WindowSolver, PriorFromTheSolveTracksAsTheRelinearizedPrior) {
+  vins_sim::SimOptions so;
+  so.duration_s = 20.0;
+  so.cam_rate_hz = 10.0;
+  const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  EstimatorConfig c = EstimatorConfig::load(kConfig);
+  ASSERT_EQ(c.ba_solver, BaSolver::kSchur);
+  ASSERT_TRUE(c.marginalize_from_solve);
+  const ::Run solved = runFlight(c, so, d);
+  c.marginalize_from_solve = false;
+  const ::Run again = runFlight(c, so, d);
+  ASSERT_EQ(solved.est.size(), again.est.size());
+  ASSERT_GT(solved.est.size(), d.frames.size() * 9 / 10) << "tracked too few frames";
+  double dp = 0.0, dq = 0.0;
+  for (size_t i = 0; i < solved.est.size(); ++i) {
+    dp = std::max(dp, (solved.est[i] - again.est[i]).norm());
+    dq = std::max(dq, solved.q[i].angularDistance(again.q[i]));
+  }
+  const double ate_solved = vins_sim::alignPosYaw(solved.est, solved.gt).rmse;
+  const double ate_again = vins_sim::alignPosYaw(again.est, again.gt).rmse;
+  std::printf("prior from the solve: %d of %d keyframe updates, max |dp| %.2e m, max |dq| %.2e rad, ATE posyaw "
+              "%.5f (solved) / %.5f (re-linearized) m\n", solved.solved_marginalizations, solved.keyframes, dp, dq,
+              ate_solved, ate_again);
+  EXPECT_EQ(again.solved_marginalizations, 0);
+  // Keyframes before the window is full, and the first one with a prior, slide nothing or take the other path.
+  EXPECT_GE(solved.solved_marginalizations, solved.keyframes - c.window_size - 2);
+  EXPECT_LT(dp, 0.03);
+  EXPECT_LT(dq, 0.01);
+  EXPECT_LT(ate_solved, 1.25 * ate_again);
+  EXPECT_LT(ate_solved, 0.02);
 }
 
 namespace {

@@ -74,6 +74,8 @@ class Estimator {
   double timeOffset() const { return window_.td(); }  // td [s], camera stamp + td = IMU time (estimated or not)
   int64_t timeOffsetNs() const { return std::llround(window_.td() * 1e9); }  // what a frame is re-stamped by
   bool hasPrior() const { return prior_.exists(); }
+  // Keyframe priors taken from the local BA's solution (marginalize_from_solve) since construction.
+  int solvedMarginalizations() const { return solved_marginalizations_; }
   int windowFrames() const { return window_.frames(); }
   Eigen::Vector3d gravity() const { return g_w_; }  // W g = [0 0 g]^T (eq. 20)
   int standstillFrames() const { return standstill_frames_; }  // frames given the zero-velocity constraint
@@ -126,6 +128,12 @@ class Estimator {
 
   int64_t last_stamp_ = INT64_MIN;  // camera stamp of the last accepted frame (acceptStamp)
   bool newest_keyframe_ = false;
+  // optimize(): frame 0's prior from the local BA's solution (marginalize_from_solve), for the slide of the frame
+  // stamped solved_prior_stamp_; its cost goes to the marginalization's time, not the local BA's.
+  std::shared_ptr<MarginalizationInfo> solved_prior_;
+  int64_t solved_prior_stamp_ = INT64_MIN;
+  double solved_prior_wall_ms_ = 0.0, solved_prior_cpu_ms_ = 0.0;
+  int solved_marginalizations_ = 0;
   bool gap_just_closed_ = false;  // this frame ended a bridged gap (its long interval has its event already)
   EstimatorStatus status_ = EstimatorStatus::kInitializing;
   bool tracking_ = false;

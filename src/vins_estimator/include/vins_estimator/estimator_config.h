@@ -37,6 +37,11 @@ struct EstimatorConfig {
   // SmallGainStop threshold of the local BA (solver_options.h), 0 = off. A solver constant, not a YAML key:
   // `vins_backend_bench --small-gain` varies it to weigh speed against accuracy (docs/benchmarks.md).
   double ba_small_gain = 3e-3;
+  // ba_solver: schur: a keyframe's prior is marginalized from the local BA's own last linearization at its solution
+  // (the same residual blocks, then moved with the gauge anchor) instead of linearizing them once more after the
+  // solve. A solver constant, not a YAML key: `vins_backend_bench --relinearize-marginalization` turns it off
+  // for comparison (docs/benchmarks.md).
+  bool marginalize_from_solve = true;
   TrustRegion trust_region = TrustRegion::kDogleg;
   BaSolver ba_solver = BaSolver::kCeres;
   double cauchy_scale = 1.0;          // eq. 19

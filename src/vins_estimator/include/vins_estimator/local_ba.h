@@ -35,8 +35,14 @@ class LocalBa {
 
   // Solves frames 0..idx in place. keyframe: the newest frame is a keyframe (runs to convergence, see .cpp).
   // Fills the landmark count, iterations and the time split of `timing`.
+  // marginalize_oldest (ba_solver: schur, with a prior): the solve also marginalizes frame 0 (pose, speed-bias and
+  // the depths anchored in it) from its own linearization at its solution, over the residual blocks that touch
+  // them (the same blocks and factors it solved); takeSolvedPrior() hands that prior out.
   void solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowPrior& prior, bool keyframe,
-             const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing);
+             const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing, bool marginalize_oldest = false);
+  // The last solve's prior of frame 0 and what it cost (wall and thread CPU ms, part of the solve's time); null
+  // if the solve gave none (not asked, not usable, or not positive definite enough to factor).
+  std::shared_ptr<MarginalizationInfo> takeSolvedPrior(double* wall_ms, double* cpu_ms);
   // The newest frame's covariance at the last solve (before the gauge anchor; invalid when pose_covariance is off).
   const StateCovariance& newestCovariance() const { return covariance_; }
   void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // zero-velocity factors (standstill.h)
@@ -76,6 +82,9 @@ class LocalBa {
   WindowSolver window_solver_;           // ba_solver: schur; keeps its buffers across updates
   std::vector<double*> depth_blocks_;    // &ba_depths_[u], the blocks it eliminates
   ResidualList list_;                    // ba_solver: schur: the window's residual blocks, kept across updates
+  std::shared_ptr<MarginalizationInfo> solved_prior_;  // marginalize_oldest: see takeSolvedPrior()
+  double solved_prior_wall_ms_ = 0.0, solved_prior_cpu_ms_ = 0.0;
+  std::shared_ptr<MarginalizationInfo> marginalizeSolved();  // from window_solver_, while the factors live
 };
 
 }  // namespace vins_estimator

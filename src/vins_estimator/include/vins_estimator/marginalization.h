@@ -27,6 +27,8 @@
 
 namespace vins_estimator {
 
+class WindowSystem;  // window_system.h
+
 struct ResidualBlockInfo {
   // Takes ownership of cost_function (deleted with the MarginalizationInfo). Does NOT own loss_function
   // (may be nullptr): it must stay alive until preMarginalize() returns. drop_set holds indices into
@@ -67,6 +69,17 @@ class MarginalizationInfo {
   // order of keep_block_idx - m), without factoring it into a prior; for the marginal covariance
   // (pose_covariance.h). Same preconditions as marginalize().
   Eigen::MatrixXd keptInformation();
+  // The prior from a system that was linearized with WindowSystem::setMarginalized (the local BA's own, at its
+  // solution): its marginalized landmarks already eliminated there, then the dropped camera blocks as marginalize()
+  // does; the kept blocks' values at this call are the linearization point. Instead of addResidualBlock(),
+  // preMarginalize() and marginalize(); std::runtime_error if nothing is dropped.
+  void marginalizeSolved(WindowSystem& system);
+  // The gauge anchor (gauge_anchor.h) moved the window after the linearization: p -> dR (p - p_from) + p_to,
+  // q -> dR q on `poses`, v -> dR v on the velocities of `speed_biases`. The same move of the prior's linearization
+  // point and Jacobian columns (J <- J A^T, A the move's rotation of each block's tangent), so that r_M keeps its
+  // value at the moved states.
+  void moveGauge(const Eigen::Matrix3d& dR, const Eigen::Vector3d& p_from, const Eigen::Vector3d& p_to,
+                 const std::vector<const double*>& poses, const std::vector<const double*>& speed_biases);
   // Kept blocks in their prior order, mapped through addr_shift (old address -> address after the window
   // shift). Every kept block must be in addr_shift (std::out_of_range otherwise).
   std::vector<double*> getParameterBlocks(std::unordered_map<long, double*>& addr_shift);

@@ -36,6 +36,9 @@ class WindowPrior {
   // Before frames 1..idx move down (keyframe): prior, IMU factor 0 -> 1 and the visual factors of the landmarks
   // anchored in frame 0 are linearized and frame 0's blocks marginalized.
   void marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& fm, const Eigen::Vector3d& g_w);
+  // The same from a prior the local BA prepared at its solution (LocalBa::marginalizeSolved, already moved with
+  // the gauge anchor); an unusable one drops the prior, as in marginalizeOldest.
+  void adoptSolved(const std::shared_ptr<MarginalizationInfo>& info, SlidingWindow& w, int idx);
   // Before frame idx replaces idx - 1 (non-keyframe).
   void marginalizeSecondNewest(SlidingWindow& w, int idx);
   void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // frame 0's zero-velocity factors

@@ -4,6 +4,7 @@
 // sparse Jacobian, buffers kept across updates; the same window gives Ceres' result (window_solver_test).
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -43,6 +44,12 @@ class WindowSolver {
   // The same on a residual list (the local BA's, ba_problem.h): no ceres::Problem needed.
   void solve(const ResidualList& list, const std::vector<double*>& eliminate, const WindowSolverOptions& opt,
              WindowSolverSummary* summary);
+  // Before the next solve: the camera blocks whose marginalization follows it (WindowSystem::setMarginalized);
+  // empty: none. Cleared by that solve.
+  void marginalizeAfterSolve(std::vector<double*> drop) { marg_drop_ = std::move(drop); }
+  // After a usable solve that was asked to: the system linearized at its solution (once more only if its last
+  // step was accepted without a Jacobian after it), for WindowSystem::marginalSystem; null if not available.
+  WindowSystem* linearizedAtSolution();
 
  private:
   void solveSetUp(const WindowSolverOptions& opt, WindowSolverSummary* sum);  // after system_.setup
@@ -63,6 +70,9 @@ class WindowSolver {
   void stepInvalid(TrustRegion strategy);
 
   WindowSystem system_;
+  std::vector<double*> marg_drop_;
+  bool marg_ready_ = false;         // the last solve was usable and marginalizes
+  bool solution_linearized_ = false;  // system_'s linearization is at x_
   double t_start_ = 0.0;  // of the solve [ms]
   Eigen::VectorXd x_, candidate_, delta_, y_, reg_;
   // Strategy state, reset per solve.

@@ -70,6 +70,20 @@ class WindowSystem {
   // S full (both triangles).
   void reducedSystem(double eps, Eigen::MatrixXd* S, Eigen::VectorXd* rhs);
 
+  // The marginalization of camera blocks out of the window (a keyframe's oldest frame, eq. 18) on this system, so
+  // that the solve's last linearization serves it: the residual blocks that touch one of `drop`, and every residual
+  // block of the landmarks they reach (those landmarks are marginalized too), are accumulated apart from the others
+  // at each linearization; H and g stay their sum. Call after setup(); an empty `drop` ends it.
+  void setMarginalized(const std::vector<double*>& drop);
+  bool marginalizing() const { return marginalizing_; }
+  struct MarginalBlock { double* user; int size, tangent, offset; };  // offset: camera column
+  // After evaluate(x, true): the marginalization's reduced camera system over the camera columns, S = H_m -
+  // sum_l w_l w_l^T / h_l and rhs = g_m - sum_l w_l g_l / h_l over its landmarks with h_l > eps (as
+  // reducedSystem), S full; its dropped blocks in the order of `drop` and its kept blocks (the others its residual
+  // blocks touch) in block order.
+  void marginalSystem(double eps, Eigen::MatrixXd* S, Eigen::VectorXd* rhs, std::vector<MarginalBlock>* dropped,
+                      std::vector<MarginalBlock>* kept);
+
  private:
   struct Block {  // a free parameter block
     double* user = nullptr;
@@ -93,6 +107,7 @@ class WindowSystem {
     int landmark = -1;
     bool small = false;  // 2 or 4 rows, at most kMaxSmallParams blocks, each of tangent 1 or 6: linearizeSmall
     const MarginalizationFactor* prior = nullptr;  // the prior r_M without a loss: linearizePrior
+    bool marginalized = false;  // setMarginalized: accumulated into Hm_, gm_
   };
   struct Segment { int t_off, w_off, len; };  // a contiguous run of a landmark's camera columns
   struct Landmark { int w_off = 0, w_len = 0, first_seg = 0, num_segs = 0; };
@@ -108,7 +123,10 @@ class WindowSystem {
   void layoutLandmarks();
   // S_ and rhs_ of solve() / reducedSystem(): eps < 0: (H + diag(reg)), false if an e_l is not positive; else the
   // landmarks with e_l <= eps are left out.
-  bool reduce(const Eigen::VectorXd& reg, double eps);
+  bool reduce(const Eigen::VectorXd& reg, double eps) { return reduce(Hcc_, g_, reg, eps, nullptr); }
+  // The same from H (upper triangle) and g, over the landmarks with (*only)[l] (all: null).
+  bool reduce(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::VectorXd& reg, double eps,
+              const std::vector<char>* only);
   void subtractOuter(double inv, const Segment& a, const Segment& b, bool diagonal);
   bool mapPlusJacobians(const Eigen::VectorXd& x);
   bool evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho);
@@ -140,6 +158,12 @@ class WindowSystem {
   // Linearization: H_cc (upper triangle), g, the depths' h_l and the w_l (all landmarks in one buffer).
   Eigen::MatrixXd Hcc_;
   Eigen::VectorXd g_, h_, w_;
+  // setMarginalized: the marginalized residual blocks' part of H_cc and g (landmarks' h_l and w_l are all theirs).
+  bool marginalizing_ = false;
+  Eigen::MatrixXd Hm_;
+  Eigen::VectorXd gm_;
+  std::vector<char> lm_marginalized_;
+  std::vector<int> marg_dropped_, marg_kept_;  // blocks_ indices
   // Scratch reused across blocks and updates.
   std::vector<double> jac_ambient_, plus_jac_;
   std::vector<NonZero> plus_nz_;

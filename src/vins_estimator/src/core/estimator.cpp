@@ -93,6 +93,7 @@ void Estimator::clearWindow() {
   window_.clear();
   fm_.reset();
   prior_.clear();
+  solved_prior_.reset();
   gap_.clear();
   standstill_.clear();
   still_window_.clear();
@@ -165,8 +166,8 @@ EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& camera_fr
   if (window_.frames() == cfg_.window_size + 1) {
     const Stopwatch sw_marg;
     slideWindow(newest_keyframe_, tracking_);
-    timing_.marginalization_ms = sw_marg.wallMs();
-    timing_.marginalization_cpu_ms = sw_marg.cpuMs();
+    timing_.marginalization_ms = sw_marg.wallMs() + solved_prior_wall_ms_;
+    timing_.marginalization_cpu_ms = sw_marg.cpuMs() + solved_prior_cpu_ms_;
   }
   finishTiming(sw_total);
   return status_;
@@ -412,9 +413,23 @@ void Estimator::optimize(int idx) {
   } else if (!bias_prior_.armed()) {
     bias_prior_.arm(window_.speedBias(0));
   }
-  local_ba_.solve(window_, idx, fm_, prior_, newest_keyframe_, g_w_, &timing_);
+  // A keyframe in a full window slides frame 0 into the prior after this solve: prepared from the solve itself.
+  const bool marginalize_oldest = cfg_.marginalize_from_solve && newest_keyframe_ && idx == cfg_.window_size;
+  solved_prior_.reset();
+  solved_prior_wall_ms_ = solved_prior_cpu_ms_ = 0.0;
+  local_ba_.solve(window_, idx, fm_, prior_, newest_keyframe_, g_w_, &timing_, marginalize_oldest);
+  if (marginalize_oldest) {
+    solved_prior_ = local_ba_.takeSolvedPrior(&solved_prior_wall_ms_, &solved_prior_cpu_ms_);
+    solved_prior_stamp_ = window_.stamp(idx);
+  }
+  const Eigen::Vector3d p0_solved = Eigen::Map<const Eigen::Vector3d>(window_.pose(0));
   const Eigen::Matrix3d dR =
       free_gauge ? anchorGauge(window_, idx, p0_before, q0_before, cfg_.gauge_anchor) : Eigen::Matrix3d::Identity();
+  if (solved_prior_ && free_gauge && cfg_.gauge_anchor != EstimatorConfig::GaugeAnchor::kNone) {
+    std::vector<const double*> poses, speed_biases;
+    for (int k = 0; k <= idx; ++k) poses.push_back(window_.pose(k)), speed_biases.push_back(window_.speedBias(k));
+    solved_prior_->moveGauge(dR, p0_solved, p0_before, poses, speed_biases);
+  }
   covariance_ = local_ba_.newestCovariance().rotated(dR);
   covariance_.anchor_stamp_ns = window_.stamp(0);
   covariance_.anchor_p = Eigen::Map<const Eigen::Vector3d>(window_.pose(0));
@@ -429,14 +444,20 @@ void Estimator::optimize(int idx) {
     shift = [&motion, td = window_.td()](const Landmark& lm, size_t o) { return motion.shift(lm, o, td); };
   }
   fm_.removeOutliers(window_.poses(idx), shift);
-  timing_.local_ba_ms = sw.wallMs();
-  timing_.local_ba_cpu_ms = sw.cpuMs();
+  timing_.local_ba_ms = sw.wallMs() - solved_prior_wall_ms_;
+  timing_.local_ba_cpu_ms = sw.cpuMs() - solved_prior_cpu_ms_;
 }
 
 void Estimator::slideWindow(bool keyframe, bool tracking) {
   const int idx = window_.frames() - 1;  // == window_size
   if (keyframe) {
-    if (tracking) prior_.marginalizeOldest(window_, idx, fm_, g_w_);
+    if (tracking && solved_prior_ && solved_prior_stamp_ == window_.stamp(idx)) {
+      prior_.adoptSolved(solved_prior_, window_, idx);
+      ++solved_marginalizations_;
+    } else if (tracking) {
+      prior_.marginalizeOldest(window_, idx, fm_, g_w_);
+    }
+    solved_prior_.reset();
     const WindowPoses before = window_.poses(idx);
     window_.dropOldest();
     still_window_.dropOldest(idx + 1);

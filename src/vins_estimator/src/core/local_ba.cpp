@@ -2,7 +2,9 @@
 
 #include <ceres/ceres.h>
 
+#include <exception>
 #include <string>
+#include <utility>
 
 #include "vins_core/stopwatch.h"
 #include "vins_estimator/factors/imu_factor.h"
@@ -148,7 +150,7 @@ void LocalBa::solveSchur(bool keyframe, vins_core::BackendTiming* timing) {
 }
 
 void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowPrior& prior, bool keyframe,
-                    const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing) {
+                    const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing, bool marginalize_oldest) {
   const double build_cpu0 = threadCpuMs();
   ceres::Problem::Options popt;
   popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -161,6 +163,8 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     return f;
   };
   restartPools();
+  solved_prior_.reset();
+  solved_prior_wall_ms_ = solved_prior_cpu_ms_ = 0.0;
   if (cfg_.estimate_td) motion_.update(w, idx);
   const bool fixed_ext = !cfg_.estimate_extrinsic;
   for (int c = 0; c < 2; ++c) fixed_ext_.set(c, w.extrinsic(c));
@@ -208,11 +212,19 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
   const double solve_cpu0 = threadCpuMs();
   timing->ba_build_cpu_ms = solve_cpu0 - build_cpu0;
   if (cfg_.ba_solver == BaSolver::kSchur) {
+    const bool marginalize = marginalize_oldest && prior.usable();
+    if (marginalize) window_solver_.marginalizeAfterSolve({w.pose(0), w.speedBias(0)});
     solveSchur(keyframe, timing);
+    if (marginalize) {  // here: the owned factors (prior, IMU) are alive until solve() returns
+      const vins_core::Stopwatch sw;
+      solved_prior_ = marginalizeSolved();
+      solved_prior_wall_ms_ = sw.wallMs();
+      solved_prior_cpu_ms_ = sw.cpuMs();
+    }
   } else {
     solveCeres(&problem, w, idx, keyframe, timing);
   }
-  timing->ba_solve_cpu_ms = threadCpuMs() - solve_cpu0;
+  timing->ba_solve_cpu_ms = threadCpuMs() - solve_cpu0 - solved_prior_cpu_ms_;  // the prior is the marginalization's
   const double cov_cpu0 = threadCpuMs();
   covariance_ = cfg_.pose_covariance ? newestStateCovariance(problem, w.pose(0), w.pose(idx), w.speedBias(idx))
                                      : StateCovariance();
@@ -220,6 +232,24 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
   for (int u = 0; u < used; ++u) ba_landmarks_[u]->inv_depth = ba_depths_[u];
   // Quaternion blocks stay unit (the manifold keeps them so); guard against drift of the sign convention.
   for (int k = 0; k <= idx; ++k) Eigen::Map<Eigen::Quaterniond>(w.pose(k) + 3).normalize();
+}
+
+std::shared_ptr<MarginalizationInfo> LocalBa::takeSolvedPrior(double* wall_ms, double* cpu_ms) {
+  *wall_ms = solved_prior_wall_ms_;
+  *cpu_ms = solved_prior_cpu_ms_;
+  return std::move(solved_prior_);
+}
+
+std::shared_ptr<MarginalizationInfo> LocalBa::marginalizeSolved() {
+  WindowSystem* system = window_solver_.linearizedAtSolution();
+  if (!system) return nullptr;
+  auto info = std::make_shared<MarginalizationInfo>();
+  try {
+    info->marginalizeSolved(*system);
+  } catch (const std::exception&) {
+    return nullptr;
+  }
+  return info;
 }
 
 }  // namespace vins_estimator

@@ -9,6 +9,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 #include "vins_estimator/factors/pose_manifold.h"
 #include "vins_estimator/robust_loss.h"
@@ -302,6 +303,74 @@ void MarginalizationInfo::reduceByWindowSystem(Eigen::MatrixXd* Hrr, Eigen::Vect
   Eigen::VectorXd rhs;
   sys.reducedSystem(kEigenEps, &S, &rhs);
   eliminateDroppedBlocks(S, rhs, Hrr, gr);
+}
+
+void MarginalizationInfo::marginalizeSolved(WindowSystem& system) {
+  Eigen::MatrixXd S;
+  Eigen::VectorXd rhs;
+  std::vector<WindowSystem::MarginalBlock> dropped, kept;
+  system.marginalSystem(kEigenEps, &S, &rhs, &dropped, &kept);
+  // Tangent layout [dropped | kept] (points are gone: num_points_ 0), then stage 2 as the other paths.
+  std::vector<int> cols;
+  auto take = [&cols](const WindowSystem::MarginalBlock& b) {
+    if (b.tangent != localSize(b.size)) throw std::logic_error("MarginalizationInfo: a block of an unknown manifold");
+    for (int k = 0; k < b.tangent; ++k) cols.push_back(b.offset + k);
+  };
+  for (const auto& b : dropped) take(b);
+  m = static_cast<int>(cols.size());
+  if (m == 0) throw std::runtime_error("MarginalizationInfo::marginalizeSolved: no parameter block to drop");
+  num_points_ = 0;
+  keep_block_size.clear();
+  keep_block_idx.clear();
+  keep_block_data.clear();
+  keep_block_addr.clear();
+  for (const auto& b : kept) {
+    keep_block_size.push_back(b.size);
+    keep_block_idx.push_back(static_cast<int>(cols.size()));
+    keep_block_data.push_back(Eigen::Map<const Eigen::VectorXd>(b.user, b.size));
+    keep_block_addr.push_back(b.user);
+    take(b);
+  }
+  n = static_cast<int>(cols.size()) - m;
+  const int dim = m + n;
+  Eigen::MatrixXd Hs(dim, dim);
+  Eigen::VectorXd gs(dim);
+  for (int j = 0; j < dim; ++j) {
+    gs(j) = rhs(cols[j]);
+    for (int i = 0; i < dim; ++i) Hs(i, j) = S(cols[i], cols[j]);
+  }
+  Eigen::MatrixXd Hrr;
+  Eigen::VectorXd gr;
+  eliminateDroppedBlocks(Hs, gs, &Hrr, &gr);
+  factorPrior(Hrr, gr);
+  pre_marginalized_ = true;
+}
+
+void MarginalizationInfo::moveGauge(const Eigen::Matrix3d& dR, const Eigen::Vector3d& p_from,
+                                    const Eigen::Vector3d& p_to, const std::vector<const double*>& poses,
+                                    const std::vector<const double*>& speed_biases) {
+  auto listed = [](const std::vector<const double*>& v, const double* a) {
+    return std::find(v.begin(), v.end(), a) != v.end();
+  };
+  // PoseManifold's Minus is p - p0 and log(q q0^-1): under the move both turn by dR, as does v - v0.
+  auto turnColumns = [this, &dR](int off) {
+    linearized_jacobians.middleCols(off, 3) = linearized_jacobians.middleCols(off, 3) * dR.transpose();
+  };
+  for (size_t i = 0; i < keep_block_addr.size(); ++i) {
+    const int off = keep_block_idx[i] - m;
+    Eigen::VectorXd& x0 = keep_block_data[i];
+    if (keep_block_size[i] == 7 && listed(poses, keep_block_addr[i])) {
+      x0.head<3>() = dR * (x0.head<3>() - p_from) + p_to;
+      Eigen::Map<Eigen::Quaterniond> q(x0.data() + 3);
+      q = Eigen::Quaterniond(dR * q.toRotationMatrix()).normalized();  // as anchorGauge moves the window
+      turnColumns(off);
+      turnColumns(off + 3);
+    } else if (keep_block_size[i] == 9 && listed(speed_biases, keep_block_addr[i])) {
+      x0.head<3>() = dR * x0.head<3>();
+      turnColumns(off);
+    }
+  }
+  information_.resize(0, 0);
 }
 
 void MarginalizationInfo::eliminateDroppedBlocks(const Eigen::MatrixXd& Hs, const Eigen::VectorXd& gs,

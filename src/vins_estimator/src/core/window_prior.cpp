@@ -25,6 +25,18 @@ bool finishMarginalization(MarginalizationInfo* info) {
 }
 
 long key(double* block) { return reinterpret_cast<long>(block); }
+
+// Where the kept blocks move when frame 0 leaves: frames 1..idx down by one; extrinsics and td stay.
+std::unordered_map<long, double*> oldestShift(SlidingWindow& w, int idx) {
+  std::unordered_map<long, double*> shift;
+  for (int k = 1; k <= idx; ++k) {
+    shift[key(w.pose(k))] = w.pose(k - 1);
+    shift[key(w.speedBias(k))] = w.speedBias(k - 1);
+  }
+  for (int c = 0; c < 2; ++c) shift[key(w.extrinsic(c))] = w.extrinsic(c);
+  shift[key(w.timeOffset())] = w.timeOffset();
+  return shift;
+}
 }  // namespace
 
 WindowPrior::WindowPrior(const EstimatorConfig& cfg)
@@ -101,14 +113,18 @@ void WindowPrior::marginalizeOldest(SlidingWindow& w, int idx, FeatureManager& f
                                                  {ext0, ext1, &lm.inv_depth}, {2}));
     }
   }
-  std::unordered_map<long, double*> shift;
-  for (int k = 1; k <= idx; ++k) {
-    shift[key(w.pose(k))] = w.pose(k - 1);
-    shift[key(w.speedBias(k))] = w.speedBias(k - 1);
-  }
-  for (int c = 0; c < 2; ++c) shift[key(w.extrinsic(c))] = w.extrinsic(c);
-  shift[key(w.timeOffset())] = w.timeOffset();
+  std::unordered_map<long, double*> shift = oldestShift(w, idx);
   adopt(info, shift);
+}
+
+void WindowPrior::adoptSolved(const std::shared_ptr<MarginalizationInfo>& info, SlidingWindow& w, int idx) {
+  if (!info || !info->valid) {
+    clear();
+    return;
+  }
+  std::unordered_map<long, double*> shift = oldestShift(w, idx);
+  blocks_ = info->getParameterBlocks(shift);
+  prior_ = info;
 }
 
 void WindowPrior::addTimeOffsetResidual(MarginalizationInfo* info, SlidingWindow& w, const ImageMotion& m,

@@ -136,8 +136,21 @@ void WindowSolver::solve(const ResidualList& list, const std::vector<double*>& e
   solveSetUp(opt, sum);
 }
 
+WindowSystem* WindowSolver::linearizedAtSolution() {
+  if (!marg_ready_) return nullptr;
+  if (!solution_linearized_) {
+    double cost = 0.0;
+    if (!system_.evaluate(x_, true, &cost)) return nullptr;
+    solution_linearized_ = true;
+  }
+  return &system_;
+}
+
 void WindowSolver::solveSetUp(const WindowSolverOptions& opt, WindowSolverSummary* sum) {
   *sum = WindowSolverSummary();
+  system_.setMarginalized(marg_drop_);
+  marg_drop_.clear();
+  marg_ready_ = solution_linearized_ = false;
   system_.readState(&x_);
   radius_ = kInitialRadius;
   mu_ = kMinMu;
@@ -161,6 +174,10 @@ void WindowSolver::solveSetUp(const WindowSolverOptions& opt, WindowSolverSummar
   sum->usable = !it.failed;
   sum->final_cost = it.cost + system_.fixedCost();
   if (sum->usable) system_.writeState(x_);
+  // A tolerance stop leaves x_ where the last Jacobian was taken (the step is not taken); an accepted last step
+  // does not (linearizedAtSolution() takes it then).
+  marg_ready_ = sum->usable && system_.marginalizing();
+  solution_linearized_ = it.linearized;
   sum->total_ms = nowMs() - t_start_;
 }
 

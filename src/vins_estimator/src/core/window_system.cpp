@@ -83,6 +83,7 @@ void WindowSystem::setup(const ResidualList& list, const std::vector<double*>& e
   params_.clear();
   residuals_.clear();
   fixed_cost_ = 0.0;
+  marginalizing_ = false;
   block_index_.clear();
   std::vector<bool> touched_by_landmark;
   const std::unordered_set<const double*> elim(eliminate.begin(), eliminate.end());
@@ -326,15 +327,79 @@ bool WindowSystem::evaluate(const Eigen::VectorXd& x, bool linearize, double* co
     g_.setZero(tangentSize());
     h_.setZero(num_landmarks_);
     w_.setZero();
+    if (marginalizing_) {
+      Hm_.setZero(num_camera_, num_camera_);
+      gm_.setZero(tangentSize());
+    }
   }
   double sum = 0.0;
   for (const Residual& res : residuals_) {
     double rho = 0.0;
-    if (!evaluateResidual(res, x, linearize, &rho)) return false;
+    // A marginalized block goes into Hm_, gm_: swapped in for it (O(1)), so every linearize path serves both.
+    const bool apart = linearize && res.marginalized;
+    if (apart) Hcc_.swap(Hm_), g_.swap(gm_);
+    const bool ok = evaluateResidual(res, x, linearize, &rho);
+    if (apart) Hcc_.swap(Hm_), g_.swap(gm_);
+    if (!ok) return false;
     sum += rho;
+  }
+  if (linearize && marginalizing_) {
+    Hcc_ += Hm_;
+    g_ += gm_;
   }
   *cost = 0.5 * sum;
   return std::isfinite(*cost);
+}
+
+void WindowSystem::setMarginalized(const std::vector<double*>& drop) {
+  marginalizing_ = false;
+  marg_dropped_.clear();
+  marg_kept_.clear();
+  for (Residual& res : residuals_) res.marginalized = false;
+  std::vector<char> dropped(blocks_.size(), 0);
+  for (double* d : drop) {
+    const auto it = block_index_.find(d);
+    if (it == block_index_.end() || blocks_[it->second].eliminated || dropped[it->second]) continue;
+    dropped[it->second] = 1;
+    marg_dropped_.push_back(it->second);
+  }
+  if (marg_dropped_.empty()) return;
+  auto touchesDropped = [&](const Residual& res) {
+    for (int p = res.first_param; p < res.first_param + res.num_params; ++p)
+      if (params_[p].block >= 0 && dropped[params_[p].block]) return true;
+    return false;
+  };
+  // A landmark one of whose blocks touches a dropped block (anchored in it) leaves with all its blocks.
+  lm_marginalized_.assign(num_landmarks_, 0);
+  for (const Residual& res : residuals_)
+    if (res.landmark >= 0 && touchesDropped(res)) lm_marginalized_[res.landmark] = 1;
+  std::vector<char> kept(blocks_.size(), 0);
+  for (Residual& res : residuals_) {
+    res.marginalized = touchesDropped(res) || (res.landmark >= 0 && lm_marginalized_[res.landmark]);
+    if (!res.marginalized) continue;
+    for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
+      const int b = params_[p].block;
+      if (b >= 0 && !blocks_[b].eliminated && !dropped[b]) kept[b] = 1;
+    }
+  }
+  for (size_t b = 0; b < blocks_.size(); ++b)
+    if (kept[b]) marg_kept_.push_back(static_cast<int>(b));
+  marginalizing_ = true;
+}
+
+void WindowSystem::marginalSystem(double eps, Eigen::MatrixXd* S, Eigen::VectorXd* rhs,
+                                  std::vector<MarginalBlock>* dropped, std::vector<MarginalBlock>* kept) {
+  if (!marginalizing_) throw std::logic_error("WindowSystem::marginalSystem: setMarginalized() first");
+  reduce(Hm_, gm_, Eigen::VectorXd::Zero(tangentSize()), eps, &lm_marginalized_);
+  S_.triangularView<Eigen::StrictlyLower>() = S_.transpose();
+  S->swap(S_);
+  rhs->swap(rhs_);
+  auto list = [this](const std::vector<int>& from, std::vector<MarginalBlock>* out) {
+    out->clear();
+    for (int b : from) out->push_back({blocks_[b].user, blocks_[b].size, blocks_[b].tangent, blocks_[b].t_off});
+  };
+  list(marg_dropped_, dropped);
+  list(marg_kept_, kept);
 }
 
 // One residual block: Evaluate, the ambient Jacobians mapped to the tangent by PlusJacobian, the loss applied
@@ -587,17 +652,19 @@ int WindowSystem::cameraOffset(const double* block) const {
   return it == block_index_.end() || blocks_[it->second].eliminated ? -1 : blocks_[it->second].t_off;
 }
 
-bool WindowSystem::reduce(const Eigen::VectorXd& reg, double eps) {
-  S_ = Hcc_;
+bool WindowSystem::reduce(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::VectorXd& reg,
+                          double eps, const std::vector<char>* only) {
+  S_ = H;
   S_.diagonal() += reg.head(num_camera_);
-  rhs_ = g_.head(num_camera_);
+  rhs_ = g.head(num_camera_);
   // S = H_cc - sum_l w_l w_l^T / e_l (upper triangle), rhs = g_c - sum_l w_l g_l / e_l, e_l = h_l + reg_l.
   for (int l = 0; l < num_landmarks_; ++l) {
+    if (only && !(*only)[l]) continue;
     const Landmark& lm = landmarks_[l];
     const double e = h_(l) + reg(num_camera_ + l);
     if (eps < 0.0 && !(e > 0.0)) return false;
     if (eps >= 0.0 && !(e > eps)) continue;
-    const double inv = 1.0 / e, gl = g_(num_camera_ + l);
+    const double inv = 1.0 / e, gl = g(num_camera_ + l);
     for (int s1 = lm.first_seg; s1 < lm.first_seg + lm.num_segs; ++s1) {
       const Segment& a = segments_[s1];
       rhs_.segment(a.t_off, a.len).noalias() -= (inv * gl) * w_.segment(a.w_off, a.len);

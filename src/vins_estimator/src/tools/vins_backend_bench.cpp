@@ -2,6 +2,7 @@
 // features, 20 Hz stereo, 200 Hz IMU), wall and thread CPU time per update, per module. ROS-free.
 //   vins_backend_bench [--config YAML] [--seconds S] [--features N] [--window N] [--max-solver-time S]
 //                      [--sigma-px PX] [--cam-rate HZ] [--seed N] [--small-gain G]
+//                      [--relinearize-marginalization 1] (the keyframe prior linearized again after the solve)
 // Also prints where the local BA's time goes (Problem build and ceres::Solve in thread CPU, Ceres' Summary split)
 // and the ATE after posyaw alignment, so speed changes can be weighed against accuracy.
 #include <sys/resource.h>
@@ -26,7 +27,8 @@ using vins_core::threadCpuMs;
 
 int usage(const char* why) {
   std::fprintf(stderr, "vins_backend_bench: %s\nusage: vins_backend_bench [--config YAML] [--seconds S] "
-                       "[--features N] [--window N] [--max-solver-time S] [--sigma-px PX] [--cam-rate HZ] [--seed N] [--small-gain G]\n", why);
+                       "[--features N] [--window N] [--max-solver-time S] [--sigma-px PX] [--cam-rate HZ] [--seed N] [--small-gain G]\n"
+                       "       [--relinearize-marginalization 1]\n", why);
   return 2;
 }
 
@@ -36,6 +38,7 @@ struct Options {
   int window = 10;
   double solver_time = -1, sigma = -1;
   double small_gain = -1;  // SmallGainStop threshold (0 = off); default: the config's
+  bool relinearize_marginalization = false;  // EstimatorConfig::marginalize_from_solve off
 };
 
 // -1 to go on, else the exit code.
@@ -58,6 +61,7 @@ int parseArgs(int argc, char** argv, Options* o) {
       else if (a == "--cam-rate") o->sim.cam_rate_hz = std::stod(v);
       else if (a == "--seed") o->sim.seed = std::stoul(v);
       else if (a == "--small-gain") o->small_gain = std::stod(v);
+      else if (a == "--relinearize-marginalization") o->relinearize_marginalization = std::stoi(v) != 0;
       else return usage(("unknown option " + a).c_str());
     } catch (const std::exception&) {
       return usage(("bad value for " + a + ": " + v).c_str());
@@ -158,6 +162,7 @@ int main(int argc, char** argv) {
   if (o.solver_time > 0) cfg.max_solver_time = o.solver_time;
   if (o.sigma > 0) cfg.reprojection_sigma_px = o.sigma;
   if (o.small_gain >= 0) cfg.ba_small_gain = o.small_gain;
+  if (o.relinearize_marginalization) cfg.marginalize_from_solve = false;
   cfg.calib = vins_sim::simCalib();
   cfg.imu = vins_sim::imuNoise(o.sim);
   const Flight fl = fly(cfg, vins_sim::simulate(vins_sim::Trajectory(), o.sim));
