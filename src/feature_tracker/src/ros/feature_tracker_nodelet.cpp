@@ -24,10 +24,13 @@ class FeatureTrackerNodelet : public nodelet::Nodelet {
       ros::requestShutdown();
     }
   }
-  std::unique_ptr<TrackerRos> shell_;
-  // Declared after the shell, so destroyed before it: its destructor joins the thread, and no callback runs while
-  // the shell goes.
+  // Declared before the shell, so destroyed after it: the shell's subscriptions hand messages to its queue until
+  // they are gone (a queue destroyed first crashed the manager at shutdown: boost::lock_error). Stopped first.
   vins_core::CallbackThread thread_;
+  std::unique_ptr<TrackerRos> shell_;
+
+ public:
+  ~FeatureTrackerNodelet() override { thread_.stop(); }  // no callback runs while the shell goes
 };
 
 }  // namespace feature_tracker

@@ -23,10 +23,13 @@ class EstimatorNodelet : public nodelet::Nodelet {
       ros::requestShutdown();  // ends the manager: roslaunch (required="true") stops instead of hanging
     }
   }
-  std::unique_ptr<EstimatorRos> shell_;
-  // Declared after the shell, so destroyed before it: its destructor joins the thread, and no callback runs while
-  // the shell goes.
+  // Declared before the shell, so destroyed after it: the shell's subscriptions hand messages to its queue until
+  // they are gone (a queue destroyed first crashed the manager at shutdown: boost::lock_error). Stopped first.
   vins_core::CallbackThread thread_;
+  std::unique_ptr<EstimatorRos> shell_;
+
+ public:
+  ~EstimatorNodelet() override { thread_.stop(); }  // no callback runs while the shell goes
 };
 
 }  // namespace vins_estimator

@@ -5,6 +5,8 @@
 // microseconds on a virtual machine (docs/benchmarks.md "Timing"). With its own queue and spinner thread, a
 // message wakes one thread, as in a plain node; the callbacks of the nodelet still run one at a time, and
 // publications between nodelets of one manager stay zero-copy (that does not depend on the queue).
+// Teardown order: stop() first, then destroy what subscribed through handle(), then this. roscpp's subscriptions
+// add callbacks to the queue from its own threads until they are destroyed, so the queue must outlive them.
 #pragma once
 
 #include <ros/callback_queue.h>
