@@ -129,10 +129,9 @@ class Estimator {
   int64_t last_stamp_ = INT64_MIN;  // camera stamp of the last accepted frame (acceptStamp)
   bool newest_keyframe_ = false;
   // optimize(): frame 0's prior from the local BA's solution (marginalize_from_solve), for the slide of the frame
-  // stamped solved_prior_stamp_; its cost goes to the marginalization's time, not the local BA's.
+  // stamped solved_prior_stamp_; its cost is in timing_.marginalization_ms, not the local BA's.
   std::shared_ptr<MarginalizationInfo> solved_prior_;
   int64_t solved_prior_stamp_ = INT64_MIN;
-  double solved_prior_wall_ms_ = 0.0, solved_prior_cpu_ms_ = 0.0;
   int solved_marginalizations_ = 0;
   bool gap_just_closed_ = false;  // this frame ended a bridged gap (its long interval has its event already)
   EstimatorStatus status_ = EstimatorStatus::kInitializing;

@@ -18,6 +18,11 @@ namespace vins_estimator {
 Eigen::Matrix3d gaugeRotation(const Eigen::Matrix3d& R0_before, const Eigen::Matrix3d& R0,
                               EstimatorConfig::GaugeAnchor mode);
 
+// The move of one pose block (p, q: p -> dR (p - p_from) + p_to, q -> dR q) and of one speed-bias block's velocity
+// (v -> dR v); the window's frames and the prior's linearization point (MarginalizationInfo::moveGauge) move alike.
+void movePoseBlock(const Eigen::Matrix3d& dR, const Eigen::Vector3d& p_from, const Eigen::Vector3d& p_to, double* pose);
+void moveSpeedBiasBlock(const Eigen::Matrix3d& dR, double* speed_bias);
+
 // Applies it to frames 0..idx: p -> dR (p - p0) + p0_before, q -> dR q, v -> dR v. Returns dR.
 Eigen::Matrix3d anchorGauge(SlidingWindow& w, int idx, const Eigen::Vector3d& p0_before, const Eigen::Quaterniond& q0_before,
                  EstimatorConfig::GaugeAnchor mode);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -40,9 +41,9 @@ class LocalBa {
   // them (the same blocks and factors it solved); takeSolvedPrior() hands that prior out.
   void solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowPrior& prior, bool keyframe,
              const Eigen::Vector3d& g_w, vins_core::BackendTiming* timing, bool marginalize_oldest = false);
-  // The last solve's prior of frame 0 and what it cost (wall and thread CPU ms, part of the solve's time); null
-  // if the solve gave none (not asked, not usable, or not positive definite enough to factor).
-  std::shared_ptr<MarginalizationInfo> takeSolvedPrior(double* wall_ms, double* cpu_ms);
+  // The last solve's prior of frame 0 (its cost in the solve's timing->marginalization_ms and _cpu_ms, not in
+  // ba_solve_cpu_ms); null if the solve gave none (not asked, not usable, or not positive definite enough to factor).
+  std::shared_ptr<MarginalizationInfo> takeSolvedPrior() { return std::move(solved_prior_); }
   // The newest frame's covariance at the last solve (before the gauge anchor; invalid when pose_covariance is off).
   const StateCovariance& newestCovariance() const { return covariance_; }
   void setStandstill(const StandstillWindow* s) { standstill_ = s; }  // zero-velocity factors (standstill.h)
@@ -83,7 +84,6 @@ class LocalBa {
   std::vector<double*> depth_blocks_;    // &ba_depths_[u], the blocks it eliminates
   ResidualList list_;                    // ba_solver: schur: the window's residual blocks, kept across updates
   std::shared_ptr<MarginalizationInfo> solved_prior_;  // marginalize_oldest: see takeSolvedPrior()
-  double solved_prior_wall_ms_ = 0.0, solved_prior_cpu_ms_ = 0.0;
   std::shared_ptr<MarginalizationInfo> marginalizeSolved();  // from window_solver_, while the factors live
 };
 

@@ -166,8 +166,8 @@ EstimatorStatus Estimator::processFrame(const vins_core::FeatureFrame& camera_fr
   if (window_.frames() == cfg_.window_size + 1) {
     const Stopwatch sw_marg;
     slideWindow(newest_keyframe_, tracking_);
-    timing_.marginalization_ms = sw_marg.wallMs() + solved_prior_wall_ms_;
-    timing_.marginalization_cpu_ms = sw_marg.cpuMs() + solved_prior_cpu_ms_;
+    timing_.marginalization_ms += sw_marg.wallMs();  // after the solved prior's share (optimize())
+    timing_.marginalization_cpu_ms += sw_marg.cpuMs();
   }
   finishTiming(sw_total);
   return status_;
@@ -415,13 +415,9 @@ void Estimator::optimize(int idx) {
   }
   // A keyframe in a full window slides frame 0 into the prior after this solve: prepared from the solve itself.
   const bool marginalize_oldest = cfg_.marginalize_from_solve && newest_keyframe_ && idx == cfg_.window_size;
-  solved_prior_.reset();
-  solved_prior_wall_ms_ = solved_prior_cpu_ms_ = 0.0;
   local_ba_.solve(window_, idx, fm_, prior_, newest_keyframe_, g_w_, &timing_, marginalize_oldest);
-  if (marginalize_oldest) {
-    solved_prior_ = local_ba_.takeSolvedPrior(&solved_prior_wall_ms_, &solved_prior_cpu_ms_);
-    solved_prior_stamp_ = window_.stamp(idx);
-  }
+  solved_prior_ = local_ba_.takeSolvedPrior();
+  solved_prior_stamp_ = window_.stamp(idx);
   const Eigen::Vector3d p0_solved = Eigen::Map<const Eigen::Vector3d>(window_.pose(0));
   const Eigen::Matrix3d dR =
       free_gauge ? anchorGauge(window_, idx, p0_before, q0_before, cfg_.gauge_anchor) : Eigen::Matrix3d::Identity();
@@ -444,8 +440,8 @@ void Estimator::optimize(int idx) {
     shift = [&motion, td = window_.td()](const Landmark& lm, size_t o) { return motion.shift(lm, o, td); };
   }
   fm_.removeOutliers(window_.poses(idx), shift);
-  timing_.local_ba_ms = sw.wallMs() - solved_prior_wall_ms_;
-  timing_.local_ba_cpu_ms = sw.cpuMs() - solved_prior_cpu_ms_;
+  timing_.local_ba_ms = sw.wallMs() - timing_.marginalization_ms;
+  timing_.local_ba_cpu_ms = sw.cpuMs() - timing_.marginalization_cpu_ms;
 }
 
 void Estimator::slideWindow(bool keyframe, bool tracking) {

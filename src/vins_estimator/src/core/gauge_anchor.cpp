@@ -27,14 +27,22 @@ Eigen::Matrix3d anchorGauge(SlidingWindow& w, int idx, const Eigen::Vector3d& p0
   const Eigen::Matrix3d R0 = Eigen::Map<const Eigen::Quaterniond>(w.pose(0) + 3).toRotationMatrix();
   const Eigen::Matrix3d dR = gaugeRotation(q0_before.toRotationMatrix(), R0, mode);
   for (int k = 0; k <= idx; ++k) {
-    Eigen::Map<Eigen::Vector3d> p(w.pose(k));
-    Eigen::Map<Eigen::Quaterniond> q(w.pose(k) + 3);
-    Eigen::Map<Eigen::Vector3d> v(w.speedBias(k));
-    p = dR * (p - p0) + p0_before;
-    q = Eigen::Quaterniond(dR * q.toRotationMatrix()).normalized();
-    v = dR * v;
+    movePoseBlock(dR, p0, p0_before, w.pose(k));
+    moveSpeedBiasBlock(dR, w.speedBias(k));
   }
   return dR;
+}
+
+void movePoseBlock(const Eigen::Matrix3d& dR, const Eigen::Vector3d& p_from, const Eigen::Vector3d& p_to, double* pose) {
+  Eigen::Map<Eigen::Vector3d> p(pose);
+  Eigen::Map<Eigen::Quaterniond> q(pose + 3);
+  p = dR * (p - p_from) + p_to;
+  q = Eigen::Quaterniond(dR * q.toRotationMatrix()).normalized();
+}
+
+void moveSpeedBiasBlock(const Eigen::Matrix3d& dR, double* speed_bias) {
+  Eigen::Map<Eigen::Vector3d> v(speed_bias);
+  v = dR * v;
 }
 
 }  // namespace vins_estimator

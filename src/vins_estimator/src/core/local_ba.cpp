@@ -164,7 +164,6 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
   };
   restartPools();
   solved_prior_.reset();
-  solved_prior_wall_ms_ = solved_prior_cpu_ms_ = 0.0;
   if (cfg_.estimate_td) motion_.update(w, idx);
   const bool fixed_ext = !cfg_.estimate_extrinsic;
   for (int c = 0; c < 2; ++c) fixed_ext_.set(c, w.extrinsic(c));
@@ -218,13 +217,13 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
     if (marginalize) {  // here: the owned factors (prior, IMU) are alive until solve() returns
       const vins_core::Stopwatch sw;
       solved_prior_ = marginalizeSolved();
-      solved_prior_wall_ms_ = sw.wallMs();
-      solved_prior_cpu_ms_ = sw.cpuMs();
+      timing->marginalization_ms = sw.wallMs();
+      timing->marginalization_cpu_ms = sw.cpuMs();
     }
   } else {
     solveCeres(&problem, w, idx, keyframe, timing);
   }
-  timing->ba_solve_cpu_ms = threadCpuMs() - solve_cpu0 - solved_prior_cpu_ms_;  // the prior is the marginalization's
+  timing->ba_solve_cpu_ms = threadCpuMs() - solve_cpu0 - timing->marginalization_cpu_ms;  // the prior's, apart
   const double cov_cpu0 = threadCpuMs();
   covariance_ = cfg_.pose_covariance ? newestStateCovariance(problem, w.pose(0), w.pose(idx), w.speedBias(idx))
                                      : StateCovariance();
@@ -232,12 +231,6 @@ void LocalBa::solve(SlidingWindow& w, int idx, FeatureManager& fm, const WindowP
   for (int u = 0; u < used; ++u) ba_landmarks_[u]->inv_depth = ba_depths_[u];
   // Quaternion blocks stay unit (the manifold keeps them so); guard against drift of the sign convention.
   for (int k = 0; k <= idx; ++k) Eigen::Map<Eigen::Quaterniond>(w.pose(k) + 3).normalize();
-}
-
-std::shared_ptr<MarginalizationInfo> LocalBa::takeSolvedPrior(double* wall_ms, double* cpu_ms) {
-  *wall_ms = solved_prior_wall_ms_;
-  *cpu_ms = solved_prior_cpu_ms_;
-  return std::move(solved_prior_);
 }
 
 std::shared_ptr<MarginalizationInfo> LocalBa::marginalizeSolved() {

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "vins_estimator/factors/pose_manifold.h"
+#include "vins_estimator/gauge_anchor.h"
 #include "vins_estimator/robust_loss.h"
 #include "vins_estimator/window_system.h"
 
@@ -360,13 +361,11 @@ void MarginalizationInfo::moveGauge(const Eigen::Matrix3d& dR, const Eigen::Vect
     const int off = keep_block_idx[i] - m;
     Eigen::VectorXd& x0 = keep_block_data[i];
     if (keep_block_size[i] == 7 && listed(poses, keep_block_addr[i])) {
-      x0.head<3>() = dR * (x0.head<3>() - p_from) + p_to;
-      Eigen::Map<Eigen::Quaterniond> q(x0.data() + 3);
-      q = Eigen::Quaterniond(dR * q.toRotationMatrix()).normalized();  // as anchorGauge moves the window
+      movePoseBlock(dR, p_from, p_to, x0.data());  // as anchorGauge moves the window
       turnColumns(off);
       turnColumns(off + 3);
     } else if (keep_block_size[i] == 9 && listed(speed_biases, keep_block_addr[i])) {
-      x0.head<3>() = dR * x0.head<3>();
+      moveSpeedBiasBlock(dR, x0.data());
       turnColumns(off);
     }
   }
