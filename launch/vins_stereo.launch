@@ -16,12 +16,15 @@
           required="true">
       <param name="num_worker_threads" value="4"/>
     </node>
+    <!-- Both loaded without a bond (the no-bond option): each load process unloads its nodelet on Ctrl-C, and
+         roslaunch sees the manager die itself. Open bonds crashed the manager's destructor when a launch was
+         stopped while the nodelets were loading (docs/architecture.md, "Packages and the include graph"). -->
     <node pkg="nodelet" type="nodelet" name="feature_tracker" output="$(arg output)" required="true"
-          args="load feature_tracker/FeatureTrackerNodelet $(arg manager)">
+          args="load feature_tracker/FeatureTrackerNodelet $(arg manager) --no-bond">
       <param name="config_file" value="$(arg config)"/>
     </node>
     <node pkg="nodelet" type="nodelet" name="vins_estimator" output="$(arg output)" required="true"
-          args="load vins_estimator/EstimatorNodelet $(arg manager)">
+          args="load vins_estimator/EstimatorNodelet $(arg manager) --no-bond">
       <param name="config_file" value="$(arg config)"/>
       <param name="output_dir" value="$(arg output_dir)"/>
     </node>

@@ -84,3 +84,41 @@ def test_bag_launch_refuses_an_output_folder_it_cannot_create(tmp_path):
     assert f"cannot create the output folder {blocker / 'out'}" in screen
     assert "REQUIRED process [recorder" in screen   # the run stopped instead of going on without its bag
     assert not (blocker.parent / "out").exists()
+    assert "lock_error" not in screen and "terminate called" not in screen   # the manager shut down cleanly
+
+
+def test_a_nodelet_that_cannot_start_is_refused_and_the_manager_survives(tmp_path):
+    """The estimator nodelet cannot create its output folder: its `nodelet load` fails (the manager's Loader drops
+    a nodelet whose onInit throws) and, required, ends the launch naming vins_estimator. The manager itself does not
+    go down first or crash: it used to shut ROS down from onInit, which raced roslaunch's kill and died in nodelet's
+    ~Loader with boost::lock_error (2 of 6 runs of the test above, ros/nodelet_core#99). No bag, no recorder: the
+    estimator's refusal is the only way this launch ends."""
+    from vins_py_tools.demo import first_required_death
+    micro_bag()   # the same requirements (roslaunch, install/setup.bash)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder\n")
+    launch = tmp_path / "estimator_only.launch"
+    launch.write_text(f"""<launch>
+  <include file="{REPO_ROOT / 'launch' / 'vins_stereo.launch'}">
+    <arg name="output_dir" value="{blocker / 'out'}"/>
+  </include>
+</launch>
+""")
+    port = free_port()
+    script = f'source "{REPO_ROOT / "install" / "setup.bash"}" && exec roslaunch -p {port} {launch}'
+    sup = Supervisor()
+    log = tmp_path / "roslaunch.log"
+    proc = sup.start(["bash", "-c", script], log, env=ros_env(tmp_path / "ros_home", port), cwd=REPO_ROOT)
+    try:
+        sup.wait(proc, 120.0)
+    finally:
+        left = sup.shutdown()
+    assert not left, f"processes left after roslaunch ended: {left}"
+    screen = log.read_text(errors="replace")
+    print(screen[-2500:])
+    assert f"vins_estimator cannot start: cannot create output directory {blocker / 'out'}" in screen
+    death = first_required_death(log)
+    assert death is not None and death[0].startswith("vins_estimator-"), death   # the loader, not the manager
+    assert "exit code 255" in death[1], death                                    # `nodelet load` refused
+    assert "lock_error" not in screen and "terminate called" not in screen
+    assert not (tmp_path / "ros_home" / "core").exists()

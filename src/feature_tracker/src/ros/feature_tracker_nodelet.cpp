@@ -18,10 +18,13 @@ class FeatureTrackerNodelet : public nodelet::Nodelet {
       shell_ = std::make_unique<TrackerRos>(thread_.handle(getNodeHandle()), getPrivateNodeHandle());
       thread_.start();
     } catch (const std::exception& e) {
-      // A nodelet cannot exit the manager's process by itself; shutting ROS down ends the manager with the error
-      // logged, and roslaunch (required="true") stops the launch instead of hanging.
       NODELET_FATAL("feature_tracker cannot start: %s", e.what());
-      ros::requestShutdown();
+      // Refused, not shut down: the manager's Loader drops a nodelet whose onInit throws, so no bond is made to
+      // its `nodelet load` process, which exits non-zero (required="true" then ends the launch); the manager,
+      // perhaps shared with other nodelets, keeps running. ros::requestShutdown here used to race roslaunch: a
+      // bond made for a loader already killed broke while the manager shut down, and nodelet's ~Loader ran its
+      // pending unload on a destroyed mutex (boost::lock_error, ros/nodelet_core#99).
+      throw;
     }
   }
   // Declared before the shell, so destroyed after it: the shell's subscriptions hand messages to its queue until
