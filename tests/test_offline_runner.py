@@ -5,6 +5,7 @@ and on small hand-made bags.
 """
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -104,6 +105,34 @@ def test_same_input_gives_the_same_trajectory(vins_offline: Path, euroc_micro: P
     fe = (outs[0] / "timing_frontend.csv").read_text().splitlines()
     assert len(fe) == 96, f"{len(fe) - 1} front-end timing rows for 95 stereo pairs"
     print(f"determinism: {n} identical poses in two runs")
+
+
+def test_rate_paces_the_input_by_its_stamps_and_keeps_the_results(vins_offline: Path, euroc_micro: Path,
+                                                                   tmp_path: Path) -> None:
+    """--rate R hands each message on at its stamp's place in the input over R (rosbag play -r R): the run lasts
+    the data's span over R, and the outputs are those of the unpaced run (bench timing measures live-input CPU so)."""
+    outs, walls = [], []
+    for k, extra in enumerate(([], ["--rate", "2"])):
+        out = tmp_path / f"run{k}"
+        r = run(vins_offline, "--asl", str(euroc_micro), "--output", str(out), *extra)
+        assert r.returncode == 0, r.stderr
+        outs.append(out)
+        walls.append(json.loads((out / "summary.json").read_text())["wall_s"])
+    span_s = json.loads((outs[0] / "summary.json").read_text())["data_s"]   # the stamps fed, first to last
+    assert span_s > 4.0
+    print(f"--rate 2: wall {walls[1]:.2f} s for {span_s:.2f} s of data (unpaced {walls[0]:.2f} s)")
+    assert walls[1] >= 0.95 * span_s / 2 and walls[1] > walls[0]   # unpaced: ~1.3 s
+    assert walls[1] < span_s / 2 + 5.0   # paced, not stalled
+    assert (outs[0] / "trajectory.tum").read_text() == (outs[1] / "trajectory.tum").read_text()
+    assert (outs[0] / "imu_propagate.tum").read_text() == (outs[1] / "imu_propagate.tum").read_text()
+
+
+@pytest.mark.parametrize("rate", ["0", "-1", "fast", "nan"])
+def test_bad_rate_is_refused(vins_offline: Path, euroc_micro: Path, tmp_path: Path, rate: str) -> None:
+    out = tmp_path / "out"
+    r = run(vins_offline, "--asl", str(euroc_micro), "--output", str(out), "--rate", rate)
+    assert r.returncode == 2 and f"--rate needs a positive number, got {rate}" in r.stderr, r.stderr
+    assert not (out / "trajectory.tum").exists()
 
 
 # --------------------------------------------------------------------------------------------- bad input

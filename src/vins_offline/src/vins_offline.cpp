@@ -9,13 +9,16 @@
 //   vins_offline --config CFG --features DIR --output DIR   (the estimator alone on externally tracked features,
 //                                                           layout in vins_estimator/feature_csv.h)
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <iostream>
 #include <map>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "feature_tracker/memory_policy.h"
 #include "feature_tracker/opencv_threads.h"
@@ -35,7 +38,7 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: vins_offline --config CFG (--asl DIR | --bag FILE | --features DIR) --output DIR [--no-imu-prediction]\n"
-    "                    [--realtime-solver-cap] [--quiet]\n"
+    "                    [--realtime-solver-cap] [--rate R] [--quiet]\n"
     "       vins_offline --config CFG (--asl DIR | --bag FILE) --check\n"
     "  --config FILE          VINS-Stereo YAML (e.g. config/euroc/euroc_stereo_imu.yaml)\n"
     "  --asl DIR              EuRoC/ASL folder (DIR or DIR/mav0 with cam0, cam1, imu0)\n"
@@ -45,11 +48,14 @@ constexpr const char* kUsage =
     "  --output DIR           run outputs (trajectory.tum, imu_propagate.tum, timing_*.csv, ...)\n"
     "  --no-imu-prediction    front end without the eq. 1-5 KLT prediction\n"
     "  --realtime-solver-cap  keep the config's max_solver_time (faster on slow machines, not deterministic)\n"
+    "  --rate R               play the input at R x real time by its stamps, as rosbag play -r R (default: as fast\n"
+    "                         as the CPU allows); same results, the CPU cost of live input (vins-tools bench timing)\n"
     "  --check                check the config and the input (topics, counts, image size), write nothing, exit\n";
 
 struct Args {
   std::string config, asl, bag, features, output;
   bool imu_prediction = true, solver_cap = false, quiet = false, check = false;
+  double rate = 0.0;  // --rate: 0 = unpaced
 };
 
 bool parseArgs(int argc, char** argv, Args* a, std::string* err) {
@@ -77,6 +83,15 @@ bool parseArgs(int argc, char** argv, Args* a, std::string* err) {
       a->imu_prediction = false;
     } else if (k == "--realtime-solver-cap") {
       a->solver_cap = true;
+    } else if (k == "--rate") {
+      std::string v;
+      if (!value(&v)) return false;
+      char* end = nullptr;
+      a->rate = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !(a->rate > 0.0) || !std::isfinite(a->rate)) {
+        *err = "--rate needs a positive number, got " + v;
+        return false;
+      }
     } else if (k == "--quiet") {
       a->quiet = true;
     } else if (k == "--check") {
@@ -297,6 +312,30 @@ void printSummary(const vins_estimator::RunSummary& summary) {
                summary.data_s, summary.wall_s, summary.cpu_s);
 }
 
+// --rate: each message is handed on when the wall clock reaches its stamp's place in the input, scaled by the rate
+// (rosbag play's schedule: the first message at once, stamps jumping back restart the schedule). The pipeline
+// sleeps in between as it does on live input; only the wall time and the CPU cost change, not the results.
+class Pacer {
+ public:
+  explicit Pacer(double rate) : rate_(rate) {}
+  void waitFor(int64_t stamp_ns) {
+    if (rate_ <= 0.0) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (first_ns_ == INT64_MIN || stamp_ns < last_ns_) {
+      first_ns_ = stamp_ns;
+      start_ = now;
+    }
+    last_ns_ = stamp_ns;
+    const auto due = start_ + std::chrono::nanoseconds(static_cast<int64_t>((stamp_ns - first_ns_) / rate_));
+    if (due > now) std::this_thread::sleep_until(due);
+  }
+
+ private:
+  double rate_;
+  int64_t first_ns_ = INT64_MIN, last_ns_ = INT64_MIN;
+  std::chrono::steady_clock::time_point start_;
+};
+
 // Streams the source through the pipeline into the run outputs; 3 on a read error mid-run.
 int runPipeline(const Args& args, vins_core::Source* source, const feature_tracker::TrackerConfig& tcfg,
                 const vins_estimator::EstimatorConfig& ecfg, const std::map<std::string, std::string>& overrides,
@@ -309,10 +348,20 @@ int runPipeline(const Args& args, vins_core::Source* source, const feature_track
   summary.imu_prediction = tcfg.use_imu_prediction;
 
   OfflinePipeline pipe(tcfg, ecfg, &out, &summary, args.quiet);
+  Pacer pacer(args.rate);
   vins_core::Sink sink;
-  sink.imu = [&](int64_t t, const Eigen::Vector3d& a, const Eigen::Vector3d& g) { pipe.imu(t, a, g); };
-  sink.stereo = [&](int64_t t, const cv::Mat& l, const cv::Mat& r) { pipe.stereo(t, l, r); };
-  sink.features = [&](const vins_core::FeatureFrame& f) { pipe.features(f); };
+  sink.imu = [&](int64_t t, const Eigen::Vector3d& a, const Eigen::Vector3d& g) {
+    pacer.waitFor(t);
+    pipe.imu(t, a, g);
+  };
+  sink.stereo = [&](int64_t t, const cv::Mat& l, const cv::Mat& r) {
+    pacer.waitFor(t);
+    pipe.stereo(t, l, r);
+  };
+  sink.features = [&](const vins_core::FeatureFrame& f) {
+    pacer.waitFor(f.stamp_ns);
+    pipe.features(f);
+  };
   sink.skipped = [&](const std::string& w, const std::string& r) { pipe.skipped(w, r); };
   int rc = 0;
   try {

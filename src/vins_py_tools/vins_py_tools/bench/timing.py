@@ -3,6 +3,10 @@
 1. Offline runner on the sequence (as fast as the CPU allows): per-module mean, median, p95 and rate (timing.py),
    the whole process's CPU seconds (rusage, all threads) per second of data, and the speed as a multiple of real time;
    once from the ASL folder (PNG decoding included) and once from the bag (raw images: the figure without decoding).
+   With the ROS pipeline also once from the bag paced at --rate (vins_offline --rate: each message at its stamp, as
+   rosbag play sends it): the same work and results as the unpaced run, on input that arrives as it does live. On
+   this machine (a KVM guest) that alone costs ~1.6x the unpaced CPU: a vCPU that idles between the 200 Hz IMU
+   samples runs slower after each wake-up (docs/benchmarks.md "Timing"). It separates that cost from ROS's own.
 2. ROS pipeline (launch/vins_stereo_bag.launch, rosbag play at --rate, private roscore port): the same table from the
    nodelets' CSVs and the CPU seconds of every process of the launch (psutil at 2 Hz, per process) per second of data.
 Default sequence: the embedded default (hover_then_fly, 65 s); `--sequence NAME` takes one of the accuracy suite.
@@ -40,10 +44,12 @@ OFFLINE_NO_DECODE_TARGET = 0.25
 ROS_VINS_TARGET = 0.30
 
 
-def bench_offline(args, source: Path, out: Path, from_bag: bool = False) -> dict:
-    """The offline runner on the ASL folder (PNG decoding included), or on the bag (raw images: no decoding)."""
-    run_dir = out / ("offline_bag" if from_bag else "offline")
+def bench_offline(args, source: Path, out: Path, from_bag: bool = False, paced: bool = False) -> dict:
+    """The offline runner on the ASL folder (PNG decoding included), or on the bag (raw images: no decoding), the
+    latter optionally paced at args.rate."""
+    run_dir = out / ("offline_bag_paced" if paced else "offline_bag" if from_bag else "offline")
     res = accuracy.run_offline(Path(args.runner), Path(args.config), source, run_dir,
+                               extra=["--rate", f"{args.rate:g}"] if paced else None,
                                source_flag="--bag" if from_bag else "--asl")
     status = "ok"
     if res.exit_code != 0:
@@ -52,8 +58,10 @@ def bench_offline(args, source: Path, out: Path, from_bag: bool = False) -> dict
                   else f"runner exit {res.exit_code}") + f" (see {res.log})"
         print(f"WARNING: {status}", file=sys.stderr)
     text, md, data_s = table_for(res.run_dir)
-    name = "offline runner from the bag (raw images, no decoding)" if from_bag else "offline runner"
-    return {"pipeline": name, "status": status, "from_bag": from_bag, "table": text, "markdown": md, "data_s": data_s,
+    name = ("offline runner from the bag (raw images, no decoding)" if from_bag else "offline runner")
+    if paced:
+        name = f"offline runner from the bag paced at rate {args.rate:g} (input as rosbag play sends it, no ROS)"
+    return {"pipeline": name, "status": status, "from_bag": from_bag and not paced, "paced": paced, "table": text, "markdown": md, "data_s": data_s,
             "wall_s": res.wall_s,
             "cpu_s": res.cpu_s, "cpu_per_data_s": res.cpu_s / data_s, "x_real_time": data_s / res.wall_s,
             "per_process": {"vins_offline": res.cpu_s}}
@@ -100,9 +108,14 @@ def cpu_lines(r: dict, markdown: bool) -> str:
     if r.get("from_bag"):
         s += (f"; {r['cpu_per_data_s'] / OFFLINE_NO_DECODE_TARGET:.2f}x the target of {OFFLINE_NO_DECODE_TARGET:g} "
               "without image decoding")
+    if r.get("paced") and "unpaced_cpu_s" in r:
+        s += f"; {r['cpu_s'] / r['unpaced_cpu_s']:.2f}x the CPU of the same run unpaced"
     if "vins_cpu_per_data_s" in r:
         s += (f"; VINS-Stereo processes alone (no roscore, roslaunch, rosbag) {r['vins_cpu_per_data_s']:.2f} "
               f"CPU s per s = {r['vins_cpu_per_data_s'] / ROS_VINS_TARGET:.2f}x the target of {ROS_VINS_TARGET:g}")
+    if "paced_cpu_s" in r:
+        s += (f" ({r['vins_cpu_per_data_s'] * r['data_s'] / r['paced_cpu_s']:.2f}x the paced offline runner's CPU, "
+              f"{r['vins_cpu_per_data_s'] * r['data_s'] / r['unpaced_cpu_s']:.2f}x the unpaced one's)")
     s += "; per process: " + ", ".join(f"{k} {v:.1f} s" for k, v in sorted(r["per_process"].items(),
                                                                            key=lambda kv: -kv[1]))
     return s if markdown else s.replace("**", "")
@@ -123,6 +136,8 @@ def run(args: argparse.Namespace) -> int:
         results.append(bench_offline(args, asl, out))
         if bags:
             results.append(bench_offline(args, bags[0], out, from_bag=True))
+            if not args.no_ros:
+                results.append(bench_offline(args, bags[0], out, from_bag=True, paced=True))
     if not args.no_ros:
         if not bags:
             raise ToolError(f"{sim}: the simulator wrote no .bag for the ROS pipeline")
@@ -133,6 +148,13 @@ def run(args: argparse.Namespace) -> int:
             if not results:
                 raise
             ros_failed = True  # the offline table is still printed, but the command fails
+    bag_runs = {("paced" if r.get("paced") else "bag"): r for r in results if r.get("paced") or r.get("from_bag")}
+    if "bag" in bag_runs and "paced" in bag_runs:  # the references of the paced and the ROS rows' ratios
+        for r in results:
+            if r.get("paced") or "vins_cpu_per_data_s" in r:
+                r["unpaced_cpu_s"] = bag_runs["bag"]["cpu_s"]
+            if "vins_cpu_per_data_s" in r:
+                r["paced_cpu_s"] = bag_runs["paced"]["cpu_s"]
     for r in results:
         print(f"\n=== {r['pipeline']}, {seq.name} ({r['data_s']:.1f} s of data)")
         print(r["table"])
