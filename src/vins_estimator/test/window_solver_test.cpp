@@ -25,7 +25,7 @@ const std::string kConfig = std::string(VINS_SOURCE_DIR) + "/config/euroc/euroc_
 struct Run {
   std::vector<Eigen::Vector3d> est, gt;
   std::vector<Eigen::Quaterniond> q;
-  int solves = 0, iterations = 0, keyframes = 0, solved_marginalizations = 0;
+  int solves = 0, iterations = 0, keyframes = 0, solved_marginalizations = 0, resets = 0;
 };
 
 Run runFlight(EstimatorConfig c, const vins_sim::SimOptions& so, const vins_sim::SimData& d) {
@@ -50,6 +50,7 @@ Run runFlight(EstimatorConfig c, const vins_sim::SimOptions& so, const vins_sim:
     r.gt.push_back(d.truth[f].p);
   }
   r.solved_marginalizations = e.solvedMarginalizations();
+  r.resets = e.resetCount();
   return r;
 }
 
@@ -149,6 +150,27 @@ TEST(WindowSolver, PriorFromTheSolveTracksAsTheRelinearizedPrior) {
   EXPECT_LT(dq, 0.01);
   EXPECT_LT(ate_solved, 1.25 * ate_again);
   EXPECT_LT(ate_solved, 0.02);
+}
+
+// Under the full-pose gauge anchor the move after each solve turns roll and pitch as well, which the IMU factors are
+// not invariant to: a prior from the solve, moved with the window, would no longer fit it (rendered V1_01 with the
+// real IMU: 17-18 resets in 30 s). That anchor keeps the prior linearized after the move, and tracks.
+TEST(WindowSolver, FullPoseAnchorLinearizesThePriorAfterTheMove) {
+  vins_sim::SimOptions so;
+  so.duration_s = 20.0;
+  so.cam_rate_hz = 10.0;
+  const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
+  EstimatorConfig c = EstimatorConfig::load(kConfig);
+  ASSERT_TRUE(c.marginalize_from_solve);
+  c.gauge_anchor = EstimatorConfig::GaugeAnchor::kFullPose;
+  const ::Run run = runFlight(c, so, d);
+  const double ate = vins_sim::alignPosYaw(run.est, run.gt).rmse;
+  std::printf("full-pose anchor: %d of %d keyframe updates from the solve, %d resets, ATE posyaw %.5f m\n",
+              run.solved_marginalizations, run.keyframes, run.resets, ate);
+  EXPECT_EQ(run.solved_marginalizations, 0);
+  EXPECT_EQ(run.resets, 0);
+  EXPECT_GT(run.est.size(), d.frames.size() * 9 / 10) << "tracked too few frames";
+  EXPECT_LT(ate, 0.05);  // measured 0.032 m: the full-pose anchor is the worse choice (yaw_position: 0.0056 m)
 }
 
 namespace {
