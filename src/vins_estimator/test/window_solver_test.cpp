@@ -28,6 +28,14 @@ struct Run {
   int solves = 0, iterations = 0, keyframes = 0, solved_marginalizations = 0, resets = 0;
 };
 
+// The flight of these tests: 20 s of the simulator's default trajectory, frames at 10 Hz.
+vins_sim::SimOptions flightOptions() {
+  vins_sim::SimOptions so;
+  so.duration_s = 20.0;
+  so.cam_rate_hz = 10.0;
+  return so;
+}
+
 Run runFlight(EstimatorConfig c, const vins_sim::SimOptions& so, const vins_sim::SimData& d) {
   c.reprojection_sigma_px = so.pixel_noise;
   c.max_solver_time = 2.0;  // the iteration limit binds, not the machine's load
@@ -56,9 +64,7 @@ Run runFlight(EstimatorConfig c, const vins_sim::SimOptions& so, const vins_sim:
 
 // Both solvers on one 20 s flight: the same number of iterations, the trajectories within `tol` [m, rad].
 void expectSameTrajectory(EstimatorConfig c, const char* what, double tol = 1e-6) {
-  vins_sim::SimOptions so;
-  so.duration_s = 20.0;
-  so.cam_rate_hz = 10.0;
+  const vins_sim::SimOptions so = flightOptions();
   const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
   c.ba_solver = BaSolver::kCeres;
   const Run ref = runFlight(c, so, d);
@@ -121,9 +127,7 @@ TEST(WindowSolver, SameStepsAsCeresWithExtrinsicsAndTd) {
 // after the solve, the td velocities of the solve's start), and the closed loop carries that: the trajectories
 // move apart by up to 13 mm (measured), bounded here at 3 cm and 10 mrad.
 TEST(WindowSolver, PriorFromTheSolveTracksAsTheRelinearizedPrior) {
-  vins_sim::SimOptions so;
-  so.duration_s = 20.0;
-  so.cam_rate_hz = 10.0;
+  const vins_sim::SimOptions so = flightOptions();
   const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
   EstimatorConfig c = EstimatorConfig::load(kConfig);
   ASSERT_EQ(c.ba_solver, BaSolver::kSchur);
@@ -156,9 +160,7 @@ TEST(WindowSolver, PriorFromTheSolveTracksAsTheRelinearizedPrior) {
 // not invariant to: a prior from the solve, moved with the window, would no longer fit it (rendered V1_01 with the
 // real IMU: 17-18 resets in 30 s). That anchor keeps the prior linearized after the move, and tracks.
 TEST(WindowSolver, FullPoseAnchorLinearizesThePriorAfterTheMove) {
-  vins_sim::SimOptions so;
-  so.duration_s = 20.0;
-  so.cam_rate_hz = 10.0;
+  const vins_sim::SimOptions so = flightOptions();
   const auto d = vins_sim::simulate(vins_sim::Trajectory(), so);
   EstimatorConfig c = EstimatorConfig::load(kConfig);
   ASSERT_TRUE(c.marginalize_from_solve);
