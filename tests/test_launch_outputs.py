@@ -34,14 +34,18 @@ def micro_bag() -> Path:
 
 def roslaunch(tmp_path: Path, bag: Path, out_dir: Path, rate: float = 1) -> tuple[int, str]:
     """The README's command line (plus a private port), run to its end; (exit code, screen output)."""
+    return run_launch(tmp_path, f"launch/vins_stereo_bag.launch bag:={bag} rate:={rate:g} output_dir:={out_dir}")
+
+
+def run_launch(tmp_path: Path, launch_args: str, timeout_s: float = 180.0) -> tuple[int, str]:
+    """`roslaunch -p PORT launch_args` from the repository root, run to its end; (exit code, screen output)."""
     port = free_port()
-    script = (f'source "{REPO_ROOT / "install" / "setup.bash"}" && exec roslaunch -p {port} '
-              f'launch/vins_stereo_bag.launch bag:={bag} rate:={rate:g} output_dir:={out_dir}')
+    script = f'source "{REPO_ROOT / "install" / "setup.bash"}" && exec roslaunch -p {port} {launch_args}'
     sup = Supervisor()
     log = tmp_path / "roslaunch.log"
     proc = sup.start(["bash", "-c", script], log, env=ros_env(tmp_path / "ros_home", port), cwd=REPO_ROOT)
     try:
-        code = sup.wait(proc, 180.0)
+        code = sup.wait(proc, timeout_s)
     finally:
         left = sup.shutdown()
     assert not left, f"processes left after roslaunch ended: {left}"
@@ -104,20 +108,10 @@ def test_a_nodelet_that_cannot_start_is_refused_and_the_manager_survives(tmp_pat
   </include>
 </launch>
 """)
-    port = free_port()
-    script = f'source "{REPO_ROOT / "install" / "setup.bash"}" && exec roslaunch -p {port} {launch}'
-    sup = Supervisor()
-    log = tmp_path / "roslaunch.log"
-    proc = sup.start(["bash", "-c", script], log, env=ros_env(tmp_path / "ros_home", port), cwd=REPO_ROOT)
-    try:
-        sup.wait(proc, 120.0)
-    finally:
-        left = sup.shutdown()
-    assert not left, f"processes left after roslaunch ended: {left}"
-    screen = log.read_text(errors="replace")
+    _, screen = run_launch(tmp_path, str(launch), timeout_s=120.0)
     print(screen[-2500:])
     assert f"vins_estimator cannot start: cannot create output directory {blocker / 'out'}" in screen
-    death = first_required_death(log)
+    death = first_required_death(tmp_path / "roslaunch.log")
     assert death is not None and death[0].startswith("vins_estimator-"), death   # the loader, not the manager
     assert "exit code 255" in death[1], death                                    # `nodelet load` refused
     assert "lock_error" not in screen and "terminate called" not in screen

@@ -19,12 +19,7 @@ class FeatureTrackerNodelet : public nodelet::Nodelet {
       thread_.start();
     } catch (const std::exception& e) {
       NODELET_FATAL("feature_tracker cannot start: %s", e.what());
-      // Refused, not shut down: the manager's Loader drops a nodelet whose onInit throws, so no bond is made to
-      // its `nodelet load` process, which exits non-zero (required="true" then ends the launch); the manager,
-      // perhaps shared with other nodelets, keeps running. ros::requestShutdown here used to race roslaunch: a
-      // bond made for a loader already killed broke while the manager shut down, and nodelet's ~Loader ran its
-      // pending unload on a destroyed mutex (boost::lock_error, ros/nodelet_core#99).
-      throw;
+      throw;  // refused: the Loader drops this nodelet, its `nodelet load` exits 255 (docs/architecture.md)
     }
   }
   // Declared before the shell, so destroyed after it: the shell's subscriptions hand messages to its queue until

@@ -417,8 +417,9 @@ void Estimator::optimize(int idx) {
   // Not under the full-pose anchor: its move turns roll and pitch too, which the IMU factors (gravity) are not
   // invariant to, so a prior linearized before the move no longer fits the window after it (V1_01 with the real
   // IMU: 17-18 resets in 30 s, against none with the prior linearized after the move).
-  const bool marginalize_oldest = cfg_.marginalize_from_solve && cfg_.gauge_anchor != EstimatorConfig::GaugeAnchor::kFullPose &&
-                                  newest_keyframe_ && idx == cfg_.window_size;
+  const bool marginalize_oldest = cfg_.marginalize_from_solve &&
+                                  cfg_.gauge_anchor != EstimatorConfig::GaugeAnchor::kFullPose && newest_keyframe_ &&
+                                  idx == cfg_.window_size;
   local_ba_.solve(window_, idx, fm_, prior_, newest_keyframe_, g_w_, &timing_, marginalize_oldest);
   solved_prior_ = local_ba_.takeSolvedPrior();
   solved_prior_stamp_ = window_.stamp(idx);

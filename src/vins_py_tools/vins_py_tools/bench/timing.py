@@ -45,12 +45,12 @@ ROS_VINS_TARGET = 0.30
 
 
 def bench_offline(args, source: Path, out: Path, from_bag: bool = False, paced: bool = False) -> dict:
-    """The offline runner on the ASL folder (PNG decoding included), or on the bag (raw images: no decoding), the
-    latter optionally paced at args.rate."""
+    """The offline runner on the ASL folder (PNG decoding included), or on the bag (raw images: no decoding), or on
+    the bag paced at args.rate (paced: source is the bag)."""
     run_dir = out / ("offline_bag_paced" if paced else "offline_bag" if from_bag else "offline")
     res = accuracy.run_offline(Path(args.runner), Path(args.config), source, run_dir,
                                extra=["--rate", f"{args.rate:g}"] if paced else None,
-                               source_flag="--bag" if from_bag else "--asl")
+                               source_flag="--bag" if from_bag or paced else "--asl")
     status = "ok"
     if res.exit_code != 0:
         # still tabulate what it wrote (a crash at exit leaves complete CSVs), but say so and fail the command
@@ -58,11 +58,10 @@ def bench_offline(args, source: Path, out: Path, from_bag: bool = False, paced: 
                   else f"runner exit {res.exit_code}") + f" (see {res.log})"
         print(f"WARNING: {status}", file=sys.stderr)
     text, md, data_s = table_for(res.run_dir)
-    name = ("offline runner from the bag (raw images, no decoding)" if from_bag else "offline runner")
-    if paced:
-        name = f"offline runner from the bag paced at rate {args.rate:g} (input as rosbag play sends it, no ROS)"
-    return {"pipeline": name, "status": status, "from_bag": from_bag and not paced, "paced": paced, "table": text, "markdown": md, "data_s": data_s,
-            "wall_s": res.wall_s,
+    name = (f"offline runner from the bag paced at rate {args.rate:g} (input as rosbag play sends it, no ROS)" if paced
+            else "offline runner from the bag (raw images, no decoding)" if from_bag else "offline runner")
+    return {"pipeline": name, "status": status, "from_bag": from_bag, "paced": paced, "table": text, "markdown": md,
+            "data_s": data_s, "wall_s": res.wall_s,
             "cpu_s": res.cpu_s, "cpu_per_data_s": res.cpu_s / data_s, "x_real_time": data_s / res.wall_s,
             "per_process": {"vins_offline": res.cpu_s}}
 
@@ -137,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
         if bags:
             results.append(bench_offline(args, bags[0], out, from_bag=True))
             if not args.no_ros:
-                results.append(bench_offline(args, bags[0], out, from_bag=True, paced=True))
+                results.append(bench_offline(args, bags[0], out, paced=True))
     if not args.no_ros:
         if not bags:
             raise ToolError(f"{sim}: the simulator wrote no .bag for the ROS pipeline")
