@@ -1,8 +1,14 @@
 """`vins-tools bench timing`: the CPU lines it prints, with the paced offline run as the reference of the ROS row
-(pure formatting of the results dicts; the runs themselves are measured by the command, not in tests)."""
+and the medians of repeated rounds (pure formatting of the results dicts; the runs themselves are measured by the
+command, not in tests)."""
 from __future__ import annotations
 
+import argparse
+
+import pytest
+
 from vins_py_tools.bench import timing
+from vins_py_tools.errors import ToolError
 
 
 def rows() -> list[dict]:
@@ -30,3 +36,28 @@ def test_ros_row_compares_its_own_processes_with_both_offline_runs():
     assert "(1.00x the paced offline runner's CPU, 1.60x the unpaced one's)" in line, line
     bag_line = timing.cpu_lines(rows()[0], markdown=True)
     assert "**0.20 CPU s per s of data**" in bag_line and "0.80x the target of 0.25" in bag_line
+
+
+def test_repeated_rounds_are_judged_by_their_medians():
+    rounds = []
+    for ros_vins, bag_cpu in ((0.26, 0.17), (0.36, 0.21), (0.30, 0.19)):
+        r = rows()
+        r[0]["cpu_per_data_s"] = bag_cpu
+        r[2]["vins_cpu_per_data_s"] = ros_vins
+        rounds.append(r)
+    lines = timing.median_lines(rounds, markdown=False)
+    assert len(lines) == 3, lines
+    assert lines[0].endswith("CPU s per s of data over 3 rounds: 0.170, 0.210, 0.190; median 0.190 = 0.760x the "
+                             "target of 0.25"), lines[0]
+    assert "target" not in lines[1]   # the paced run has none
+    assert lines[2].endswith("VINS-Stereo processes over 3 rounds: 0.260, 0.360, 0.300; median 0.300 = 1.000x the "
+                             "target of 0.3"), lines[2]
+    assert "median **0.300**" in timing.median_lines(rounds, markdown=True)[2]
+
+
+def test_no_round_is_refused(tmp_path):
+    p = argparse.ArgumentParser()
+    timing.add_arguments(p)
+    args = p.parse_args(["--repeat", "0", "--out", str(tmp_path)])
+    with pytest.raises(ToolError, match="--repeat 0"):
+        timing.run(args)

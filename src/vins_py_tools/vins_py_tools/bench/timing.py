@@ -10,6 +10,9 @@
 2. ROS pipeline (launch/vins_stereo_bag.launch, rosbag play at --rate, private roscore port): the same table from the
    nodelets' CSVs and the CPU seconds of every process of the launch (psutil at 2 Hz, per process) per second of data.
 Default sequence: the embedded default (hover_then_fly, 65 s); `--sequence NAME` takes one of the accuracy suite.
+`--repeat N` runs all of it N times, round by round (so that each round's runs see the same phase of a machine whose
+speed drifts: this VM's moves by up to 1.5x within an hour), prints the tables of the last round and the CPU figures
+of every round with their medians, and judges the targets by the medians.
 `--write-docs` puts the tables into docs/benchmarks.md between `<!-- timing:begin -->` and `<!-- timing:end -->`.
 """
 from __future__ import annotations
@@ -17,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import signal
+import statistics
 import sys
 from pathlib import Path
 
@@ -120,13 +124,72 @@ def cpu_lines(r: dict, markdown: bool) -> str:
     return s if markdown else s.replace("**", "")
 
 
+def median_lines(rounds: list[list[dict]], markdown: bool) -> list[str]:
+    """Per pipeline: the CPU per second of data of every round and its median, against its target if it has one."""
+    b = "**" if markdown else ""
+    lines = []
+    for i, r in enumerate(rounds[-1]):
+        key = "vins_cpu_per_data_s" if "vins_cpu_per_data_s" in r else "cpu_per_data_s"
+        vals = [rd[i][key] for rd in rounds if i < len(rd) and key in rd[i]]
+        med = statistics.median(vals)
+        what = "VINS-Stereo processes" if key == "vins_cpu_per_data_s" else "CPU s per s of data"
+        target = (ROS_VINS_TARGET if key == "vins_cpu_per_data_s"
+                  else OFFLINE_NO_DECODE_TARGET if r.get("from_bag") else None)
+        s = (f"{r['pipeline']}, {what} over {len(vals)} rounds: " + ", ".join(f"{v:.3f}" for v in vals)
+             + f"; median {b}{med:.3f}{b}")
+        if target is not None:
+            s += f" = {med / target:.3f}x the target of {target:g}"
+        lines.append(s)
+    return lines
+
+
 def run(args: argparse.Namespace) -> int:
-    out = Path(args.out)
+    if args.repeat < 1:
+        raise ToolError(f"--repeat {args.repeat}: give at least 1 round")
+    base = Path(args.out)
     seqs = {s.name: s for s in accuracy.suite()}
     if args.sequence not in seqs:
         raise ToolError(f"unknown sequence {args.sequence}; known: {', '.join(seqs)}")
     seq = seqs[args.sequence]
     sim = accuracy.ensure_sequence(seq, args.seed, args.duration, Path(args.cache), bag=not args.no_ros)
+    rounds: list[list[dict]] = []
+    ros_failed = False
+    for k in range(args.repeat):
+        out = base / f"round{k + 1}" if args.repeat > 1 else base
+        results, failed = run_round(args, sim, out)
+        rounds.append(results)
+        ros_failed = ros_failed or failed
+    results = rounds[-1]
+    for r in results:
+        print(f"\n=== {r['pipeline']}, {seq.name} ({r['data_s']:.1f} s of data)")
+        print(r["table"])
+        print(cpu_lines(r, markdown=False))
+        if r["status"] != "ok":
+            print(f"status: {r['status']}")
+    if args.repeat > 1:
+        print(f"\n=== CPU over the {args.repeat} rounds (tables above: the last)")
+        print("\n".join(median_lines(rounds, markdown=False)))
+    base.mkdir(parents=True, exist_ok=True)
+    (base / "results.json").write_text(json.dumps(results, indent=2, default=str) + "\n")
+    if args.repeat > 1:
+        (base / "rounds.json").write_text(json.dumps(rounds, indent=2, default=str) + "\n")
+    if args.write_docs:
+        cmd = "vins-tools bench timing " + " ".join(sys.argv[3:])
+        parts = [f"Command: `{cmd.strip()}` (sequence {seq.name}, seed {args.seed}; {accuracy.machine_line()})."]
+        for r in results:
+            parts += ["", f"**{r['pipeline']}**" + ("" if r["status"] == "ok" else f" ({r['status']})"), "",
+                      r["markdown"], "", cpu_lines(r, markdown=True)]
+        if args.repeat > 1:
+            parts += ["", f"**CPU over the {args.repeat} rounds** (tables above: the last round)", ""]
+            parts += [f"- {line}" for line in median_lines(rounds, markdown=True)]
+        accuracy.write_docs_block("timing", "\n".join(parts), Path(args.docs))
+        print(f"wrote the tables into {args.docs}")
+    ok = all(r["status"] == "ok" for rd in rounds for r in rd)
+    return 0 if ok and not ros_failed else 1
+
+
+def run_round(args: argparse.Namespace, sim: Path, out: Path) -> tuple[list[dict], bool]:
+    """One round: the offline runs and the ROS pipeline; the results and whether the ROS pipeline failed."""
     asl = accuracy.asl_root(sim)
     results = []
     ros_failed = False
@@ -154,23 +217,7 @@ def run(args: argparse.Namespace) -> int:
                 r["unpaced_cpu_s"] = bag_runs["bag"]["cpu_s"]
             if "vins_cpu_per_data_s" in r:
                 r["paced_cpu_s"] = bag_runs["paced"]["cpu_s"]
-    for r in results:
-        print(f"\n=== {r['pipeline']}, {seq.name} ({r['data_s']:.1f} s of data)")
-        print(r["table"])
-        print(cpu_lines(r, markdown=False))
-        if r["status"] != "ok":
-            print(f"status: {r['status']}")
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(results, indent=2, default=str) + "\n")
-    if args.write_docs:
-        cmd = "vins-tools bench timing " + " ".join(sys.argv[3:])
-        parts = [f"Command: `{cmd.strip()}` (sequence {seq.name}, seed {args.seed}; {accuracy.machine_line()})."]
-        for r in results:
-            parts += ["", f"**{r['pipeline']}**" + ("" if r["status"] == "ok" else f" ({r['status']})"), "",
-                      r["markdown"], "", cpu_lines(r, markdown=True)]
-        accuracy.write_docs_block("timing", "\n".join(parts), Path(args.docs))
-        print(f"wrote the tables into {args.docs}")
-    return 0 if all(r["status"] == "ok" for r in results) and not ros_failed else 1
+    return results, ros_failed
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -179,6 +226,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, help="seconds of the sequence (default: full length)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--rate", type=float, default=1.0, help="rosbag play rate for the ROS pipeline")
+    p.add_argument("--repeat", type=int, default=1, help="rounds of all runs; the CPU figures' medians over them")
     p.add_argument("--no-ros", action="store_true", help="offline runner only")
     p.add_argument("--no-offline", action="store_true", help="ROS pipeline only")
     p.add_argument("--config", default=str(default_config()))
