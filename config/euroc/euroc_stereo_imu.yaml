@@ -81,7 +81,7 @@ estimator:
   max_num_iterations: 5        # Ceres Dogleg iterations (paper 3.1)
   max_solver_time: 0.04        # [s]
   trust_region: dogleg         # dogleg | levenberg_marquardt
-  ba_solver: schur             # schur | ceres: local BA solver; schur = Ceres' steps on the depth-eliminated system, 0.34x the back end's CPU, accuracy suite 0.92x the ceres ATE over 3 seeds (4048eba, README "Results")
+  ba_solver: schur             # schur | ceres: local BA solver; schur = Ceres' steps on the depth-eliminated system, 0.34x the back end's CPU, accuracy suite 0.86x the ceres ATE over 3 seeds (ea6d6b7, docs/benchmarks.md "Back end")
   cauchy_scale: 1.0            # eq. 19, in pixel-normalized units (sqrt_info scaled)
   reprojection_sigma_px: 1.5   # visual measurement standard deviation [px]
   min_depth: 0.1               # [m]
