@@ -32,11 +32,7 @@ posyaw ATE 0.99 -> 1.09 cm, while v1_01_real_imu keeps 100d53fc; the pin holds p
 machines. Changed when a keyframe's prior came from the local BA's own last linearization (issue 14,
 `marginalize_from_solve`: keyframe updates 9.1 -> 6.5 ms in `bench backend`; accuracy suite 0.85x on the EuRoC
 trajectories over three seeds, docs/benchmarks.md "Back end"): hover_then_fly e8a3effc -> 570bc394, posyaw ATE
-1.09 -> 1.16 cm; v1_01_real_imu 100d53fc -> e27220ac, 0.92 -> 1.01 cm. Changed when a track matched in the last
-stereo pair took its own eq. 7 offset as the stereo KLT's guess, on one coarse level (issue 14,
-`stereo_pyramid_levels_tracked`; stereo matching 0.6-0.8x the time; the ideal suite over six seeds 1.03x on the
-EuRoC trajectories, 0.91x with the real IMU): hover_then_fly 570bc394 -> 722bde14, posyaw ATE 1.16 -> 1.06 cm;
-v1_01_real_imu e27220ac -> adc42ff9, 1.01 -> 1.08 cm. The runs below write into a long output path on purpose, the
+1.09 -> 1.16 cm; v1_01_real_imu 100d53fc -> e27220ac, 0.92 -> 1.01 cm. The runs below write into a long output path on purpose, the
 case that used to move the result. The embedded default's run is the session's shared one (conftest.py
 `embedded_default_run`, also judged by tests/test_hover_standstill.py and tests/test_offline_runner.py).
 """
@@ -55,8 +51,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "722bde148a6861f1e8507bd3b67a74e042e12d8f02dacc2f6b8175e9a26b8f5a",
-    "v1_01_real_imu": "adc42ff9110d37da2e49305b56ee97108422d59d7853bd45a669a003d0a63da1",
+    "hover_then_fly": "570bc394e1e928f92cfe816866e5bc3b56981331301f50056b1cbf646cfaec43",
+    "v1_01_real_imu": "e27220acabea97eccd5f50eb8191efa7ea12c371c088045c1ae13fe652db6492",
 }
 
 

@@ -57,7 +57,6 @@ feature_tracker:
   klt_pyramid_levels: 3        # top pyramid level of the temporal KLT without prediction
   klt_pyramid_levels_predicted: 2  # the same when eqs. 1-5 gave the guess (only translation is left to find)
   stereo_pyramid_levels: 3     # stereo KLT top level (3 reaches ~40 px off the eq. 6-7 guess: near objects)
-  stereo_pyramid_levels_tracked: 1  # the same for a feature matched in the last pair: its own eq. 7 offset is the guess
   stereo_sync_tolerance_ms: 3.0
   equalize: false              # CLAHE before tracking
   stereo_gain_compensation: true  # scale the right image to the left's median intensity before stereo KLT

@@ -117,16 +117,12 @@ TEST(TrackerConfig, LoadsAndChecksThePyramidLevelKeys) {
   EXPECT_EQ(c.klt_pyramid_levels, 3);
   EXPECT_EQ(c.klt_pyramid_levels_predicted, 2);
   EXPECT_EQ(c.stereo_pyramid_levels, 3);
-  EXPECT_EQ(c.stereo_pyramid_levels_tracked, 1);
   // Both are served from the left pyramid, so neither may exceed its top level.
   expectRefusal(mutated("klt_pyramid_levels_predicted: 2", "klt_pyramid_levels_predicted: 4"),
                 "feature_tracker.klt_pyramid_levels_predicted");
   expectRefusal(mutated("stereo_pyramid_levels: 3", "stereo_pyramid_levels: -1"),
                 "feature_tracker.stereo_pyramid_levels");
   expectRefusal(mutated("  stereo_pyramid_levels: 3[^\n]*\n", ""), "feature_tracker.stereo_pyramid_levels");
-  // The tracked features' stereo KLT runs on the right pyramid, which has stereo_pyramid_levels.
-  expectRefusal(mutated("stereo_pyramid_levels_tracked: 1", "stereo_pyramid_levels_tracked: 4"),
-                "feature_tracker.stereo_pyramid_levels_tracked");
 }
 
 // image_bit_depth [bits] of mono16 images and the top-level max_stamp_jump [s] (refusals in kBadValues).

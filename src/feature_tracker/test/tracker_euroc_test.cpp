@@ -55,7 +55,6 @@ TEST(TrackerEuroc, RealStereoPairsMeetTheFrontEndTargets) {
   size_t imu_i = 0;
   long features = 0, stereo = 0, prev_total = 0, survived = 0;
   int frames_after_first = 0, predicted = 0;
-  long own_offset = 0, own_offset_matched = 0, stereo_attempted = 0;
   std::vector<double> epipolar;
   std::map<int, int> last_count;  // id -> track_count in the previous frame
   std::set<int> retired;          // ids that disappeared
@@ -99,9 +98,6 @@ TEST(TrackerEuroc, RealStereoPairsMeetTheFrontEndTargets) {
       for (const auto& kv : last_count) survived += count.count(kv.first) ? 1 : 0;
       predicted += s.prediction_used ? 1 : 0;
       epipolar.insert(epipolar.end(), s.epipolar_px.begin(), s.epipolar_px.end());
-      own_offset += s.stereo_own_offset;
-      own_offset_matched += s.stereo_own_offset_matched;
-      stereo_attempted += s.stereo_attempted;
     }
     last_count = count;
   }
@@ -114,13 +110,6 @@ TEST(TrackerEuroc, RealStereoPairsMeetTheFrontEndTargets) {
               "%d frames\n",
               frames_after_first, mean_features, 100 * stereo_ratio, med_epi, 100 * survival, id_errors,
               static_cast<size_t>(max_id_seen + 1), predicted);
-  const double own_share = double(own_offset) / stereo_attempted, own_rate = double(own_offset_matched) / own_offset;
-  std::printf("[ measured ] stereo KLT from the track's own offset of the last pair: %.1f %% of the attempts, %.1f %% "
-              "of those matched\n", 100 * own_share, 100 * own_rate);
-  // Most right matches are kept from frame to frame on the near-static MAV, and those seeded by their own offset
-  // (one coarse level) match as well as the whole set does.
-  EXPECT_GE(own_share, 0.6);
-  EXPECT_GE(own_rate, 0.95);
   EXPECT_GE(mean_features, 150.0);
   EXPECT_GE(stereo_ratio, 0.75);
   EXPECT_LE(med_epi, 0.5);

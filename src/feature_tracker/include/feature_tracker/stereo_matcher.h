@@ -30,7 +30,6 @@ struct StereoMatch {
   KltResult klt = KltResult::kLost;
   bool epipolar_rejected = false;
   cv::Point2f predicted, right_uv;
-  cv::Point2f offset;  // right_uv minus its eq. 6 prediction: the feature's own eq. 7 offset (ok only)
   Eigen::Vector3d right_norm = Eigen::Vector3d::UnitZ();
   double epipolar_px = 0.0;
 };
@@ -46,13 +45,10 @@ class StereoMatcher {
   cv::Point2f predictRotationOnly(const cv::Point2f& left_uv) const;
 
   // Match every left feature; `left_norm` are their eq. 8 lifts. Updates the mean disparity d_bar of eq. 7
-  // from the accepted matches (|right - eq.6 prediction|). `own_offset`, if not empty, holds one entry per feature:
-  // its offset from the last pair (StereoMatch::offset), or NaN; a feature with one takes it as its eq. 7 offset
-  // instead of d_bar's and is matched with `klt_own` (fewer levels: only its disparity's change is left to find).
+  // from the accepted matches (|right - eq.6 prediction|).
   std::vector<StereoMatch> match(const Pyramid& left_pyr, const Pyramid& right_pyr,
                                  const std::vector<cv::Point2f>& left_uv,
-                                 const std::vector<Eigen::Vector3d>& left_norm, const KltOptions& klt,
-                                 const std::vector<cv::Point2f>& own_offset = {}, const KltOptions* klt_own = nullptr);
+                                 const std::vector<Eigen::Vector3d>& left_norm, const KltOptions& klt);
 
   double meanDisparity() const { return mean_disparity_; }
   const EpipolarChecker& epipolar() const { return epi_; }

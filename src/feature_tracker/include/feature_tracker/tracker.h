@@ -42,8 +42,6 @@ struct TrackingStats {
   int detected = 0;            // new corners this frame
   int dropped_mono = 0;        // tracks dropped after max_mono_frames without a right match
   int stereo_attempted = 0, stereo_klt_failed = 0, stereo_epipolar_rejected = 0, stereo_matched = 0;
-  int stereo_own_offset = 0;   // of stereo_attempted: guessed from their own offset of the last pair
-  int stereo_own_offset_matched = 0;  // of those: matched (KLT and eq. 14)
   bool prediction_used = false;       // eqs. 1-5 were applied (IMU covered the interval)
   double mean_guess_error_px = 0;     // |initial guess - KLT result| over successful tracks
   double median_guess_error_px = 0;
@@ -93,7 +91,6 @@ class StereoTracker {
     int mono_frames = 0;  // consecutive frames without a right match
     cv::Point2f right_uv;
     Eigen::Vector3d right_norm;
-    cv::Point2f stereo_offset;  // with has_right: right_uv minus its eq. 6 prediction (StereoMatch::offset)
   };
   // This frame's tracks and, for each of the first num_tracked (the temporal ones), its state in the previous frame.
   struct FrameTracks {
@@ -115,7 +112,7 @@ class StereoTracker {
   void detect(int64_t stamp_ns, const cv::Mat& left, std::vector<Track>* next);
   // tracker_stereo.cpp: right-image gain, stereo KLT with eqs. 6-14, F-RANSAC of the pair and of the right frames.
   cv::Mat gainCompensated(const cv::Mat& left, const cv::Mat& right);
-  void matchStereo(const cv::Mat& left, const cv::Mat& right, FrameTracks* f);
+  void matchStereo(const cv::Mat& left, const cv::Mat& right, std::vector<Track>* next);
   void rejectStereoOutliers(FrameTracks* f);
   // tracker_output.cpp: stereo bookkeeping, the FeatureFrame, and what the next frame and drawDebug() keep.
   void updateStereoBookkeeping(std::vector<Track>* next);
@@ -127,7 +124,6 @@ class StereoTracker {
   KltOptions klt_;            // temporal tracking; its levels are those of the left pyramid
   KltOptions klt_predicted_;  // temporal tracking from an eq. 5 guess
   KltOptions stereo_klt_;  // left -> right matching
-  KltOptions stereo_klt_tracked_;  // the same from a feature's own offset of the last pair
   RotationPredictor predictor_;
   StereoMatcher stereo_;
   StereoCoverage coverage_;

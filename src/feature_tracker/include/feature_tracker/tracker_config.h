@@ -28,8 +28,6 @@ struct TrackerConfig {
   int klt_pyramid_levels = 3;            // top pyramid level of the left images and of the temporal KLT
   int klt_pyramid_levels_predicted = 3;  // temporal KLT top level when eqs. 1-5 gave the guess (0..klt_pyramid_levels)
   int stereo_pyramid_levels = 3;         // stereo KLT top level, right pyramid depth (0..klt_pyramid_levels)
-  // The same for a feature matched in the last pair, whose own eq. 7 offset is its guess (0..stereo_pyramid_levels).
-  int stereo_pyramid_levels_tracked = 1;
   double stereo_sync_tolerance_ms = 3.0;
   bool equalize = false;
   bool stereo_gain_compensation = true;  // scale the right image to the left's median intensity before stereo KLT

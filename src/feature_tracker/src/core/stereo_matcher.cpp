@@ -1,7 +1,6 @@
 #include "feature_tracker/stereo_matcher.h"
 
 #include <cmath>
-#include <stdexcept>
 
 namespace feature_tracker {
 
@@ -53,31 +52,18 @@ cv::Point2f StereoMatcher::predict(const cv::Point2f& l, double d_bar) const {
 std::vector<StereoMatch> StereoMatcher::match(const Pyramid& left_pyr, const Pyramid& right_pyr,
                                               const std::vector<cv::Point2f>& left_uv,
                                               const std::vector<Eigen::Vector3d>& left_norm,
-                                              const KltOptions& klt, const std::vector<cv::Point2f>& own_offset,
-                                              const KltOptions* klt_own) {
+                                              const KltOptions& klt) {
   const size_t n = left_uv.size();
-  if (!own_offset.empty() && (own_offset.size() != n || !klt_own))
-    throw std::invalid_argument("StereoMatcher::match: own_offset needs one entry per feature and klt_own");
   std::vector<StereoMatch> out(n);
-  std::vector<cv::Point2f> rot_only(n), guess(n), right(n);
+  std::vector<cv::Point2f> rot_only(n), guess(n), right;
   const Eigen::Vector2d off = gain_ * mean_disparity_ * offset_dir_;  // eq. 7
   const cv::Point2f off_cv(static_cast<float>(off.x()), static_cast<float>(off.y()));
-  std::vector<size_t> groups[2];  // 0: d_bar's offset, 1: the feature's own
   for (size_t i = 0; i < n; ++i) {
     rot_only[i] = predictRotationOnly(left_uv[i]);  // eq. 6
-    const bool own = !own_offset.empty() && std::isfinite(own_offset[i].x) && std::isfinite(own_offset[i].y);
-    guess[i] = rot_only[i] + (own ? own_offset[i] : off_cv);
+    guess[i] = rot_only[i] + off_cv;
     out[i].predicted = guess[i];
-    groups[own ? 1 : 0].push_back(i);
   }
-  std::vector<KltResult> st(n, KltResult::kLost);
-  for (int g = 0; g < 2; ++g) {
-    if (groups[g].empty()) continue;
-    std::vector<cv::Point2f> from, to, init;
-    for (size_t i : groups[g]) from.push_back(left_uv[i]), init.push_back(guess[i]);
-    const std::vector<KltResult> sg = trackKlt(left_pyr, right_pyr, from, init, &to, g == 1 ? *klt_own : klt);
-    for (size_t k = 0; k < groups[g].size(); ++k) st[groups[g][k]] = sg[k], right[groups[g][k]] = to[k];
-  }
+  const std::vector<KltResult> st = trackKlt(left_pyr, right_pyr, left_uv, guess, &right, klt);
   double disp_sum = 0.0;
   int disp_n = 0;
   for (size_t i = 0; i < n; ++i) {
@@ -95,7 +81,6 @@ std::vector<StereoMatch> StereoMatcher::match(const Pyramid& left_pyr, const Pyr
     }
     m.ok = true;
     const cv::Point2f d = right[i] - rot_only[i];
-    m.offset = d;
     disp_sum += std::hypot(d.x, d.y);
     ++disp_n;
   }

@@ -29,8 +29,6 @@ StereoTracker::StereoTracker(const TrackerConfig& cfg)
   stereo_klt_ = klt_;
   stereo_klt_.flow_back = cfg.stereo_flow_back;
   stereo_klt_.levels = cfg.stereo_pyramid_levels;
-  stereo_klt_tracked_ = stereo_klt_;
-  stereo_klt_tracked_.levels = cfg.stereo_pyramid_levels_tracked;
 }
 
 void StereoTracker::addImu(int64_t t_ns, const Eigen::Vector3d& gyro) { predictor_.addGyro(t_ns, gyro); }
@@ -90,7 +88,7 @@ vins_core::FeatureFrame StereoTracker::track(int64_t stamp_ns, const cv::Mat& le
   recordPredictions(prev_uv, guess, f.next);
   f.num_tracked = f.next.size();
   detect(stamp_ns, left, &f.next);
-  matchStereo(left, right, &f);
+  matchStereo(left, right, &f.next);
   rejectStereoOutliers(&f);
 
   vins_core::FeatureFrame frame = output(stamp_ns, f);

@@ -11,7 +11,6 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
                         {"max_cnt", "min_dist", "detection_rate", "quality_level", "detection_level", "F_threshold",
                          "epipolar_max_px", "stereo_offset_gain", "use_imu_prediction", "flow_back", "stereo_flow_back",
                          "klt_window", "klt_pyramid_levels", "klt_pyramid_levels_predicted", "stereo_pyramid_levels",
-                         "stereo_pyramid_levels_tracked",
                          "stereo_sync_tolerance_ms", "equalize", "stereo_gain_compensation",
                          "max_mono_frames", "stereo_aware_detection",
                          "publish_debug_image", "image_bit_depth", "max_queued_pairs", "opencv_threads"});
@@ -47,9 +46,6 @@ TrackerConfig TrackerConfig::load(const std::string& path) {
   c.stereo_pyramid_levels = cfg.getInt(s + "stereo_pyramid_levels");
   if (c.stereo_pyramid_levels < 0 || c.stereo_pyramid_levels > c.klt_pyramid_levels)
     cfg.fail(s + "stereo_pyramid_levels", "must be 0..klt_pyramid_levels");
-  c.stereo_pyramid_levels_tracked = cfg.getInt(s + "stereo_pyramid_levels_tracked");
-  if (c.stereo_pyramid_levels_tracked < 0 || c.stereo_pyramid_levels_tracked > c.stereo_pyramid_levels)
-    cfg.fail(s + "stereo_pyramid_levels_tracked", "must be 0..stereo_pyramid_levels");
   c.stereo_sync_tolerance_ms = cfg.getPositive(s + "stereo_sync_tolerance_ms");
   c.equalize = cfg.getBool(s + "equalize");
   c.stereo_gain_compensation = cfg.getBool(s + "stereo_gain_compensation");

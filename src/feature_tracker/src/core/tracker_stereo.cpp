@@ -2,7 +2,6 @@
 // KLT with the eq. 6-7 prediction and the eq. 8-14 epipolar check (StereoMatcher), then F-RANSAC on the stereo
 // pair and between the last two right frames.
 #include <cmath>
-#include <limits>
 
 #include "feature_tracker/outlier_rejector.h"
 #include "feature_tracker/tracker.h"
@@ -26,9 +25,8 @@ cv::Mat StereoTracker::gainCompensated(const cv::Mat& left, const cv::Mat& right
   return right;
 }
 
-void StereoTracker::matchStereo(const cv::Mat& left, const cv::Mat& right, FrameTracks* f) {
+void StereoTracker::matchStereo(const cv::Mat& left, const cv::Mat& right, std::vector<Track>* next) {
   const Stopwatch t;
-  std::vector<Track>* next = &f->next;
   const cv::Mat right_matched = gainCompensated(left, right);
   // Derivatives only when the reverse check tracks from the right image back into the left.
   buildPyramid(right_matched, stereo_klt_, stereo_klt_.flow_back, &right_pyr_);
@@ -38,25 +36,16 @@ void StereoTracker::matchStereo(const cv::Mat& left, const cv::Mat& right, Frame
     luv[i] = (*next)[i].uv;
     lnorm[i] = (*next)[i].norm;
   }
-  // A track matched in the last pair (an F-RANSAC inlier there) starts from its own eq. 7 offset: its disparity
-  // changes little between frames, where d_bar can be tens of pixels off a near or far point.
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  std::vector<cv::Point2f> own(next->size(), cv::Point2f(nan, nan));
-  for (size_t i = 0; i < f->num_tracked; ++i)
-    if (f->prev_of[i].has_right) own[i] = f->prev_of[i].stereo_offset, ++stats_.stereo_own_offset;
-  const std::vector<StereoMatch> m =
-      stereo_.match(left_pyr_, right_pyr_, luv, lnorm, stereo_klt_, own, &stereo_klt_tracked_);
+  const std::vector<StereoMatch> m = stereo_.match(left_pyr_, right_pyr_, luv, lnorm, stereo_klt_);
   stats_.stereo_attempted = static_cast<int>(m.size());
   for (size_t i = 0; i < m.size(); ++i) {
     if (m[i].klt != KltResult::kOk) ++stats_.stereo_klt_failed;
     if (m[i].epipolar_rejected) ++stats_.stereo_epipolar_rejected;
     if (!m[i].ok) continue;
-    if (std::isfinite(own[i].x)) ++stats_.stereo_own_offset_matched;
     Track& tr = (*next)[i];
     tr.has_right = true;
     tr.right_uv = m[i].right_uv;
     tr.right_norm = m[i].right_norm;
-    tr.stereo_offset = m[i].offset;
   }
   stats_.mean_disparity_px = stereo_.meanDisparity();
   t.addTo(&timing_.stereo_ms, &timing_.stereo_cpu_ms);
