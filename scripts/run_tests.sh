@@ -80,8 +80,8 @@ fi
 # Issue 12: the built-in hover (take-off, 30 s of hover, the start of the flight), tests/test_hover_standstill.py.
 sim_fixture_bg hover --builtin hover --duration 40 --seed 4 --imu synthetic
 # tests/test_time_offset.py: 14 s of the built-in fast flight with the camera stamps shifted by td (issue 12).
-# Three seeds (the ATE is compared as a mean over seeds: a single render's ATE moves by 20-40 %).
-for seed in 4 5 6; do
+# Six seeds (the ATE is compared as a mean over seeds: a single render's ATE moves by 20-40 %).
+for seed in 4 5 6 7 8 9; do
   for td in 0 -0.010 0.005 0.015; do
     sim_fixture_bg "td_fast_${td}_s$seed" --builtin fast --start 2 --duration 14 --seed "$seed" --no-bag \
         --time-offset "$td"

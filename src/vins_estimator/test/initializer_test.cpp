@@ -6,6 +6,7 @@
 #include <memory>
 #include <sstream>
 
+#include "lissajous_truth.h"
 #include "sim_helpers.h"
 #include "vins_estimator/initializer.h"
 #include "vins_estimator/math_utils.h"
@@ -143,4 +144,79 @@ TEST(Initializer, FailsWithReasonWhenFeaturesAreMissing) {
   const std::string json = toJson(a);
   EXPECT_NE(json.find("\"result\": \"failed\""), std::string::npos) << json;
   EXPECT_NE(json.find("\"num_features\": 20"), std::string::npos) << json;
+}
+
+// Initializer::solveGyroBiasTd on the analytic Lissajous flight (rates 1-2 rad/s): a gyro biased by b_g and camera
+// rotations taken dtd after the frames' IMU stamps. The joint solve finds both; the bias-only solve of VINS-Mono
+// takes the offset's rotations into the bias.
+namespace {
+
+struct TdWindow {
+  std::vector<std::unique_ptr<ImuPreintegration>> owned;
+  std::vector<ImuPreintegration*> pre;
+  std::vector<Eigen::Matrix3d> R_c0_b;
+};
+
+TdWindow tdWindow(double t0, double dtd, const Eigen::Vector3d& b_g, bool still) {
+  auto gyr = [&](double t) -> Eigen::Vector3d { return (still ? Eigen::Vector3d::Zero() : vins_test::trueGyrAt(t)) + b_g; };
+  auto acc = [&](double t) -> Eigen::Vector3d { return still ? Eigen::Vector3d(0, 0, 9.81) : vins_test::trueAccAt(t); };
+  auto rot = [&](double t) -> Eigen::Matrix3d {
+    return still ? Eigen::Matrix3d::Identity() : vins_test::truthAt(t).q.toRotationMatrix();
+  };
+  vins_core::ImuNoise noise;
+  noise.acc_n = 0.08;
+  noise.gyr_n = 0.004;
+  noise.acc_w = 2e-4;
+  noise.gyr_w = 2e-5;
+  TdWindow w;
+  const int frames = 11, per_frame = 10;  // 20 Hz frames, 200 Hz IMU
+  const double dt = 0.005;
+  w.pre.assign(frames, nullptr);
+  const Eigen::Matrix3d R0 = rot(t0 + dtd);
+  for (int k = 0; k < frames; ++k) {
+    const double tk = t0 + k * per_frame * dt;
+    w.R_c0_b.push_back(R0.transpose() * rot(tk + dtd));  // the camera's rotation, dtd after the frame's stamp
+    if (k == 0) continue;
+    const double ts = tk - per_frame * dt;
+    w.owned.push_back(std::make_unique<ImuPreintegration>(acc(ts), gyr(ts), Eigen::Vector3d::Zero(),
+                                                          Eigen::Vector3d::Zero(), noise));
+    for (int s = 1; s <= per_frame; ++s) w.owned.back()->push(dt, acc(ts + s * dt), gyr(ts + s * dt));
+    w.pre[k] = w.owned.back().get();
+  }
+  return w;
+}
+
+}  // namespace
+
+TEST(InitializerTd, JointSolveRecoversTheOffsetAndTheBias) {
+  const Eigen::Vector3d b_g(0.01, -0.015, 0.008);
+  for (double dtd : {-0.010, 0.005, 0.015}) {
+    TdWindow w = tdWindow(1.0, dtd, b_g, false);
+    const Initializer::GyroBiasTd x = Initializer::solveGyroBiasTd(w.R_c0_b, w.pre, 1e-3);
+    const Eigen::Vector3d bias_only = Initializer::solveGyroBias(w.R_c0_b, w.pre);
+    std::printf("[ measured ] dtd %+.1f ms: joint %+.2f ms (sigma %.3f), bias error %.5f rad/s (bias-only solve "
+                "%.5f); without the prior %+.3f ms\n", dtd * 1e3, x.dtd * 1e3, x.dtd_sigma * 1e3,
+                (x.dbg - b_g).norm(), (bias_only - b_g).norm(),
+                Initializer::solveGyroBiasTd(w.R_c0_b, w.pre, 0.0).dtd * 1e3);
+    // Without the prior the first-order model is exact to 1 %; the prior (the default's) keeps a share of dtd at 0
+    // on this gentle flight (angular accelerations of 1-2 rad/s^2, against tens in a fast one).
+    EXPECT_NEAR(Initializer::solveGyroBiasTd(w.R_c0_b, w.pre, 0.0).dtd, dtd, 0.01 * std::abs(dtd));
+    EXPECT_NEAR(x.dtd, dtd, 0.2 * std::abs(dtd));
+    EXPECT_LT(x.dtd_sigma, 0.1 * std::abs(dtd));  // noise-free: only the model's error is left in the residuals
+    EXPECT_LT((x.dbg - b_g).norm(), 0.3 * (bias_only - b_g).norm());
+  }
+  // Without an offset the joint solve adds nothing: the bias as the bias-only solve finds it, dtd ~ 0.
+  TdWindow w = tdWindow(1.0, 0.0, b_g, false);
+  const Initializer::GyroBiasTd x = Initializer::solveGyroBiasTd(w.R_c0_b, w.pre, 1e-3);
+  EXPECT_LT(std::abs(x.dtd), 1e-4);
+  EXPECT_LT((x.dbg - Initializer::solveGyroBias(w.R_c0_b, w.pre)).norm(), 1e-4);
+}
+
+TEST(InitializerTd, StillStartLeavesTdAlone) {
+  // A still body: the rotation rate does not change, td is not observable, and the prior keeps dtd at 0.
+  const Eigen::Vector3d b_g(0.01, -0.015, 0.008);
+  TdWindow w = tdWindow(1.0, 0.010, b_g, true);
+  const Initializer::GyroBiasTd x = Initializer::solveGyroBiasTd(w.R_c0_b, w.pre, 1e-3);
+  EXPECT_LT(std::abs(x.dtd), 1e-4);
+  EXPECT_LT((x.dbg - b_g).norm(), 1e-4);
 }

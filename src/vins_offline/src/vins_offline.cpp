@@ -255,8 +255,10 @@ class OfflinePipeline {
         propagator_.reset(s, estimator_.latestCovariance(), !estimator_.bridgingGap());
         tracker_.setGyroBias(s.b_g);  // the bias feedback of /vins_estimator/bias
         tracker_.setTimeOffset(estimator_.timeOffset());  // and of /vins_estimator/td
-        buffer_.setTimeOffsetNs(estimator_.timeOffsetNs());  // the next frames' intervals end at stamp + td
-      } else if (st == vins_estimator::EstimatorStatus::kReset) {
+      }
+      // After every frame, as the nodelet does: the initializer may correct td too (Estimator::refillForTd).
+      buffer_.setTimeOffsetNs(estimator_.timeOffsetNs());  // the next frames' intervals end at stamp + td
+      if (st == vins_estimator::EstimatorStatus::kReset) {
         propagator_.clear();
         if (!quiet_) std::cerr << "vins_offline: reset: " << estimator_.lastResetReason() << "\n";
       }

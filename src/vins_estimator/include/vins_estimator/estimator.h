@@ -94,6 +94,12 @@ class Estimator {
   int addToWindow(const vins_core::FeatureFrame& frame);         // returns its index
   void initializeWindow(int idx, const vins_core::FeatureFrame& frame);
   bool tryInitialize(int idx, const vins_core::FeatureFrame& frame);
+  // estimate_td: td += the initializer's correction and the window restarts filling when it exceeds
+  // kInitTdRefillSeconds and three times its sigma (at most kMaxInitTdRefills times per initialization); true when
+  // it did.
+  bool refillForTd(double td_correction, double sigma, InitAttempt* a);
+  static constexpr double kInitTdRefillSeconds = 1e-3;
+  static constexpr int kMaxInitTdRefills = 2;
   // Triangulation, local BA and failure check of a tracking update; false after a reset.
   bool update(int idx, const vins_core::FeatureFrame& frame, const std::vector<vins_core::ImuSample>& imu);
   void triangulate(int idx);    // eq. 15, timed
@@ -138,6 +144,7 @@ class Estimator {
   bool tracking_ = false;
   int64_t init_first_stamp_ = INT64_MIN;
   bool have_prev_newest_ = false;
+  int init_td_refills_ = 0;  // window refills for td since the last initialization (refillForTd)
   NavState prev_state_;
   StateCovariance covariance_;  // of the newest frame after the last solve, in the anchored world frame  // newest state after the last good update (jump check, reset anchor)
 

@@ -23,6 +23,9 @@ struct InitializerOptions {
   double pnp_reproj_px = 2.0;       // RANSAC inlier threshold
   int min_pnp_inliers = 15;
   TriangulationChecks checks;
+  // Also solve td's correction with the gyro bias (estimator.estimate_td): a wrong td at start turns the visual
+  // rotations against the IMU's by omega * dtd, which the gyro bias alone would absorb.
+  bool estimate_td = false;
 };
 
 struct InitSolution {
@@ -32,6 +35,9 @@ struct InitSolution {
   Eigen::Vector3d b_a = Eigen::Vector3d::Zero();   // component along gravity only (from |g| - g_norm)
   Eigen::Vector3d g_c0 = Eigen::Vector3d::Zero();  // gravity (W g direction, eq. 30) in the first left camera
   Eigen::Matrix3d R_w_c0 = Eigen::Matrix3d::Identity();
+  // estimate_td: td's correction seen in the window's rotations [s] and its standard deviation (solveGyroBiasTd);
+  // the solution itself is for the frames' current stamps + td (the estimator refills the window when it is large).
+  double td_correction = 0.0, td_correction_sigma = 0.0;
   // Intermediate results in the first left camera frame C0 (eqs. 28-29), for diagnostics and tests.
   std::vector<Eigen::Matrix3d> R_c0_b;
   std::vector<Eigen::Vector3d> p_c0_b, v_b;  // v_b: body velocities in their own body frame (eq. 30)
@@ -51,6 +57,16 @@ class Initializer {
   // Steps, public for tests. Gyro bias by least squares (VINS-Mono): returns the correction to add.
   static Eigen::Vector3d solveGyroBias(const std::vector<Eigen::Matrix3d>& R_c0_b,
                                        const std::vector<ImuPreintegration*>& pre);
+  // The same with td's correction dtd as a 4th unknown: the camera rotation of frame k is the body's at its stamp +
+  // dtd, R_k Exp(w_k dtd), so each pair's residual gains (w_k+1 - dR^T w_k) dtd. td_weight: a prior pulling dtd to 0
+  // (in rad^2/s^2 of the rotation residuals). dtd_sigma from the residuals' scatter: large where the rotation rate
+  // hardly changes (a still or steady start), where td is not observable.
+  struct GyroBiasTd {
+    Eigen::Vector3d dbg = Eigen::Vector3d::Zero();
+    double dtd = 0.0, dtd_sigma = 0.0;
+  };
+  static GyroBiasTd solveGyroBiasTd(const std::vector<Eigen::Matrix3d>& R_c0_b,
+                                    const std::vector<ImuPreintegration*>& pre, double td_weight);
   // Eqs. 30-36: body velocities (own body frame) and gravity in C0; returns the RMS whitened residual.
   static double solveVelocityGravity(const std::vector<Eigen::Matrix3d>& R_c0_b,
                                      const std::vector<Eigen::Vector3d>& p_c0_b,

@@ -40,6 +40,7 @@ InitializerOptions initOptions(const EstimatorConfig& c) {
   o.checks.min_depth = c.min_depth;
   o.checks.max_depth = c.max_depth;
   o.checks.max_reproj_norm = 3.0 * c.reprojection_sigma_px / c.focal();
+  o.estimate_td = c.estimate_td;
   return o;
 }
 
@@ -374,6 +375,10 @@ bool Estimator::tryInitialize(int idx, const vins_core::FeatureFrame& frame) {
   const WindowPoses ext = window_.poses(0);
   InitSolution sol;
   const bool ok = initializer_.initialize(fm_, idx, pre, ext.R_b_c, ext.p_b_c, &sol, &a);
+  if (ok && refillForTd(sol.td_correction, sol.td_correction_sigma, &a)) {
+    init_log_.push_back(a);
+    return false;
+  }
   init_log_.push_back(a);
   if (!ok) return false;
   // After a reset the new world is placed so that the window's first frame sits on the dead-reckoned last good
@@ -389,7 +394,33 @@ bool Estimator::tryInitialize(int idx, const vins_core::FeatureFrame& frame) {
     b_a = sol.b_a;
     b_g = sol.b_g;
   }
+  init_td_refills_ = 0;
   events_.add(frame.stamp_ns, "init", a.reason);
+  return true;
+}
+
+// A wrong td at start shows in the initializer's rotations (Initializer::solveGyroBiasTd). Started with it, the local
+// BA would hold the whole offset in the first-order shifts of every window frame (time_offset.h), and its td would
+// stay biased until those frames leave (rendered fast flight, td 15 ms: 13.0 ms after the first solve). Instead td
+// takes the correction and the window refills with frames stamped at it, whose shifts are then small.
+bool Estimator::refillForTd(double td_correction, double sigma, InitAttempt* a) {
+  const double size = std::abs(td_correction);
+  if (!cfg_.estimate_td || !(size > kInitTdRefillSeconds) || !(size > 3.0 * sigma) ||
+      init_td_refills_ >= kMaxInitTdRefills)
+    return false;
+  ++init_td_refills_;
+  double* td = window_.timeOffset();
+  const double before = *td;
+  *td = std::clamp(before + td_correction, -EstimatorConfig::kMaxTimeOffset, EstimatorConfig::kMaxTimeOffset);
+  std::ostringstream s;
+  s << "td " << before * 1e3 << " -> " << *td * 1e3 << " ms (+-" << sigma * 1e3
+    << ") from the window's rotations; window refilled at it";
+  a->result = InitResult::kWaiting;
+  a->reason = s.str();
+  events_.add(a->stamp_ns, "init_td", s.str());
+  const int64_t first = init_first_stamp_;
+  clearWindow();
+  init_first_stamp_ = first;
   return true;
 }
 

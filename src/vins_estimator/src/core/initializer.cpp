@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -18,6 +19,11 @@ namespace {
 
 // Position noise of a PnP pose against the stereo-metric map [m] (weights eq. 36, see solveVelocityGravity).
 constexpr double kPnpPositionSigma = 0.005;
+// solveGyroBiasTd's prior on dtd: (rotation noise of a PnP pair / sigma of dtd)^2 = (2e-3 rad / 0.063 s)^2, about
+// the +-0.1 s that td may take. A pair whose rotation rate changes by 0.5 rad/s (a fast flight) outweighs it
+// 250-fold; a still start leaves dtd at 0.
+constexpr double kTdPriorWeight = 1e-3;
+constexpr double kMaxInitTdCorrection = 0.05;  // [s] a larger one is not trusted (|td| is limited to 0.1 s)
 
 struct CamPose {  // left camera k in C0
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
@@ -80,6 +86,46 @@ Eigen::Vector3d Initializer::solveGyroBias(const std::vector<Eigen::Matrix3d>& R
     b += J.transpose() * r;
   }
   return A.ldlt().solve(b);
+}
+
+namespace {
+// Body rate at frame k (bias removed): the first sample of the interval leaving k, or the last one reaching it.
+Eigen::Vector3d bodyRate(const std::vector<ImuPreintegration*>& pre, size_t k) {
+  const ImuPreintegration* p = k + 1 < pre.size() ? pre[k + 1] : pre[k];
+  const Eigen::Vector3d g = k + 1 < pre.size() || p->gyr_buf.empty() ? p->linearized_gyr : p->gyr_buf.back();
+  return g - p->linearized_bg;
+}
+}  // namespace
+
+Initializer::GyroBiasTd Initializer::solveGyroBiasTd(const std::vector<Eigen::Matrix3d>& R_c0_b,
+                                                     const std::vector<ImuPreintegration*>& pre, double td_weight) {
+  Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d b = Eigen::Vector4d::Zero();
+  A(3, 3) = td_weight;
+  std::vector<Eigen::Matrix<double, 3, 4>> Js;
+  std::vector<Eigen::Vector3d> rs;
+  for (size_t k = 1; k < R_c0_b.size(); ++k) {
+    const Eigen::Quaterniond q_ij(R_c0_b[k - 1].transpose() * R_c0_b[k]);
+    Eigen::Matrix<double, 3, 4> J;
+    J.leftCols<3>() = pre[k]->jacobian.block<3, 3>(kTheta, kBg);
+    J.col(3) = bodyRate(pre, k) - pre[k]->delta_q.toRotationMatrix().transpose() * bodyRate(pre, k - 1);
+    const Eigen::Vector3d r = 2.0 * (pre[k]->delta_q.inverse() * q_ij).vec();
+    A += J.transpose() * J;
+    b += J.transpose() * r;
+    Js.push_back(J);
+    rs.push_back(r);
+  }
+  const Eigen::LDLT<Eigen::Matrix4d> ldlt(A);
+  const Eigen::Vector4d x = ldlt.solve(b);
+  GyroBiasTd out;
+  out.dbg = x.head<3>();
+  out.dtd = x(3);
+  const int dof = 3 * static_cast<int>(rs.size()) - 4;
+  double sq = 0.0;
+  for (size_t k = 0; k < rs.size(); ++k) sq += (rs[k] - Js[k] * x).squaredNorm();
+  const double var_r = dof > 0 ? sq / dof : std::numeric_limits<double>::infinity();
+  out.dtd_sigma = std::sqrt(var_r * ldlt.solve(Eigen::Vector4d::UnitW())(3));
+  return out;
 }
 
 double Initializer::solveVelocityGravity(const std::vector<Eigen::Matrix3d>& R_c0_b,
@@ -291,14 +337,25 @@ std::string Initializer::alignInertial(const std::vector<Eigen::Matrix3d>& R_c0_
     out->R_c0_b[k] = R_c0_c[k] * R_b_c[0].transpose();
     out->p_c0_b[k] = p_c0_c[k] - out->R_c0_b[k] * p_b_c[0];
   }
-  // Gyro bias, then repropagate so eq. 33 uses alpha and beta at the new bias.
-  const Eigen::Vector3d dbg = solveGyroBias(out->R_c0_b, pre);
+  // Gyro bias (and td's correction), then repropagate so eq. 33 uses alpha and beta at the new bias.
+  Eigen::Vector3d dbg;
+  out->td_correction = out->td_correction_sigma = 0.0;
+  if (opt_.estimate_td) {
+    const GyroBiasTd x = solveGyroBiasTd(out->R_c0_b, pre, kTdPriorWeight);
+    dbg = x.dbg;
+    if (std::isfinite(x.dtd) && std::abs(x.dtd) <= kMaxInitTdCorrection) {
+      out->td_correction = x.dtd;
+      out->td_correction_sigma = x.dtd_sigma;
+    }
+  } else {
+    dbg = solveGyroBias(out->R_c0_b, pre);
+  }
   out->b_g = pre[1]->linearized_bg + dbg;
   if (!out->b_g.allFinite()) return "gyro bias least squares is singular";
   for (int k = 1; k < frames; ++k) pre[k]->repropagate(pre[k]->linearized_ba, out->b_g);
 
   Eigen::Vector3d g_c0;
-  double residual = solveVelocityGravity(out->R_c0_b, out->p_c0_b, pre, &out->v_b, &g_c0);
+  const double residual = solveVelocityGravity(out->R_c0_b, out->p_c0_b, pre, &out->v_b, &g_c0);
   attempt->residual = residual;
   attempt->gravity_error = std::abs(g_c0.norm() - opt_.g_norm);
   if (!g_c0.allFinite()) return "velocity-gravity least squares is singular";
