@@ -32,9 +32,7 @@ posyaw ATE 0.99 -> 1.09 cm, while v1_01_real_imu keeps 100d53fc; the pin holds p
 machines. Changed when a keyframe's prior came from the local BA's own last linearization (issue 14,
 `marginalize_from_solve`: keyframe updates 9.1 -> 6.5 ms in `bench backend`; accuracy suite 0.85x on the EuRoC
 trajectories over three seeds, docs/benchmarks.md "Back end"): hover_then_fly e8a3effc -> 570bc394, posyaw ATE
-1.09 -> 1.16 cm; v1_01_real_imu 100d53fc -> e27220ac, 0.92 -> 1.01 cm. Changed when the initializer solved the gyro
-bias together with td's correction (Initializer::solveGyroBiasTd; no refill on either): hover_then_fly 570bc394 ->
-c9718378, posyaw ATE 1.16 -> 0.95 cm; v1_01_real_imu e27220ac -> 6bcb11f4, 1.01 -> 0.96 cm. The runs below write into a long output path on purpose, the
+1.09 -> 1.16 cm; v1_01_real_imu 100d53fc -> e27220ac, 0.92 -> 1.01 cm. The runs below write into a long output path on purpose, the
 case that used to move the result. The embedded default's run is the session's shared one (conftest.py
 `embedded_default_run`, also judged by tests/test_hover_standstill.py and tests/test_offline_runner.py).
 """
@@ -53,8 +51,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "c97183782878ef6dd237ab1558068f30b3a0a0f03c9bd624f82ab82e69d2cd60",
-    "v1_01_real_imu": "6bcb11f475bfd7938989cfe14ad3263d2da85620014ffbbf259864419bbc389b",
+    "hover_then_fly": "570bc394e1e928f92cfe816866e5bc3b56981331301f50056b1cbf646cfaec43",
+    "v1_01_real_imu": "e27220acabea97eccd5f50eb8191efa7ea12c371c088045c1ae13fe652db6492",
 }
 
 

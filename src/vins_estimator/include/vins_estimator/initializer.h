@@ -24,7 +24,7 @@ struct InitializerOptions {
   int min_pnp_inliers = 15;
   TriangulationChecks checks;
   // Also solve td's correction with the gyro bias (estimator.estimate_td): a wrong td at start turns the visual
-  // rotations against the IMU's by omega * dtd, which the gyro bias alone would absorb.
+  // rotations against the IMU's by omega * dtd, which the gyro bias alone would absorb (InitSolution::td_correction).
   bool estimate_td = false;
 };
 

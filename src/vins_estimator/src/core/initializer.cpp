@@ -337,18 +337,17 @@ std::string Initializer::alignInertial(const std::vector<Eigen::Matrix3d>& R_c0_
     out->R_c0_b[k] = R_c0_c[k] * R_b_c[0].transpose();
     out->p_c0_b[k] = p_c0_c[k] - out->R_c0_b[k] * p_b_c[0];
   }
-  // Gyro bias (and td's correction), then repropagate so eq. 33 uses alpha and beta at the new bias.
-  Eigen::Vector3d dbg;
+  // Gyro bias, then repropagate so eq. 33 uses alpha and beta at the new bias. With estimate_td also td's correction,
+  // for the estimator to judge (Estimator::refillForTd refills the window at a significant one); the solution keeps
+  // the bias-only solve's bias, which for a td that is right has one unknown less to share the rotations with.
+  const Eigen::Vector3d dbg = solveGyroBias(out->R_c0_b, pre);
   out->td_correction = out->td_correction_sigma = 0.0;
   if (opt_.estimate_td) {
     const GyroBiasTd x = solveGyroBiasTd(out->R_c0_b, pre, kTdPriorWeight);
-    dbg = x.dbg;
     if (std::isfinite(x.dtd) && std::abs(x.dtd) <= kMaxInitTdCorrection) {
       out->td_correction = x.dtd;
       out->td_correction_sigma = x.dtd_sigma;
     }
-  } else {
-    dbg = solveGyroBias(out->R_c0_b, pre);
   }
   out->b_g = pre[1]->linearized_bg + dbg;
   if (!out->b_g.allFinite()) return "gyro bias least squares is singular";
