@@ -14,8 +14,8 @@ the built-in `fast` flight from 2 s) into $VINS_TEST_FIXTURES.
   0.484 / 0.413 (1.17x) at +5 ms, 0.473 / 0.330 (1.43x) at +15 ms; with the refill 0.466 / 0.426 (1.09x), 0.478 /
   0.413 (1.16x), 0.379 / 0.330 (1.15x). Limits: 1.25x for each offset and 1.2x for their mean, and the offset runs'
   own mean ATE at most 0.5 cm. The run without an offset (0.400 cm, byte-identical to the build before: no refill)
-  is printed for scale; it is another render (the offset moves the stamps), so it is no reference. On the smooth hover_then_fly flight td does not converge
-  (docs/benchmarks.md "Time offset").
+  is printed for scale; it is another render (the offset moves the stamps), so it is no reference. On the smooth
+  hover_then_fly flight td does not converge (docs/benchmarks.md "Time offset").
 """
 from __future__ import annotations
 

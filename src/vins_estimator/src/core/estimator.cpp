@@ -375,12 +375,9 @@ bool Estimator::tryInitialize(int idx, const vins_core::FeatureFrame& frame) {
   const WindowPoses ext = window_.poses(0);
   InitSolution sol;
   const bool ok = initializer_.initialize(fm_, idx, pre, ext.R_b_c, ext.p_b_c, &sol, &a);
-  if (ok && refillForTd(sol.td_correction, sol.td_correction_sigma, &a)) {
-    init_log_.push_back(a);
-    return false;
-  }
+  const bool refilled = ok && refillForTd(sol.td_correction, sol.td_correction_sigma, &a);
   init_log_.push_back(a);
-  if (!ok) return false;
+  if (!ok || refilled) return false;
   // After a reset the new world is placed so that the window's first frame sits on the dead-reckoned last good
   // state (reset_anchor.h); the trajectory stays continuous.
   Eigen::Matrix3d R_anchor;

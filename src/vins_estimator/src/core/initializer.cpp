@@ -71,31 +71,36 @@ int solvePnp(const std::vector<Eigen::Vector3d>& X_c0, const std::vector<Eigen::
   return static_cast<int>(inliers.size());
 }
 
-}  // namespace
-
-Eigen::Vector3d Initializer::solveGyroBias(const std::vector<Eigen::Matrix3d>& R_c0_b,
-                                           const std::vector<ImuPreintegration*>& pre) {
-  // gamma_k+1(b_g + d) ~= gamma (x) [1, J d / 2]: 2 vec(gamma^-1 (x) q_bk_bk+1) = J_theta_bg d, stacked.
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d b = Eigen::Vector3d::Zero();
-  for (size_t k = 1; k < R_c0_b.size(); ++k) {
-    const Eigen::Quaterniond q_ij(R_c0_b[k - 1].transpose() * R_c0_b[k]);
-    const Eigen::Matrix3d J = pre[k]->jacobian.block<3, 3>(kTheta, kBg);
-    const Eigen::Vector3d r = 2.0 * (pre[k]->delta_q.inverse() * q_ij).vec();
-    A += J.transpose() * J;
-    b += J.transpose() * r;
-  }
-  return A.ldlt().solve(b);
+// The pair (k-1, k)'s rotation residual of the gyro-bias solves: gamma_k(b_g + d) ~= gamma (x) [1, J d / 2], so
+// r = 2 vec(gamma^-1 (x) q_bk-1_bk) = J_theta_bg d; J_theta_bg into *J.
+Eigen::Vector3d rotationResidual(const std::vector<Eigen::Matrix3d>& R_c0_b,
+                                 const std::vector<ImuPreintegration*>& pre, size_t k, Eigen::Matrix3d* J) {
+  const Eigen::Quaterniond q_ij(R_c0_b[k - 1].transpose() * R_c0_b[k]);
+  *J = pre[k]->jacobian.block<3, 3>(kTheta, kBg);
+  return 2.0 * (pre[k]->delta_q.inverse() * q_ij).vec();
 }
 
-namespace {
 // Body rate at frame k (bias removed): the first sample of the interval leaving k, or the last one reaching it.
 Eigen::Vector3d bodyRate(const std::vector<ImuPreintegration*>& pre, size_t k) {
   const ImuPreintegration* p = k + 1 < pre.size() ? pre[k + 1] : pre[k];
   const Eigen::Vector3d g = k + 1 < pre.size() || p->gyr_buf.empty() ? p->linearized_gyr : p->gyr_buf.back();
   return g - p->linearized_bg;
 }
+
 }  // namespace
+
+Eigen::Vector3d Initializer::solveGyroBias(const std::vector<Eigen::Matrix3d>& R_c0_b,
+                                           const std::vector<ImuPreintegration*>& pre) {
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (size_t k = 1; k < R_c0_b.size(); ++k) {
+    Eigen::Matrix3d J;
+    const Eigen::Vector3d r = rotationResidual(R_c0_b, pre, k, &J);
+    A += J.transpose() * J;
+    b += J.transpose() * r;
+  }
+  return A.ldlt().solve(b);
+}
 
 Initializer::GyroBiasTd Initializer::solveGyroBiasTd(const std::vector<Eigen::Matrix3d>& R_c0_b,
                                                      const std::vector<ImuPreintegration*>& pre, double td_weight) {
@@ -105,11 +110,11 @@ Initializer::GyroBiasTd Initializer::solveGyroBiasTd(const std::vector<Eigen::Ma
   std::vector<Eigen::Matrix<double, 3, 4>> Js;
   std::vector<Eigen::Vector3d> rs;
   for (size_t k = 1; k < R_c0_b.size(); ++k) {
-    const Eigen::Quaterniond q_ij(R_c0_b[k - 1].transpose() * R_c0_b[k]);
+    Eigen::Matrix3d J_bg;
+    const Eigen::Vector3d r = rotationResidual(R_c0_b, pre, k, &J_bg);
     Eigen::Matrix<double, 3, 4> J;
-    J.leftCols<3>() = pre[k]->jacobian.block<3, 3>(kTheta, kBg);
+    J.leftCols<3>() = J_bg;
     J.col(3) = bodyRate(pre, k) - pre[k]->delta_q.toRotationMatrix().transpose() * bodyRate(pre, k - 1);
-    const Eigen::Vector3d r = 2.0 * (pre[k]->delta_q.inverse() * q_ij).vec();
     A += J.transpose() * J;
     b += J.transpose() * r;
     Js.push_back(J);
