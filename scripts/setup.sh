@@ -39,7 +39,10 @@ else
 fi
 
 # --- 3. colcon build -----------------------------------------------------------------------------
-SRCHASH="$( (cd "$ROOT" && find src config launch -type f ! -name '*.pyc' ! -path '*/__pycache__/*' -printf '%P %s %T@\n' | sort | sha1sum) | cut -c1-40)"
+# VINS_ARCH (environment) sets -march of the C++ packages: unset = "native" (src/vins_core/cmake/vins_build.cmake),
+# empty = the compiler's generic target, for binaries that must run on another CPU. It is part of the build's stamp.
+ARCH="${VINS_ARCH-native}"
+SRCHASH="$( (cd "$ROOT" && { find src config launch -type f ! -name '*.pyc' ! -path '*/__pycache__/*' -printf '%P %s %T@\n' | sort; echo "arch $ARCH"; } | sha1sum) | cut -c1-40)"
 if [ -f "$ROOT/install/setup.bash" ] && [ "$(cat "$STAMPS/build" 2>/dev/null)" = "$SRCHASH" ]; then
   log "colcon build: up to date"
 else
@@ -50,7 +53,7 @@ else
   command -v ccache > /dev/null && LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
   (cd "$ROOT" && PATH=/usr/bin:$PATH MAKEFLAGS=-j2 CCACHE_BASEDIR="$ROOT" colcon build \
       --base-paths src --parallel-workers 2 --event-handlers console_cohesion- status- \
-      --cmake-args -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=ON "${LAUNCHER[@]}")
+      --cmake-args -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=ON "${LAUNCHER[@]}" "-DVINS_ARCH=$ARCH")
   echo "$SRCHASH" > "$STAMPS/build"
 fi
 log "ready: source $ROOT/install/setup.bash; tools in $VENV/bin (vins-tools)"

@@ -32,7 +32,11 @@ posyaw ATE 0.99 -> 1.09 cm, while v1_01_real_imu keeps 100d53fc; the pin holds p
 machines. Changed when a keyframe's prior came from the local BA's own last linearization (issue 14,
 `marginalize_from_solve`: keyframe updates 9.1 -> 6.5 ms in `bench backend`; accuracy suite 0.85x on the EuRoC
 trajectories over three seeds, docs/benchmarks.md "Back end"): hover_then_fly e8a3effc -> 570bc394, posyaw ATE
-1.09 -> 1.16 cm; v1_01_real_imu 100d53fc -> e27220ac, 0.92 -> 1.01 cm. The runs below write into a long output path on purpose, the
+1.09 -> 1.16 cm; v1_01_real_imu 100d53fc -> e27220ac, 0.92 -> 1.01 cm. Changed when the C++ packages were built
+for the build machine (-march=native, VINS_ARCH in src/vins_core/cmake/vins_build.cmake: Eigen's AVX2/FMA round
+otherwise; the back end 0.86x the CPU, the accuracy suite level, docs/benchmarks.md "Build for the machine"):
+hover_then_fly 570bc394 -> c23391e6, posyaw ATE 1.16 -> 0.98 cm; v1_01_real_imu e27220ac -> 1757957a, 1.01 -> 0.98
+cm. With -march=native the pins hold per CPU model too; a build with VINS_ARCH="" gives 570bc394 / e27220ac. The runs below write into a long output path on purpose, the
 case that used to move the result. The embedded default's run is the session's shared one (conftest.py
 `embedded_default_run`, also judged by tests/test_hover_standstill.py and tests/test_offline_runner.py).
 """
@@ -51,8 +55,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "570bc394e1e928f92cfe816866e5bc3b56981331301f50056b1cbf646cfaec43",
-    "v1_01_real_imu": "e27220acabea97eccd5f50eb8191efa7ea12c371c088045c1ae13fe652db6492",
+    "hover_then_fly": "c23391e63f5fac61d22eabdc9034f182f7d2a5474a68df4c4718b7191f6448bd",
+    "v1_01_real_imu": "1757957a25f306bbabf5d9a0e3bf6b99f585b6dbbb707b9bd33dc9a8cc948745",
 }
 
 

@@ -14,7 +14,7 @@ catkin_package(
   LIBRARIES vins_core vins_core_ros
   CATKIN_DEPENDS roscpp rosbag sensor_msgs
   DEPENDS OpenCV
-  CFG_EXTRAS vins_build.cmake)
+  CFG_EXTRAS vins_arch.cmake vins_build.cmake)
 
 # ROS-free core: calibration and camera models, YAML helpers, IMU types, FeatureFrame, ASL reader, image conversion.
 file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)

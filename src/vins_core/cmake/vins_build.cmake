@@ -9,6 +9,31 @@ macro(vins_cxx_defaults)
     set(CMAKE_BUILD_TYPE Release)
   endif()
   add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+  vins_arch_flags()
+endmacro()
+
+# -march=<VINS_ARCH> for every package: "native" (default) lets Eigen use the build machine's AVX2/FMA (the back end
+# 0.86x the CPU on this VM, docs/benchmarks.md "Build for the machine"); "" keeps the compiler's generic target, for
+# binaries that run on another machine. Eigen's alignment follows the flags (32 bytes with AVX), so:
+# - all packages must agree, since Eigen members cross them: vins_core exports its value (vins_arch.cmake) and a
+#   package configured with another one stops here;
+# - no Eigen object may cross into Debian's libceres (built for SSE, 16 bytes): it would free or align it otherwise.
+#   The public API we use passes double* only; ceres::GradientChecker's ProbeResults (Eigen matrices) is the one
+#   exception, so the gtests probe without it (factors_test.cpp). EIGEN_MAX_ALIGN_BYTES=16 does not help: Eigen 3.4
+#   still allocates at 32 under AVX.
+macro(vins_arch_flags)
+  if(DEFINED VINS_CORE_ARCH)
+    if(DEFINED VINS_ARCH AND NOT "${VINS_ARCH}" STREQUAL "${VINS_CORE_ARCH}")
+      message(FATAL_ERROR "VINS_ARCH '${VINS_ARCH}' differs from vins_core's '${VINS_CORE_ARCH}': Eigen types "
+        "would have another layout in ${PROJECT_NAME}; build all packages with the same -DVINS_ARCH")
+    endif()
+    set(VINS_ARCH "${VINS_CORE_ARCH}")
+  elseif(NOT DEFINED VINS_ARCH)
+    set(VINS_ARCH "native" CACHE STRING "-march of the VINS-Stereo packages (empty: the compiler's default)")
+  endif()
+  if(NOT "${VINS_ARCH}" STREQUAL "")
+    add_compile_options(-march=${VINS_ARCH})
+  endif()
 endmacro()
 
 # The install RPATH of target (when given) and its installation: programs into the package's bin folder,

@@ -52,8 +52,9 @@ void expectGradientCheckerPasses(const ceres::CostFunction* cost, std::vector<Bl
   }
   ceres::NumericDiffOptions opts;
   ceres::GradientChecker checker(cost, &manifolds, opts);
-  ceres::GradientChecker::ProbeResults results;
-  EXPECT_TRUE(checker.Probe(ptrs.data(), 1e-5, &results)) << results.error_log;
+  // No ProbeResults: its Eigen matrices are allocated by libceres (SSE alignment) and would be freed here, where
+  // -march=native gives Eigen AVX's (vins_build.cmake). The central-difference checks beside it report the entries.
+  EXPECT_TRUE(checker.Probe(ptrs.data(), 1e-5, nullptr)) << "ceres::GradientChecker rejects the Jacobians";
 }
 
 ImuPreintegration randomPreintegration(std::mt19937& rng, const Eigen::Vector3d& ba, const Eigen::Vector3d& bg) {
