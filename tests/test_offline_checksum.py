@@ -31,14 +31,15 @@ da32333's own simulator and runner give hover_then_fly e8a3effc (byte-identical 
 posyaw ATE 0.99 -> 1.09 cm, while v1_01_real_imu keeps 100d53fc; the pin holds per machine image, not across
 machines. Changed when a keyframe's prior came from the local BA's own last linearization (issue 14,
 `marginalize_from_solve`: keyframe updates 9.1 -> 6.5 ms in `bench backend`; accuracy suite 0.85x on the EuRoC
-trajectories over three seeds, docs/benchmarks.md "Back end"): hover_then_fly e8a3effc -> 570bc394, posyaw ATE
-1.09 -> 1.16 cm; v1_01_real_imu 100d53fc -> e27220ac, 0.92 -> 1.01 cm. Changed when the C++ packages were built
-for the build machine (-march=native, VINS_ARCH in src/vins_core/cmake/vins_build.cmake: Eigen's AVX2/FMA round
-otherwise; the back end 0.86x the CPU, the accuracy suite level, docs/benchmarks.md "Build for the machine"):
-hover_then_fly 570bc394 -> c23391e6, posyaw ATE 1.16 -> 0.98 cm; v1_01_real_imu e27220ac -> 1757957a, 1.01 -> 0.98
-cm. With -march=native the pins hold per CPU model too; a build with VINS_ARCH="" gives 570bc394 / e27220ac. The runs below write into a long output path on purpose, the
-case that used to move the result. The embedded default's run is the session's shared one (conftest.py
-`embedded_default_run`, also judged by tests/test_hover_standstill.py and tests/test_offline_runner.py).
+trajectories over three seeds, docs/benchmarks.md "Back end"): hover_then_fly e8a3effc -> 570bc394, posyaw ATE 1.09
+-> 1.16 cm; v1_01_real_imu 100d53fc -> e27220ac, 0.92 -> 1.01 cm. Changed when the C++ packages were built for the
+build machine (-march=native, VINS_ARCH in src/vins_core/cmake/vins_build.cmake: Eigen's AVX2/FMA round otherwise;
+the back end 0.86x the CPU, the accuracy suite level, docs/benchmarks.md "Build for the machine"): hover_then_fly
+570bc394 -> c23391e6, posyaw ATE 1.16 -> 0.98 cm; v1_01_real_imu e27220ac -> 1757957a, 1.01 -> 0.98 cm. With
+-march=native the pins hold per CPU model too; a build with VINS_ARCH="" gives 570bc394 / e27220ac. The runs below
+write into a long output path on purpose, the case that used to move the result. The embedded default's run is the
+session's shared one (conftest.py `embedded_default_run`, also judged by tests/test_hover_standstill.py and
+tests/test_offline_runner.py).
 """
 from __future__ import annotations
 
