@@ -17,6 +17,7 @@
 #include "vins_estimator/factors/imu_factor.h"
 #include "vins_estimator/factors/pose_manifold.h"
 #include "vins_estimator/factors/reprojection_factor.h"
+#include "vins_estimator/factors/right_tangent_cost.h"
 #include "vins_estimator/factors/time_offset_factor.h"
 #include "vins_estimator/math_utils.h"
 #include "vins_estimator/time_offset.h"
@@ -433,6 +434,86 @@ TEST(TimeOffsetFactor, VanishesAtTheTrueOffsetAndJacobiansMatchCentralDifference
   EXPECT_LT(r_at_truth, 1e-9);
   EXPECT_GT(r_at_zero, 1.0);  // 12 ms at these velocities is over 1 sigma
   EXPECT_LT(worst, 1e-6);
+}
+
+// The window solver's path (right_tangent_cost.h) against Evaluate: the same residuals, the same Jacobians of the
+// scalar blocks, and for each 7-dim block [J_p, J_theta quatAmbientRotJacobian(q)] equal to the ambient Jacobian.
+double rightPathError(const ceres::CostFunction& f, const RightTangentCost& right, const std::vector<Block>& blocks) {
+  const int nr = f.num_residuals();
+  std::vector<const double*> ptr;
+  std::vector<RigidPose> poses(blocks.size());
+  std::vector<const RigidPose*> pose_ptr;
+  std::vector<RowMat> Ja, Jr;
+  std::vector<double*> ja, jr;
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    const Block& b = blocks[k];
+    ptr.push_back(b.data());
+    const bool is_pose = b.size() == 7;
+    if (is_pose) poses[k] = RigidPose(b.data());
+    pose_ptr.push_back(is_pose ? &poses[k] : nullptr);
+    Ja.emplace_back(RowMat::Constant(nr, static_cast<int>(b.size()), 99.0));
+    Jr.emplace_back(RowMat::Constant(nr, is_pose ? 6 : static_cast<int>(b.size()), 99.0));
+  }
+  for (auto& m : Ja) ja.push_back(m.data());
+  for (auto& m : Jr) jr.push_back(m.data());
+  std::vector<double> ra(nr), rr(nr), r_only(nr);
+  EXPECT_TRUE(f.Evaluate(ptr.data(), ra.data(), ja.data()));
+  EXPECT_TRUE(right.evaluateRight(pose_ptr.data(), ptr.data(), rr.data(), jr.data()));
+  EXPECT_TRUE(right.evaluateRight(pose_ptr.data(), ptr.data(), r_only.data(), nullptr));
+  double worst = 0.0;
+  for (int k = 0; k < nr; ++k) {
+    worst = std::max(worst, std::abs(rr[k] - ra[k]) / (1.0 + std::abs(ra[k])));
+    EXPECT_EQ(r_only[k], rr[k]);
+  }
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    RowMat mapped = Jr[k];
+    if (blocks[k].size() == 7) {
+      mapped.resize(nr, 7);
+      mapped.leftCols(3) = Jr[k].leftCols(3);
+      mapped.rightCols(4) = Jr[k].rightCols(3) * quatAmbientRotJacobian(poses[k].q);
+    }
+    worst = std::max(worst, (mapped - Ja[k]).norm() / (1.0 + Ja[k].norm()));
+  }
+  return worst;
+}
+
+TEST(RightTangentCost, EveryVisualFactorGivesEvaluatesResidualsAndJacobians) {
+  std::mt19937 rng(33);
+  double worst = 0.0;
+  int checked = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    const StereoScene s = randomScene(rng);
+    const TdCase c = tdCase(s, rng, 0.012);
+    FixedExtrinsics ext;
+    ext.set(0, s.ext0.data());
+    ext.set(1, s.ext1.data());
+    const Block lam = {s.inv_depth * 1.05}, td = {-0.02};
+    auto check = [&](const auto& f, const std::vector<Block>& blocks) {
+      ASSERT_EQ(f.parameter_block_sizes().size(), blocks.size());
+      const ceres::CostFunction& cost = f;
+      worst = std::max(worst, rightPathError(cost, f, blocks));
+      ++checked;
+    };
+    check(MonoReprojectionFactor(s.obs_i_left, s.obs_j_left, kSqrtInfo), {s.pose_i, s.pose_j, s.ext0, lam});
+    check(MonoFixedExtFactor(s.obs_i_left, s.obs_j_left, kSqrtInfo, &ext), {s.pose_i, s.pose_j, lam});
+    check(StereoSameFrameFactor(s.obs_i_left, s.obs_i_right, kSqrtInfo), {s.ext0, s.ext1, lam});
+    check(StereoSameFrameFixedExtFactor(s.obs_i_left, s.obs_i_right, kSqrtInfo, &ext), {lam});
+    check(StereoPairFactor(s.obs_i_left, s.obs_j_left, s.obs_j_right, kSqrtInfo),
+          {s.pose_i, s.pose_j, s.ext0, s.ext1, lam});
+    check(StereoPairFixedExtFactor(s.obs_i_left, s.obs_j_left, s.obs_j_right, kSqrtInfo, &ext),
+          {s.pose_i, s.pose_j, lam});
+    check(TimeOffsetFactor(VisualKind::kMono, c.meas, kSqrtInfo, nullptr), {s.pose_i, s.pose_j, s.ext0, lam, td});
+    check(TimeOffsetFactor(VisualKind::kPair, c.meas, kSqrtInfo, nullptr),
+          {s.pose_i, s.pose_j, s.ext0, s.ext1, lam, td});
+    check(TimeOffsetFactor(VisualKind::kSameFrame, c.meas, kSqrtInfo, nullptr), {s.ext0, s.ext1, lam, td});
+    check(TimeOffsetFactor(VisualKind::kMono, c.meas, kSqrtInfo, &ext), {s.pose_i, s.pose_j, lam, td});
+    check(TimeOffsetFactor(VisualKind::kPair, c.meas, kSqrtInfo, &ext), {s.pose_i, s.pose_j, lam, td});
+    check(TimeOffsetFactor(VisualKind::kSameFrame, c.meas, kSqrtInfo, &ext), {lam, td});
+  }
+  std::printf("right-tangent path: %d factor evaluations, worst relative difference to Evaluate %.2e\n", checked,
+              worst);
+  EXPECT_EQ(checked, 120);
+  EXPECT_LT(worst, 1e-12);
 }
 
 TEST(TimeOffsetFactor, EqualsThePlainFactorsOnShiftedObservations) {

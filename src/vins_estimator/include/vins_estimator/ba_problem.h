@@ -7,6 +7,7 @@
 
 #include <ceres/problem.h>
 
+#include "vins_estimator/factors/right_tangent_cost.h"
 #include "vins_estimator/window_system.h"
 
 namespace vins_estimator {
@@ -31,18 +32,22 @@ class BaProblem {
     if (problem_) problem_->SetParameterBlockConstant(x);
     if (list_) list_->constant.insert(x);
   }
-  void AddResidualBlock(ceres::CostFunction* cost, ceres::LossFunction* loss, double* const* blocks, int n) {
+  // Cost: a ceres::CostFunction; its static type tells the list whether it has the window solver's fast path
+  // (right_tangent_cost.h).
+  template <class Cost>
+  void AddResidualBlock(Cost* cost, ceres::LossFunction* loss, double* const* blocks, int n) {
     if (problem_) problem_->AddResidualBlock(cost, loss, blocks, n);
     if (list_) {
-      list_->items.push_back({cost, loss, static_cast<int>(list_->params.size()), n});
+      list_->items.push_back({cost, loss, static_cast<int>(list_->params.size()), n, rightTangentOf(cost)});
       list_->params.insert(list_->params.end(), blocks, blocks + n);
     }
   }
-  void AddResidualBlock(ceres::CostFunction* cost, ceres::LossFunction* loss, const std::vector<double*>& blocks) {
+  template <class Cost>
+  void AddResidualBlock(Cost* cost, ceres::LossFunction* loss, const std::vector<double*>& blocks) {
     AddResidualBlock(cost, loss, blocks.data(), static_cast<int>(blocks.size()));
   }
-  template <class... Blocks>
-  void AddResidualBlock(ceres::CostFunction* cost, ceres::LossFunction* loss, double* first, Blocks*... rest) {
+  template <class Cost, class... Blocks>
+  void AddResidualBlock(Cost* cost, ceres::LossFunction* loss, double* first, Blocks*... rest) {
     double* const blocks[] = {first, rest...};
     AddResidualBlock(cost, loss, blocks, static_cast<int>(1 + sizeof...(rest)));
   }

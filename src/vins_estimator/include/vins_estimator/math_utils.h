@@ -92,6 +92,19 @@ inline void writePoseJacobian(double* out, const Eigen::Matrix<double, R, 3>& d_
   J.template rightCols<4>() = d_theta * quatAmbientRotJacobian(q);
 }
 
+// How a factor writes a pose block's Jacobian: Ceres' ambient R x 7 (writePoseJacobian), or the R x 6
+// [d_p d_theta] of the right perturbation that the window solver maps to its tangent itself (right_tangent_cost.h).
+enum class PoseJacobian { kAmbient, kRight };
+
+template <int R>
+inline void writePose(double* out, const Eigen::Matrix<double, R, 3>& d_p, const Eigen::Matrix<double, R, 3>& d_theta,
+                      const Eigen::Quaterniond& q, PoseJacobian form) {
+  if (form == PoseJacobian::kAmbient) return writePoseJacobian<R>(out, d_p, d_theta, q);
+  Eigen::Map<Eigen::Matrix<double, R, 6, Eigen::RowMajor>> J(out);
+  J.template leftCols<3>() = d_p;
+  J.template rightCols<3>() = d_theta;
+}
+
 // Yaw-pitch-roll (Z-Y-X, radians) of a rotation matrix and back.
 inline Eigen::Vector3d yawPitchRoll(const Eigen::Matrix3d& R) {
   const double yaw = std::atan2(R(1, 0), R(0, 0));

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <ceres/problem.h>
 
+#include "vins_estimator/factors/right_tangent_cost.h"
 #include "vins_estimator/marginalization.h"
 
 namespace vins_estimator {
@@ -26,6 +27,7 @@ struct ResidualList {
     const ceres::CostFunction* cost;
     const ceres::LossFunction* loss;
     int first, count;
+    const RightTangentCost* right = nullptr;  // the cost's fast path, if it has one (right_tangent_cost.h)
   };
   std::vector<Item> items;
   std::vector<double*> params;
@@ -93,6 +95,7 @@ class WindowSystem {
     int pj_off = -1;  // its PlusJacobian in plus_jac_ (manifold blocks), its non-zeros in plus_nz_
     int nz_off = 0, nz_count = 0;
     bool eliminated = false;
+    int pose = -1;  // pose-like blocks: index in poses_, right_map_
   };
   struct Param {     // one parameter of a residual block
     int block = -1;  // free block index, -1: constant
@@ -107,6 +110,7 @@ class WindowSystem {
     int landmark = -1;
     bool small = false;  // 2 or 4 rows, at most kMaxSmallParams blocks, each of tangent 1 or 6: linearizeSmall
     const MarginalizationFactor* prior = nullptr;  // the prior r_M without a loss: linearizePrior
+    const RightTangentCost* right = nullptr;       // with small and pose_like_plus_: evaluateRight
     bool marginalized = false;  // setMarginalized: accumulated into Hm_, gm_
   };
   struct Segment { int t_off, w_off, len; };  // a contiguous run of a landmark's camera columns
@@ -154,6 +158,11 @@ class WindowSystem {
   // Every 7-dim manifold block's PlusJacobian is [I 0; 0 Q] (translation, then a 4x3 quaternion part), as
   // PoseManifold's is: the small path maps only the quaternion columns. Checked at each linearization.
   bool pose_like_plus_ = true;
+  // The pose-like blocks at the x of the current evaluate(): RigidPose for evaluateRight, and d theta / d delta
+  // (3x3), which maps a right-perturbation rotation Jacobian to the manifold's tangent (quatAmbientRotJacobian
+  // times the quaternion part of the PlusJacobian; at the linearizations only).
+  std::vector<RigidPose> poses_;
+  std::vector<Eigen::Matrix3d> right_map_;
 
   // Linearization: H_cc (upper triangle), g, the depths' h_l and the w_l (all landmarks in one buffer).
   Eigen::MatrixXd Hcc_;

@@ -273,7 +273,8 @@ void MarginalizationInfo::reduceByWindowSystem(Eigen::MatrixXd* Hrr, Eigen::Vect
   ResidualList list;
   for (const auto& f : factors) {
     list.items.push_back({f.cost_function.get(), f.loss_function, static_cast<int>(list.params.size()),
-                          static_cast<int>(f.parameter_blocks.size())});
+                          static_cast<int>(f.parameter_blocks.size()),
+                          dynamic_cast<const RightTangentCost*>(f.cost_function.get())});
     list.params.insert(list.params.end(), f.parameter_blocks.begin(), f.parameter_blocks.end());
   }
   list.constant.insert(constant_.begin(), constant_.end());

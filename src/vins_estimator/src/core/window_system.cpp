@@ -10,6 +10,8 @@
 #include <ceres/cost_function.h>
 #include <ceres/manifold.h>
 
+#include "vins_estimator/math_utils.h"
+
 #include "vins_estimator/robust_loss.h"
 
 namespace vins_estimator {
@@ -65,8 +67,9 @@ void WindowSystem::setup(const ceres::Problem& problem, const std::vector<double
   std::vector<double*> ptrs;
   for (ceres::ResidualBlockId id : ids) {
     problem.GetParameterBlocksForResidualBlock(id, &ptrs);
-    list.items.push_back({problem.GetCostFunctionForResidualBlock(id), problem.GetLossFunctionForResidualBlock(id),
-                          static_cast<int>(list.params.size()), static_cast<int>(ptrs.size())});
+    const ceres::CostFunction* cost = problem.GetCostFunctionForResidualBlock(id);
+    list.items.push_back({cost, problem.GetLossFunctionForResidualBlock(id), static_cast<int>(list.params.size()),
+                          static_cast<int>(ptrs.size()), dynamic_cast<const RightTangentCost*>(cost)});
     list.params.insert(list.params.end(), ptrs.begin(), ptrs.end());
   }
   problem.GetParameterBlocks(&ptrs);
@@ -85,6 +88,7 @@ void WindowSystem::setup(const ResidualList& list, const std::vector<double*>& e
   fixed_cost_ = 0.0;
   marginalizing_ = false;
   block_index_.clear();
+  poses_.clear();
   std::vector<bool> touched_by_landmark;
   const std::unordered_set<const double*> elim(eliminate.begin(), eliminate.end());
   for (const ResidualList::Item& item : list.items) readResidual(list, item, elim, &touched_by_landmark);
@@ -108,6 +112,7 @@ void WindowSystem::setup(const ResidualList& list, const std::vector<double*>& e
   col_off_.resize(max_params);
   r_.resize(max_res);
   Jt_.resize(max_res, max_width);
+  right_map_.resize(poses_.size());
 }
 
 // One residual block: its free parameter blocks (new ones appended to blocks_), its fast paths; a block with
@@ -136,6 +141,10 @@ void WindowSystem::readResidual(const ResidualList& list, const ResidualList::It
         b.manifold = m == list.manifolds.end() ? nullptr : m->second;
         b.tangent = b.manifold ? b.manifold->TangentSize() : b.size;
         b.eliminated = elim.count(user) > 0;
+        if (b.manifold && b.size == 7 && b.tangent == 6) {
+          b.pose = static_cast<int>(poses_.size());
+          poses_.emplace_back();
+        }
         it = block_index_.emplace(user, static_cast<int>(blocks_.size())).first;
         blocks_.push_back(b);
         touched->push_back(false);
@@ -159,13 +168,18 @@ void WindowSystem::readResidual(const ResidualList& list, const ResidualList::It
   }
   res.landmark = depth_block;  // block index for now, landmark index after the layout
   res.small = (res.num_residuals == 2 || res.num_residuals == 4) && res.num_params <= kMaxSmallParams;
+  res.right = item.right;
   // The prior: its blocks pose-like (7 -> 6, PoseManifold) or Euclidean, as MarginalizationInfo lays them out.
   res.prior = res.loss ? nullptr : dynamic_cast<const MarginalizationFactor*>(res.cost);
   for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
-    if (params_[p].block < 0) continue;
+    if (params_[p].block < 0) {
+      if (params_[p].size == 7) res.right = nullptr;  // a constant pose: the generic path builds it
+      continue;
+    }
     const Block& b = blocks_[params_[p].block];
     const bool pose = b.manifold && b.size == 7 && b.tangent == 6;
     res.small = res.small && (pose || (!b.manifold && (b.size == 1 || b.size == 6)));
+    if (b.size == 7 && !pose) res.right = nullptr;
     if (!(b.size == 7 ? pose : !b.manifold)) res.prior = nullptr;
     if (depth_block >= 0) (*touched)[params_[p].block] = true;
   }
@@ -316,11 +330,19 @@ bool WindowSystem::mapPlusJacobians(const Eigen::VectorXd& x) {
           pose_like_plus_ = false;
       }
     b.nz_count = static_cast<int>(plus_nz_.size()) - b.nz_off;
+    if (b.pose >= 0) {
+      const Eigen::Map<const Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> PJ(P);
+      right_map_[b.pose].noalias() =
+          quatAmbientRotJacobian(Eigen::Map<const Eigen::Quaterniond>(x.data() + b.x_off + 3)) *
+          PJ.bottomRightCorner<4, 3>();
+    }
   }
   return true;
 }
 
 bool WindowSystem::evaluate(const Eigen::VectorXd& x, bool linearize, double* cost) {
+  for (const Block& b : blocks_)
+    if (b.pose >= 0) poses_[b.pose] = RigidPose(x.data() + b.x_off);
   if (linearize) {
     if (!mapPlusJacobians(x)) return false;
     Hcc_.setZero(num_camera_, num_camera_);
@@ -408,6 +430,20 @@ bool WindowSystem::evaluateResidual(const Residual& res, const Eigen::VectorXd& 
   if (linearize && res.small && pose_like_plus_)
     return res.num_residuals == 2 ? linearizeSmall<2>(res, x, rho) : linearizeSmall<4>(res, x, rho);
   if (linearize && res.prior) return linearizePrior(res, x, rho);
+  if (!linearize && res.right) {
+    const RigidPose* poses[kMaxSmallParams];
+    if (res.num_params <= kMaxSmallParams) {
+      for (int p = 0; p < res.num_params; ++p) {
+        const Param& par = params_[res.first_param + p];
+        ptrs_[p] = par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
+        poses[p] = par.block >= 0 && blocks_[par.block].pose >= 0 ? &poses_[blocks_[par.block].pose] : nullptr;
+      }
+      auto r = r_.head(res.num_residuals);
+      if (!res.right->evaluateRight(poses, ptrs_.data(), r.data(), nullptr)) return false;
+      *rho = RobustCorrector(res.loss, r.squaredNorm()).rho0;
+      return true;
+    }
+  }
   const int nr = res.num_residuals;
   size_t jac = 0;
   int width = 0;
@@ -459,10 +495,39 @@ bool WindowSystem::linearizeSmall(const Residual& res, const Eigen::VectorXd& x,
     jac_ptrs[p] = par.block >= 0 ? ambient[p] : nullptr;
   }
   Eigen::Matrix<double, NR, 1> r;
+  SmallJac<NR> J[kMaxSmallParams];
+  if (res.right) {  // pose blocks as R x 6 [J_t J_theta] (right_tangent_cost.h): J_theta mapped by right_map_
+    const RigidPose* poses[kMaxSmallParams];
+    for (int p = 0; p < res.num_params; ++p) {
+      const Param& par = params_[res.first_param + p];
+      poses[p] = par.block >= 0 && blocks_[par.block].pose >= 0 ? &poses_[blocks_[par.block].pose] : nullptr;
+    }
+    if (!res.right->evaluateRight(poses, ptrs, r.data(), jac_ptrs)) return false;
+    const RobustCorrector corrector(res.loss, r.squaredNorm());
+    *rho = corrector.rho0;
+    for (int p = 0; p < res.num_params; ++p) {
+      const Param& par = params_[res.first_param + p];
+      if (par.block < 0) continue;
+      const Block& b = blocks_[par.block];
+      if (b.pose >= 0) {
+        const Eigen::Map<const Eigen::Matrix<double, NR, 6, Eigen::RowMajor>> Jr(ambient[p]);
+        J[p].template leftCols<3>() = Jr.template leftCols<3>();
+        J[p].template rightCols<3>().noalias() = Jr.template rightCols<3>() * right_map_[b.pose];
+      } else if (b.size == 6) {
+        J[p] = Eigen::Map<const Eigen::Matrix<double, NR, 6, Eigen::RowMajor>>(ambient[p]);
+      } else {
+        J[p].setZero();
+        J[p].col(0) = Eigen::Map<const Eigen::Matrix<double, NR, 1>>(ambient[p]);
+      }
+      corrector.correctJacobian(r, J[p]);
+    }
+    corrector.correctResiduals(r);
+    accumulateSmall<NR>(res, J, r);
+    return true;
+  }
   if (!res.cost->Evaluate(ptrs, r.data(), jac_ptrs)) return false;
   const RobustCorrector corrector(res.loss, r.squaredNorm());
   *rho = corrector.rho0;
-  SmallJac<NR> J[kMaxSmallParams];
   for (int p = 0; p < res.num_params; ++p) {
     const Param& par = params_[res.first_param + p];
     if (par.block < 0) continue;

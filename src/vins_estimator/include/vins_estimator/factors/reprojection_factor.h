@@ -8,16 +8,10 @@
 #include <Eigen/Geometry>
 #include <ceres/sized_cost_function.h>
 
-namespace vins_estimator {
+#include "vins_estimator/factors/right_tangent_cost.h"
+#include "vins_estimator/factors/rigid_pose.h"
 
-// A stored pose or extrinsic block p (3) + q (x, y, z, w) with its rotation matrix, as the factors use it.
-struct RigidPose {
-  Eigen::Vector3d p;
-  Eigen::Quaterniond q;
-  Eigen::Matrix3d R;
-  RigidPose() = default;
-  explicit RigidPose(const double* x) : p(x[0], x[1], x[2]), q(x[6], x[3], x[4], x[5]), R(q.toRotationMatrix()) {}
-};
+namespace vins_estimator {
 
 // T_b_c0 and T_b_c1 held fixed (estimate_extrinsic: false), for the *FixedExtFactor classes below.
 struct FixedExtrinsics {
@@ -26,13 +20,15 @@ struct FixedExtrinsics {
 };
 
 // left_i -> left_j. Blocks: pose_i (T_w_bi), pose_j (T_w_bj), ext_cam0 (T_b_c0), inv_depth.
-class MonoReprojectionFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
+class MonoReprojectionFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 1>, public RightTangentCost {
  public:
   MonoReprojectionFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info);
   void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info) {
     pts_i_ = pts_i_norm, pts_j_ = pts_j_norm, sqrt_info_ = sqrt_info;
   }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  bool evaluateRight(const RigidPose* const* poses, double const* const* parameters, double* residuals,
+                     double** jacobians) const override;
 
  private:
   Eigen::Vector3d pts_i_, pts_j_;
@@ -55,13 +51,15 @@ class StereoReprojectionFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 
 };
 
 // left_i -> right_i (eq. 27 with i == j, the body pose cancels). Blocks: ext_cam0, ext_cam1, inv_depth.
-class StereoSameFrameFactor : public ceres::SizedCostFunction<2, 7, 7, 1> {
+class StereoSameFrameFactor : public ceres::SizedCostFunction<2, 7, 7, 1>, public RightTangentCost {
  public:
   StereoSameFrameFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info);
   void set(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_j_norm, double sqrt_info) {
     pts_i_ = pts_i_norm, pts_j_ = pts_j_norm, sqrt_info_ = sqrt_info;
   }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  bool evaluateRight(const RigidPose* const* poses, double const* const* parameters, double* residuals,
+                     double** jacobians) const override;
 
  private:
   Eigen::Vector3d pts_i_, pts_j_;
@@ -72,7 +70,7 @@ class StereoSameFrameFactor : public ceres::SizedCostFunction<2, 7, 7, 1> {
 // (rows 2-3) in one residual block, so the solver handles half as many blocks and the Cauchy loss (eq. 19) acts on
 // the pair. Residuals and Jacobians are those of the two factors above (factors_test checks it), with their shared
 // chain computed once. Blocks: pose_i, pose_j, ext_cam0, ext_cam1, inv_depth.
-class StereoPairFactor : public ceres::SizedCostFunction<4, 7, 7, 7, 7, 1> {
+class StereoPairFactor : public ceres::SizedCostFunction<4, 7, 7, 7, 7, 1>, public RightTangentCost {
  public:
   StereoPairFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_left_j_norm,
                    const Eigen::Vector3d& pts_right_j_norm, double sqrt_info);
@@ -81,6 +79,8 @@ class StereoPairFactor : public ceres::SizedCostFunction<4, 7, 7, 7, 7, 1> {
     pts_i_ = pts_i_norm, pts_l_ = pts_left_j_norm, pts_r_ = pts_right_j_norm, sqrt_info_ = sqrt_info;
   }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  bool evaluateRight(const RigidPose* const* poses, double const* const* parameters, double* residuals,
+                     double** jacobians) const override;
 
  private:
   Eigen::Vector3d pts_i_, pts_l_, pts_r_;
@@ -91,7 +91,8 @@ class StereoPairFactor : public ceres::SizedCostFunction<4, 7, 7, 7, 7, 1> {
 // FixedExtrinsics that must outlive it) instead of parameter blocks, so the solver handles 3, 3 and 1 blocks per
 // residual instead of 5, 4 and 3, and the extrinsic rotations are not rebuilt at every evaluation. Residuals and
 // Jacobians are those of the factors above (factors_test).
-class StereoPairFixedExtFactor : public ceres::SizedCostFunction<4, 7, 7, 1> {  // pose_i, pose_j, inv_depth
+// Blocks: pose_i, pose_j, inv_depth.
+class StereoPairFixedExtFactor : public ceres::SizedCostFunction<4, 7, 7, 1>, public RightTangentCost {
  public:
   StereoPairFixedExtFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_left_j_norm,
                            const Eigen::Vector3d& pts_right_j_norm, double sqrt_info, const FixedExtrinsics* ext) {
@@ -102,6 +103,8 @@ class StereoPairFixedExtFactor : public ceres::SizedCostFunction<4, 7, 7, 1> {  
     pts_i_ = pts_i_norm, pts_l_ = pts_left_j_norm, pts_r_ = pts_right_j_norm, sqrt_info_ = sqrt_info, ext_ = ext;
   }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  bool evaluateRight(const RigidPose* const* poses, double const* const* parameters, double* residuals,
+                     double** jacobians) const override;
 
  private:
   Eigen::Vector3d pts_i_, pts_l_, pts_r_;
@@ -128,16 +131,22 @@ class OneTargetFixedExtFactor : public ceres::SizedCostFunction<kResiduals, kBlo
   const FixedExtrinsics* ext_;
 };
 
-class MonoFixedExtFactor : public OneTargetFixedExtFactor<2, 7, 7, 1> {  // pose_i, pose_j, inv_depth
+// Blocks: pose_i, pose_j, inv_depth.
+class MonoFixedExtFactor : public OneTargetFixedExtFactor<2, 7, 7, 1>, public RightTangentCost {
  public:
   using OneTargetFixedExtFactor::OneTargetFixedExtFactor;
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  bool evaluateRight(const RigidPose* const* poses, double const* const* parameters, double* residuals,
+                     double** jacobians) const override;
 };
 
-class StereoSameFrameFixedExtFactor : public OneTargetFixedExtFactor<2, 1> {  // inv_depth
+// Blocks: inv_depth.
+class StereoSameFrameFixedExtFactor : public OneTargetFixedExtFactor<2, 1>, public RightTangentCost {
  public:
   using OneTargetFixedExtFactor::OneTargetFixedExtFactor;
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  bool evaluateRight(const RigidPose* const* poses, double const* const* parameters, double* residuals,
+                     double** jacobians) const override;
 };
 
 }  // namespace vins_estimator

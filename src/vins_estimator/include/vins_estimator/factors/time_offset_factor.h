@@ -11,6 +11,7 @@
 #include <ceres/cost_function.h>
 
 #include "vins_estimator/factors/reprojection_factor.h"
+#include "vins_estimator/math_utils.h"
 
 namespace vins_estimator {
 
@@ -31,15 +32,21 @@ enum class VisualKind { kMono, kPair, kSameFrame };
 
 // Blocks in order: pose_i, pose_j (not kSameFrame); ext_cam0, ext_cam1 (kMono: ext_cam0 only; none when ext is
 // given: the fixed extrinsics of estimate_extrinsic false); inv_depth; td (1). Residuals: 2, or 4 for kPair.
-class TimeOffsetFactor : public ceres::CostFunction {
+class TimeOffsetFactor : public ceres::CostFunction, public RightTangentCost {
  public:
   TimeOffsetFactor(VisualKind kind, const TdObservation& obs, double sqrt_info, const FixedExtrinsics* ext) {
     set(kind, obs, sqrt_info, ext);
   }
   void set(VisualKind kind, const TdObservation& obs, double sqrt_info, const FixedExtrinsics* ext);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  bool evaluateRight(const RigidPose* const* poses, double const* const* parameters, double* residuals,
+                     double** jacobians) const override;
 
  private:
+  // poses: null (Evaluate: built from the parameters) or evaluateRight's.
+  bool evaluate(const RigidPose* const* poses, double const* const* parameters, double* residuals, double** jacobians,
+                PoseJacobian form) const;
+
   VisualKind kind_ = VisualKind::kMono;
   TdObservation obs_;
   double sqrt_info_ = 1.0;

@@ -31,7 +31,7 @@ MonoReprojectionFactor::MonoReprojectionFactor(const Eigen::Vector3d& pts_i_norm
 namespace reprojection_core {
 bool mono(const Pose& Ti, const Pose& Tj, const Pose& Tbc, double lambda, const Eigen::Vector3d& pts_i,
           const Eigen::Vector3d& pts_j, double sqrt_info, double* residuals, double* const* jacobians,
-          Eigen::Matrix<double, 2, 3>* d_anchor) {
+          Eigen::Matrix<double, 2, 3>* d_anchor, PoseJacobian form) {
   const Eigen::Vector3d pc_i = pts_i / lambda;
   const Eigen::Vector3d pb_i = Tbc.R * pc_i + Tbc.p;
   const Eigen::Vector3d pw = Ti.R * pb_i + Ti.p;
@@ -44,15 +44,15 @@ bool mono(const Pose& Ti, const Pose& Tj, const Pose& Tbc, double lambda, const 
   const Eigen::Matrix3d Rcj_w = Tbc.R.transpose() * Tj.R.transpose();  // world -> camera j
   const Eigen::Matrix3d Rcj_bi = Rcj_w * Ti.R;                          // body i -> camera j
   if (jacobians[0]) {
-    writePoseJacobian<2>(jacobians[0], reduce * Rcj_w, reduce * Rcj_bi * -skew(pb_i), Ti.q);
+    writePose<2>(jacobians[0], reduce * Rcj_w, reduce * Rcj_bi * -skew(pb_i), Ti.q, form);
   }
   if (jacobians[1]) {
-    writePoseJacobian<2>(jacobians[1], reduce * -Rcj_w, reduce * Tbc.R.transpose() * skew(pb_j), Tj.q);
+    writePose<2>(jacobians[1], reduce * -Rcj_w, reduce * Tbc.R.transpose() * skew(pb_j), Tj.q, form);
   }
   if (jacobians[2]) {  // the extrinsic enters at both ends
     const Eigen::Matrix3d d_t = Rcj_bi - Tbc.R.transpose();
     const Eigen::Matrix3d d_th = Rcj_bi * Tbc.R * -skew(pc_i) + skew(pc_j);
-    writePoseJacobian<2>(jacobians[2], reduce * d_t, reduce * d_th, Tbc.q);
+    writePose<2>(jacobians[2], reduce * d_t, reduce * d_th, Tbc.q, form);
   }
   const Eigen::Matrix<double, 2, 3> d_pc_i = reduce * Rcj_bi * Tbc.R;
   if (jacobians[3]) Eigen::Map<Eigen::Vector2d>{jacobians[3]} = d_pc_i * (-pts_i / (lambda * lambda));
@@ -67,11 +67,25 @@ bool MonoReprojectionFactor::Evaluate(double const* const* parameters, double* r
                                  pts_i_, pts_j_, sqrt_info_, residuals, jacobians);
 }
 
+bool MonoReprojectionFactor::evaluateRight(const RigidPose* const* poses, double const* const* parameters,
+                                           double* residuals, double** jacobians) const {
+  return reprojection_core::mono(*poses[0], *poses[1], *poses[2], parameters[3][0], pts_i_, pts_j_, sqrt_info_,
+                                 residuals, jacobians, nullptr, PoseJacobian::kRight);
+}
+
 bool MonoFixedExtFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   double* J[4] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr,
                   jacobians ? jacobians[2] : nullptr};
   return reprojection_core::mono(Pose(parameters[0]), Pose(parameters[1]), ext_->cam[0], parameters[2][0], pts_i_,
                                  pts_j_, sqrt_info_, residuals, jacobians ? J : nullptr);
+}
+
+bool MonoFixedExtFactor::evaluateRight(const RigidPose* const* poses, double const* const* parameters,
+                                       double* residuals, double** jacobians) const {
+  double* J[4] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr,
+                  jacobians ? jacobians[2] : nullptr};
+  return reprojection_core::mono(*poses[0], *poses[1], ext_->cam[0], parameters[2][0], pts_i_, pts_j_, sqrt_info_,
+                                 residuals, jacobians ? J : nullptr, nullptr, PoseJacobian::kRight);
 }
 
 StereoReprojectionFactor::StereoReprojectionFactor(const Eigen::Vector3d& pts_i_norm,
@@ -120,7 +134,7 @@ StereoSameFrameFactor::StereoSameFrameFactor(const Eigen::Vector3d& pts_i_norm, 
 namespace reprojection_core {
 bool sameFrame(const Pose& Tbl, const Pose& Tbr, double lambda, const Eigen::Vector3d& pts_i,
                const Eigen::Vector3d& pts_j, double sqrt_info, double* residuals, double* const* jacobians,
-               Eigen::Matrix<double, 2, 3>* d_anchor) {
+               Eigen::Matrix<double, 2, 3>* d_anchor, PoseJacobian form) {
   // Eq. 27 with B_i == B_j: the body pose cancels.
   const Eigen::Vector3d pc_i = pts_i / lambda;
   const Eigen::Vector3d pb = Tbl.R * pc_i + Tbl.p;
@@ -131,10 +145,10 @@ bool sameFrame(const Pose& Tbl, const Pose& Tbr, double lambda, const Eigen::Vec
 
   const Eigen::Matrix3d Rr_b = Tbr.R.transpose();
   if (jacobians[0]) {
-    writePoseJacobian<2>(jacobians[0], reduce * Rr_b, reduce * Rr_b * Tbl.R * -skew(pc_i), Tbl.q);
+    writePose<2>(jacobians[0], reduce * Rr_b, reduce * Rr_b * Tbl.R * -skew(pc_i), Tbl.q, form);
   }
   if (jacobians[1]) {
-    writePoseJacobian<2>(jacobians[1], reduce * -Rr_b, reduce * skew(pc_j), Tbr.q);
+    writePose<2>(jacobians[1], reduce * -Rr_b, reduce * skew(pc_j), Tbr.q, form);
   }
   const Eigen::Matrix<double, 2, 3> d_pc_i = reduce * Rr_b * Tbl.R;
   if (jacobians[2]) Eigen::Map<Eigen::Vector2d>{jacobians[2]} = d_pc_i * (-pts_i / (lambda * lambda));
@@ -149,11 +163,22 @@ bool StereoSameFrameFactor::Evaluate(double const* const* parameters, double* re
                                       sqrt_info_, residuals, jacobians);
 }
 
+bool StereoSameFrameFactor::evaluateRight(const RigidPose* const* poses, double const* const* parameters,
+                                          double* residuals, double** jacobians) const {
+  return reprojection_core::sameFrame(*poses[0], *poses[1], parameters[2][0], pts_i_, pts_j_, sqrt_info_, residuals,
+                                      jacobians, nullptr, PoseJacobian::kRight);
+}
+
 bool StereoSameFrameFixedExtFactor::Evaluate(double const* const* parameters, double* residuals,
                                              double** jacobians) const {
   double* J[3] = {nullptr, nullptr, jacobians ? jacobians[0] : nullptr};
   return reprojection_core::sameFrame(ext_->cam[0], ext_->cam[1], parameters[0][0], pts_i_, pts_j_, sqrt_info_,
                                       residuals, jacobians ? J : nullptr);
+}
+
+bool StereoSameFrameFixedExtFactor::evaluateRight(const RigidPose* const*, double const* const* parameters,
+                                                  double* residuals, double** jacobians) const {
+  return Evaluate(parameters, residuals, jacobians);  // no pose block
 }
 
 StereoPairFactor::StereoPairFactor(const Eigen::Vector3d& pts_i_norm, const Eigen::Vector3d& pts_left_j_norm,
@@ -163,7 +188,8 @@ StereoPairFactor::StereoPairFactor(const Eigen::Vector3d& pts_i_norm, const Eige
 namespace reprojection_core {
 bool pair(const Pose& Ti, const Pose& Tj, const Pose& Tbl, const Pose& Tbr, double lambda,
           const Eigen::Vector3d& pts_i, const Eigen::Vector3d& pts_l, const Eigen::Vector3d& pts_r,
-          double sqrt_info, double* residuals, double* const* jacobians, Eigen::Matrix<double, 4, 3>* d_anchor) {
+          double sqrt_info, double* residuals, double* const* jacobians, Eigen::Matrix<double, 4, 3>* d_anchor,
+          PoseJacobian form) {
   // The chain of eqs. 24-27 up to body j is shared; it then ends in the left (mono) and the right (eq. 27) camera.
   const Eigen::Vector3d pc_i = pts_i / lambda;
   const Eigen::Vector3d pb_i = Tbl.R * pc_i + Tbl.p;
@@ -182,19 +208,19 @@ bool pair(const Pose& Ti, const Pose& Tj, const Pose& Tbl, const Pose& Tbr, doub
   d_bj.bottomRows<2>() = reduce_r * Tbr.R.transpose();
   const Eigen::Matrix<double, 4, 3> d_w = d_bj * Tj.R.transpose();
   const Eigen::Matrix<double, 4, 3> d_bi = d_w * Ti.R;
-  if (jacobians[0]) writePoseJacobian<4>(jacobians[0], d_w, d_bi * -skew(pb_i), Ti.q);
-  if (jacobians[1]) writePoseJacobian<4>(jacobians[1], -d_w, d_bj * skew(pb_j), Tj.q);
+  if (jacobians[0]) writePose<4>(jacobians[0], d_w, d_bi * -skew(pb_i), Ti.q, form);
+  if (jacobians[1]) writePose<4>(jacobians[1], -d_w, d_bj * skew(pb_j), Tj.q, form);
   if (jacobians[2]) {  // T_b_c0 anchors both and is the left target
     Eigen::Matrix<double, 4, 3> d_t = d_bi, d_th = d_bi * Tbl.R * -skew(pc_i);
     d_t.topRows<2>() -= d_bj.topRows<2>();
     d_th.topRows<2>() += reduce_l * skew(pl_j);
-    writePoseJacobian<4>(jacobians[2], d_t, d_th, Tbl.q);
+    writePose<4>(jacobians[2], d_t, d_th, Tbl.q, form);
   }
   if (jacobians[3]) {  // T_b_c1: right target only
     Eigen::Matrix<double, 4, 3> d_t = Eigen::Matrix<double, 4, 3>::Zero(), d_th = Eigen::Matrix<double, 4, 3>::Zero();
     d_t.bottomRows<2>() = -d_bj.bottomRows<2>();
     d_th.bottomRows<2>() = reduce_r * skew(pr_j);
-    writePoseJacobian<4>(jacobians[3], d_t, d_th, Tbr.q);
+    writePose<4>(jacobians[3], d_t, d_th, Tbr.q, form);
   }
   const Eigen::Matrix<double, 4, 3> d_pc_i = d_bi * Tbl.R;
   if (jacobians[4]) Eigen::Map<Eigen::Vector4d>{jacobians[4]} = d_pc_i * (-pts_i / (lambda * lambda));
@@ -208,12 +234,27 @@ bool StereoPairFactor::Evaluate(double const* const* parameters, double* residua
                                  parameters[4][0], pts_i_, pts_l_, pts_r_, sqrt_info_, residuals, jacobians);
 }
 
+bool StereoPairFactor::evaluateRight(const RigidPose* const* poses, double const* const* parameters,
+                                     double* residuals, double** jacobians) const {
+  return reprojection_core::pair(*poses[0], *poses[1], *poses[2], *poses[3], parameters[4][0], pts_i_, pts_l_, pts_r_,
+                                 sqrt_info_, residuals, jacobians, nullptr, PoseJacobian::kRight);
+}
+
 bool StereoPairFixedExtFactor::Evaluate(double const* const* parameters, double* residuals,
                                         double** jacobians) const {
   double* J[5] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr, nullptr,
                   jacobians ? jacobians[2] : nullptr};
   return reprojection_core::pair(Pose(parameters[0]), Pose(parameters[1]), ext_->cam[0], ext_->cam[1],
                                  parameters[2][0], pts_i_, pts_l_, pts_r_, sqrt_info_, residuals, jacobians ? J : nullptr);
+}
+
+bool StereoPairFixedExtFactor::evaluateRight(const RigidPose* const* poses, double const* const* parameters,
+                                             double* residuals, double** jacobians) const {
+  double* J[5] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr, nullptr,
+                  jacobians ? jacobians[2] : nullptr};
+  return reprojection_core::pair(*poses[0], *poses[1], ext_->cam[0], ext_->cam[1], parameters[2][0], pts_i_, pts_l_,
+                                 pts_r_, sqrt_info_, residuals, jacobians ? J : nullptr, nullptr,
+                                 PoseJacobian::kRight);
 }
 
 }  // namespace vins_estimator

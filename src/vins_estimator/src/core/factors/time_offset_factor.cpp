@@ -34,39 +34,58 @@ void writeTdJacobian(const Eigen::Matrix<double, R, 3>& d_anchor, const TdObserv
 }  // namespace
 
 bool TimeOffsetFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  return evaluate(nullptr, parameters, residuals, jacobians, PoseJacobian::kAmbient);
+}
+
+bool TimeOffsetFactor::evaluateRight(const RigidPose* const* poses, double const* const* parameters,
+                                     double* residuals, double** jacobians) const {
+  return evaluate(poses, parameters, residuals, jacobians, PoseJacobian::kRight);
+}
+
+bool TimeOffsetFactor::evaluate(const RigidPose* const* poses, double const* const* parameters, double* residuals,
+                                double** jacobians, PoseJacobian form) const {
   // Block indices of this layout (-1: not a block).
   int b = 0;
   const int bi = kind_ != VisualKind::kSameFrame ? b++ : -1, bj = bi >= 0 ? b++ : -1;
   const int be0 = !ext_ ? b++ : -1, be1 = !ext_ && kind_ != VisualKind::kMono ? b++ : -1;
   const int bd = b++, bt = b++;
   auto J = [&](int k) { return jacobians && k >= 0 ? jacobians[k] : nullptr; };
+  // The pose of block k: the caller's, or built here (in `own`).
+  RigidPose own[4];
+  int owned = 0;
+  auto pose = [&](int k) -> const RigidPose& {
+    if (poses) return *poses[k];
+    own[owned] = RigidPose(parameters[k]);
+    return own[owned++];
+  };
   const double lambda = parameters[bd][0], td = parameters[bt][0];
-  const RigidPose Tbl = ext_ ? ext_->cam[0] : RigidPose(parameters[be0]);
+  const RigidPose& Tbl = ext_ ? ext_->cam[0] : pose(be0);
   const Eigen::Vector3d pts_i = shiftByTd(obs_.pts_i, obs_.vel_i, td - obs_.td_i);
   const Eigen::Vector3d pts_l = shiftByTd(obs_.pts_l, obs_.vel_j, td - obs_.td_j);
   const Eigen::Vector3d pts_r = shiftByTd(obs_.pts_r, obs_.vel_j, td - obs_.td_j);
   if (kind_ == VisualKind::kMono) {
     double* Jc[4] = {J(bi), J(bj), J(be0), J(bd)};
     Eigen::Matrix<double, 2, 3> d_anchor;
-    const bool ok = reprojection_core::mono(RigidPose(parameters[bi]), RigidPose(parameters[bj]), Tbl, lambda, pts_i,
-                                            pts_l, sqrt_info_, residuals, jacobians ? Jc : nullptr, &d_anchor);
+    const bool ok = reprojection_core::mono(pose(bi), pose(bj), Tbl, lambda, pts_i, pts_l, sqrt_info_, residuals,
+                                            jacobians ? Jc : nullptr, &d_anchor, form);
     if (J(bt)) writeTdJacobian<2>(d_anchor, obs_, lambda, sqrt_info_, J(bt));
     return ok;
   }
-  const RigidPose Tbr = ext_ ? ext_->cam[1] : RigidPose(parameters[be1]);
+  const RigidPose& Tbr = ext_ ? ext_->cam[1] : pose(be1);
   if (kind_ == VisualKind::kSameFrame) {
     double* Jc[3] = {J(be0), J(be1), J(bd)};
     Eigen::Matrix<double, 2, 3> d_anchor;
     const bool ok = reprojection_core::sameFrame(Tbl, Tbr, lambda, pts_i, pts_r, sqrt_info_, residuals,
-                                                 jacobians ? Jc : nullptr, &d_anchor);
+                                                 jacobians ? Jc : nullptr, &d_anchor, form);
     if (J(bt)) writeTdJacobian<2>(d_anchor, obs_, lambda, sqrt_info_, J(bt));
     return ok;
   }
   double* Jc[5] = {J(bi), J(bj), J(be0), J(be1), J(bd)};
   Eigen::Matrix<double, 4, 3> d_anchor;
-  const bool ok = reprojection_core::pair(RigidPose(parameters[bi]), RigidPose(parameters[bj]), Tbl, Tbr, lambda,
-                                          pts_i, pts_l, pts_r, sqrt_info_, residuals, jacobians ? Jc : nullptr,
-                                          &d_anchor);
+  const RigidPose& Ti = pose(bi);
+  const RigidPose& Tj = pose(bj);
+  const bool ok = reprojection_core::pair(Ti, Tj, Tbl, Tbr, lambda, pts_i, pts_l, pts_r, sqrt_info_, residuals,
+                                          jacobians ? Jc : nullptr, &d_anchor, form);
   if (J(bt)) writeTdJacobian<4>(d_anchor, obs_, lambda, sqrt_info_, J(bt));
   return ok;
 }
