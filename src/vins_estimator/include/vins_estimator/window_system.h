@@ -17,6 +17,7 @@
 
 #include "vins_estimator/factors/right_tangent_cost.h"
 #include "vins_estimator/marginalization.h"
+#include "vins_estimator/pointer_index.h"
 
 namespace vins_estimator {
 
@@ -121,7 +122,7 @@ class WindowSystem {
   using SmallJac = Eigen::Matrix<double, NR, 6>;  // one block's tangent Jacobian; a 1-dim block in column 0
 
   void readResidual(const ResidualList& list, const ResidualList::Item& item,
-                    const std::unordered_set<const double*>& elim, std::vector<bool>* touched);
+                    std::vector<bool>* touched);
   void layoutColumns(const std::vector<bool>& touched, const std::vector<double*>& eliminate,
                      const std::vector<double*>& camera_order);
   void layoutLandmarks();
@@ -144,7 +145,8 @@ class WindowSystem {
   bool linearizePrior(const Residual& res, const Eigen::VectorXd& x, double* rho);
 
   std::vector<Block> blocks_;
-  std::unordered_map<const double*, int> block_index_;  // free block address -> blocks_ index
+  PointerIndex block_index_;  // free block address -> blocks_ index
+  PointerIndex elim_, landmark_of_;  // setup's: the blocks to eliminate (value 1); an eliminated block's landmark
   ResidualList problem_list_;                            // setup(problem): the problem's blocks
   std::vector<Param> params_;
   std::vector<Residual> residuals_;

@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#include <unordered_map>
-#include <unordered_set>
 
 #include <ceres/cost_function.h>
 #include <ceres/manifold.h>
@@ -87,11 +85,12 @@ void WindowSystem::setup(const ResidualList& list, const std::vector<double*>& e
   residuals_.clear();
   fixed_cost_ = 0.0;
   marginalizing_ = false;
-  block_index_.clear();
+  block_index_.clear(eliminate.size() + 64);
   poses_.clear();
   std::vector<bool> touched_by_landmark;
-  const std::unordered_set<const double*> elim(eliminate.begin(), eliminate.end());
-  for (const ResidualList::Item& item : list.items) readResidual(list, item, elim, &touched_by_landmark);
+  elim_.clear(eliminate.size());
+  for (const double* d : eliminate) elim_.insert(d, 1);
+  for (const ResidualList::Item& item : list.items) readResidual(list, item, &touched_by_landmark);
   layoutColumns(touched_by_landmark, eliminate, camera_order);
   size_t max_jac = 0, max_res = 0, max_width = 0, max_params = 0;
   for (const Residual& res : residuals_) {
@@ -118,7 +117,7 @@ void WindowSystem::setup(const ResidualList& list, const std::vector<double*>& e
 // One residual block: its free parameter blocks (new ones appended to blocks_), its fast paths; a block with
 // constant parameters only goes into the fixed cost.
 void WindowSystem::readResidual(const ResidualList& list, const ResidualList::Item& item,
-                                const std::unordered_set<const double*>& elim, std::vector<bool>* touched) {
+                                std::vector<bool>* touched) {
   Residual res;
   res.cost = item.cost;
   res.loss = item.loss;
@@ -131,25 +130,26 @@ void WindowSystem::readResidual(const ResidualList& list, const ResidualList::It
     Param par;
     par.user = user;
     par.size = res.cost->parameter_block_sizes()[p];
-    auto it = block_index_.find(user);
-    if (it != block_index_.end() || !list.constant.count(user)) {
-      if (it == block_index_.end()) {
+    int index = block_index_.find(user);
+    if (index >= 0 || !list.constant.count(user)) {
+      if (index < 0) {
         Block b;
         b.user = user;
         b.size = par.size;
         const auto m = list.manifolds.find(user);
         b.manifold = m == list.manifolds.end() ? nullptr : m->second;
         b.tangent = b.manifold ? b.manifold->TangentSize() : b.size;
-        b.eliminated = elim.count(user) > 0;
+        b.eliminated = elim_.find(user) >= 0;
         if (b.manifold && b.size == 7 && b.tangent == 6) {
           b.pose = static_cast<int>(poses_.size());
           poses_.emplace_back();
         }
-        it = block_index_.emplace(user, static_cast<int>(blocks_.size())).first;
+        index = static_cast<int>(blocks_.size());
+        block_index_.insert(user, index);
         blocks_.push_back(b);
         touched->push_back(false);
       }
-      par.block = it->second;
+      par.block = index;
       ++free_params;
       if (blocks_[par.block].eliminated) {
         if (depth_block >= 0) throw std::invalid_argument("WindowSystem: a residual touches two eliminated blocks");
@@ -199,20 +199,20 @@ void WindowSystem::layoutColumns(const std::vector<bool>& touched, const std::ve
     num_camera_ += blocks_[b].tangent;
   };
   for (double* c : camera_order) {
-    const auto it = block_index_.find(c);
-    if (it != block_index_.end()) place(it->second);
+    const int b = block_index_.find(c);
+    if (b >= 0) place(b);
   }
   for (int pass = 0; pass < 2; ++pass)
     for (size_t b = 0; b < blocks_.size(); ++b)
       if (touched[b] == (pass == 0)) place(static_cast<int>(b));
-  std::unordered_map<const double*, int> landmark_of;
+  landmark_of_.clear(eliminate.size());
   for (double* d : eliminate) {
-    auto it = block_index_.find(d);
-    if (it == block_index_.end() || landmark_of.count(d)) continue;  // unused (no residual) or listed twice
-    blocks_[it->second].t_off = static_cast<int>(landmark_of.size());
-    landmark_of.emplace(d, blocks_[it->second].t_off);
+    const int b = block_index_.find(d);
+    if (b < 0 || landmark_of_.find(d) >= 0) continue;  // unused (no residual) or listed twice
+    blocks_[b].t_off = static_cast<int>(landmark_of_.size());
+    landmark_of_.insert(d, blocks_[b].t_off);
   }
-  num_landmarks_ = static_cast<int>(landmark_of.size());
+  num_landmarks_ = static_cast<int>(landmark_of_.size());
   int plus_jac = 0;
   for (Block& b : blocks_) {
     b.x_off = num_ambient_;
@@ -380,10 +380,10 @@ void WindowSystem::setMarginalized(const std::vector<double*>& drop) {
   for (Residual& res : residuals_) res.marginalized = false;
   std::vector<char> dropped(blocks_.size(), 0);
   for (double* d : drop) {
-    const auto it = block_index_.find(d);
-    if (it == block_index_.end() || blocks_[it->second].eliminated || dropped[it->second]) continue;
-    dropped[it->second] = 1;
-    marg_dropped_.push_back(it->second);
+    const int b = block_index_.find(d);
+    if (b < 0 || blocks_[b].eliminated || dropped[b]) continue;
+    dropped[b] = 1;
+    marg_dropped_.push_back(b);
   }
   if (marg_dropped_.empty()) return;
   auto touchesDropped = [&](const Residual& res) {
@@ -713,8 +713,8 @@ double WindowSystem::quadraticForm(const Eigen::VectorXd& v) const {
 }
 
 int WindowSystem::cameraOffset(const double* block) const {
-  const auto it = block_index_.find(block);
-  return it == block_index_.end() || blocks_[it->second].eliminated ? -1 : blocks_[it->second].t_off;
+  const int b = block_index_.find(block);
+  return b < 0 || blocks_[b].eliminated ? -1 : blocks_[b].t_off;
 }
 
 bool WindowSystem::reduce(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::VectorXd& reg,
