@@ -56,8 +56,8 @@ CONFIG = REPO_ROOT / "config" / "euroc" / "euroc_stereo_imu.yaml"
 EXE = offline_runner()
 
 SHA256 = {
-    "hover_then_fly": "c23391e63f5fac61d22eabdc9034f182f7d2a5474a68df4c4718b7191f6448bd",
-    "v1_01_real_imu": "1757957a25f306bbabf5d9a0e3bf6b99f585b6dbbb707b9bd33dc9a8cc948745",
+    "hover_then_fly": "198a479062533d4fe11b1bede04edafaedf5b882164451946d5cadbe63853671",
+    "v1_01_real_imu": "084648f46b9fe6457ecd577f7ee218701dd006f98842a07efa45e0b956bcf840",
 }
 
 
