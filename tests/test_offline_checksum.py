@@ -36,7 +36,10 @@ trajectories over three seeds, docs/benchmarks.md "Back end"): hover_then_fly e8
 build machine (-march=native, VINS_ARCH in src/vins_core/cmake/vins_build.cmake: Eigen's AVX2/FMA round otherwise;
 the back end 0.86x the CPU, the accuracy suite level, docs/benchmarks.md "Build for the machine"): hover_then_fly
 570bc394 -> c23391e6, posyaw ATE 1.16 -> 0.98 cm; v1_01_real_imu e27220ac -> 1757957a, 1.01 -> 0.98 cm. With
--march=native the pins hold per CPU model too; a build with VINS_ARCH="" gives 570bc394 / e27220ac. The runs below
+-march=native the pins hold per CPU model too; a build with VINS_ARCH="" gave 570bc394 / e27220ac then. Changed when
+the window solver took the visual factors' right-tangent path (651320c: the same Jacobians to 1.8e-16, other
+rounding; docs/benchmarks.md "Back end", accuracy suite level over six seeds): hover_then_fly c23391e6 -> 198a4790,
+posyaw ATE 0.98 -> 1.11 cm; v1_01_real_imu 1757957a -> 084648f4, 0.98 -> 0.98 cm. The runs below
 write into a long output path on purpose, the case that used to move the result. The embedded default's run is the
 session's shared one (conftest.py `embedded_default_run`, also judged by tests/test_hover_standstill.py and
 tests/test_offline_runner.py).
