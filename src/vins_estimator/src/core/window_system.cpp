@@ -495,44 +495,28 @@ bool WindowSystem::linearizeSmall(const Residual& res, const Eigen::VectorXd& x,
     jac_ptrs[p] = par.block >= 0 ? ambient[p] : nullptr;
   }
   Eigen::Matrix<double, NR, 1> r;
-  SmallJac<NR> J[kMaxSmallParams];
-  if (res.right) {  // pose blocks as R x 6 [J_t J_theta] (right_tangent_cost.h): J_theta mapped by right_map_
+  if (res.right) {  // pose blocks as R x 6 [J_t J_theta] (right_tangent_cost.h)
     const RigidPose* poses[kMaxSmallParams];
     for (int p = 0; p < res.num_params; ++p) {
       const Param& par = params_[res.first_param + p];
       poses[p] = par.block >= 0 && blocks_[par.block].pose >= 0 ? &poses_[blocks_[par.block].pose] : nullptr;
     }
     if (!res.right->evaluateRight(poses, ptrs, r.data(), jac_ptrs)) return false;
-    const RobustCorrector corrector(res.loss, r.squaredNorm());
-    *rho = corrector.rho0;
-    for (int p = 0; p < res.num_params; ++p) {
-      const Param& par = params_[res.first_param + p];
-      if (par.block < 0) continue;
-      const Block& b = blocks_[par.block];
-      if (b.pose >= 0) {
-        const Eigen::Map<const Eigen::Matrix<double, NR, 6, Eigen::RowMajor>> Jr(ambient[p]);
-        J[p].template leftCols<3>() = Jr.template leftCols<3>();
-        J[p].template rightCols<3>().noalias() = Jr.template rightCols<3>() * right_map_[b.pose];
-      } else if (b.size == 6) {
-        J[p] = Eigen::Map<const Eigen::Matrix<double, NR, 6, Eigen::RowMajor>>(ambient[p]);
-      } else {
-        J[p].setZero();
-        J[p].col(0) = Eigen::Map<const Eigen::Matrix<double, NR, 1>>(ambient[p]);
-      }
-      corrector.correctJacobian(r, J[p]);
-    }
-    corrector.correctResiduals(r);
-    accumulateSmall<NR>(res, J, r);
-    return true;
+  } else if (!res.cost->Evaluate(ptrs, r.data(), jac_ptrs)) {
+    return false;
   }
-  if (!res.cost->Evaluate(ptrs, r.data(), jac_ptrs)) return false;
   const RobustCorrector corrector(res.loss, r.squaredNorm());
   *rho = corrector.rho0;
+  SmallJac<NR> J[kMaxSmallParams];
   for (int p = 0; p < res.num_params; ++p) {
     const Param& par = params_[res.first_param + p];
     if (par.block < 0) continue;
     const Block& b = blocks_[par.block];
-    if (b.manifold) {  // [J_t J_q] [I 0; 0 Q] (pose_like_plus_)
+    if (res.right && b.pose >= 0) {  // [J_t J_theta M] with M = right_map_ (d theta / d tangent)
+      const Eigen::Map<const Eigen::Matrix<double, NR, 6, Eigen::RowMajor>> Jr(ambient[p]);
+      J[p].template leftCols<3>() = Jr.template leftCols<3>();
+      J[p].template rightCols<3>().noalias() = Jr.template rightCols<3>() * right_map_[b.pose];
+    } else if (b.manifold) {  // [J_t J_q] [I 0; 0 Q] (pose_like_plus_)
       const Eigen::Map<const Eigen::Matrix<double, NR, 7, Eigen::RowMajor>> Ja(ambient[p]);
       const Eigen::Map<const Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> P(plus_jac_.data() + b.pj_off);
       J[p].template leftCols<3>() = Ja.template leftCols<3>();
