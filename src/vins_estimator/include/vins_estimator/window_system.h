@@ -135,6 +135,14 @@ class WindowSystem {
   void subtractOuter(double inv, const Segment& a, const Segment& b, bool diagonal);
   bool mapPlusJacobians(const Eigen::VectorXd& x);
   bool evaluateResidual(const Residual& res, const Eigen::VectorXd& x, bool linearize, double* rho);
+  // A parameter's values at x (a free block's) or its user's (a constant one), and its pose at x (null unless a
+  // pose-like free block; evaluate() refreshes poses_).
+  const double* paramValues(const Param& par, const Eigen::VectorXd& x) const {
+    return par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
+  }
+  const RigidPose* poseOf(const Param& par) const {
+    return par.block >= 0 && blocks_[par.block].pose >= 0 ? &poses_[blocks_[par.block].pose] : nullptr;
+  }
   void accumulate(const Residual& res, int width);
   // The visual blocks (the bulk of the work) in fixed-size Eigen: Evaluate, tangent map, loss, J^T J.
   template <int NR>

@@ -9,7 +9,6 @@
 #include <ceres/manifold.h>
 
 #include "vins_estimator/math_utils.h"
-
 #include "vins_estimator/robust_loss.h"
 
 namespace vins_estimator {
@@ -168,7 +167,7 @@ void WindowSystem::readResidual(const ResidualList& list, const ResidualList::It
   }
   res.landmark = depth_block;  // block index for now, landmark index after the layout
   res.small = (res.num_residuals == 2 || res.num_residuals == 4) && res.num_params <= kMaxSmallParams;
-  res.right = item.right;
+  res.right = res.num_params <= kMaxSmallParams ? item.right : nullptr;  // (the visual factors have 1-6 blocks)
   // The prior: its blocks pose-like (7 -> 6, PoseManifold) or Euclidean, as MarginalizationInfo lays them out.
   res.prior = res.loss ? nullptr : dynamic_cast<const MarginalizationFactor*>(res.cost);
   for (int p = res.first_param; p < res.first_param + res.num_params; ++p) {
@@ -432,24 +431,21 @@ bool WindowSystem::evaluateResidual(const Residual& res, const Eigen::VectorXd& 
   if (linearize && res.prior) return linearizePrior(res, x, rho);
   if (!linearize && res.right) {
     const RigidPose* poses[kMaxSmallParams];
-    if (res.num_params <= kMaxSmallParams) {
-      for (int p = 0; p < res.num_params; ++p) {
-        const Param& par = params_[res.first_param + p];
-        ptrs_[p] = par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
-        poses[p] = par.block >= 0 && blocks_[par.block].pose >= 0 ? &poses_[blocks_[par.block].pose] : nullptr;
-      }
-      auto r = r_.head(res.num_residuals);
-      if (!res.right->evaluateRight(poses, ptrs_.data(), r.data(), nullptr)) return false;
-      *rho = RobustCorrector(res.loss, r.squaredNorm()).rho0;
-      return true;
+    for (int p = 0; p < res.num_params; ++p) {
+      ptrs_[p] = paramValues(params_[res.first_param + p], x);
+      poses[p] = poseOf(params_[res.first_param + p]);
     }
+    auto r = r_.head(res.num_residuals);
+    if (!res.right->evaluateRight(poses, ptrs_.data(), r.data(), nullptr)) return false;
+    *rho = RobustCorrector(res.loss, r.squaredNorm()).rho0;
+    return true;
   }
   const int nr = res.num_residuals;
   size_t jac = 0;
   int width = 0;
   for (int p = 0; p < res.num_params; ++p) {
     const Param& par = params_[res.first_param + p];
-    ptrs_[p] = par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
+    ptrs_[p] = paramValues(par, x);
     jac_ptrs_[p] = par.block >= 0 ? jac_ambient_.data() + jac : nullptr;
     col_off_[p] = width;
     if (par.block >= 0) {
@@ -491,16 +487,13 @@ bool WindowSystem::linearizeSmall(const Residual& res, const Eigen::VectorXd& x,
   double* jac_ptrs[kMaxSmallParams];
   for (int p = 0; p < res.num_params; ++p) {
     const Param& par = params_[res.first_param + p];
-    ptrs[p] = par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
+    ptrs[p] = paramValues(par, x);
     jac_ptrs[p] = par.block >= 0 ? ambient[p] : nullptr;
   }
   Eigen::Matrix<double, NR, 1> r;
   if (res.right) {  // pose blocks as R x 6 [J_t J_theta] (right_tangent_cost.h)
     const RigidPose* poses[kMaxSmallParams];
-    for (int p = 0; p < res.num_params; ++p) {
-      const Param& par = params_[res.first_param + p];
-      poses[p] = par.block >= 0 && blocks_[par.block].pose >= 0 ? &poses_[blocks_[par.block].pose] : nullptr;
-    }
+    for (int p = 0; p < res.num_params; ++p) poses[p] = poseOf(params_[res.first_param + p]);
     if (!res.right->evaluateRight(poses, ptrs, r.data(), jac_ptrs)) return false;
   } else if (!res.cost->Evaluate(ptrs, r.data(), jac_ptrs)) {
     return false;
@@ -541,7 +534,7 @@ bool WindowSystem::linearizePrior(const Residual& res, const Eigen::VectorXd& x,
   prior_d_.resize(res.num_params);
   for (int p = 0; p < res.num_params; ++p) {
     const Param& par = params_[res.first_param + p];
-    ptrs_[p] = par.block >= 0 ? x.data() + blocks_[par.block].x_off : par.user;
+    ptrs_[p] = paramValues(par, x);
   }
   auto r = r_.head(n);
   if (!res.prior->evaluateDelta(ptrs_.data(), r.data(), prior_minus_.data())) return false;

@@ -10,6 +10,7 @@
 
 #include "vins_estimator/factors/right_tangent_cost.h"
 #include "vins_estimator/factors/rigid_pose.h"
+#include "vins_estimator/math_utils.h"
 
 namespace vins_estimator {
 
@@ -107,6 +108,10 @@ class StereoPairFixedExtFactor : public ceres::SizedCostFunction<4, 7, 7, 1>, pu
                      double** jacobians) const override;
 
  private:
+  // Both paths: the poses given, the extrinsics the fixed ones.
+  bool evaluate(const RigidPose& Ti, const RigidPose& Tj, double lambda, double* residuals, double** jacobians,
+                PoseJacobian form) const;
+
   Eigen::Vector3d pts_i_, pts_l_, pts_r_;
   double sqrt_info_;
   const FixedExtrinsics* ext_;
@@ -138,6 +143,11 @@ class MonoFixedExtFactor : public OneTargetFixedExtFactor<2, 7, 7, 1>, public Ri
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   bool evaluateRight(const RigidPose* const* poses, double const* const* parameters, double* residuals,
                      double** jacobians) const override;
+
+ private:
+  // Both paths: the poses given, the extrinsics the fixed ones.
+  bool evaluate(const RigidPose& Ti, const RigidPose& Tj, double lambda, double* residuals, double** jacobians,
+                PoseJacobian form) const;
 };
 
 // Blocks: inv_depth.

@@ -74,18 +74,21 @@ bool MonoReprojectionFactor::evaluateRight(const RigidPose* const* poses, double
 }
 
 bool MonoFixedExtFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  double* J[4] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr,
-                  jacobians ? jacobians[2] : nullptr};
-  return reprojection_core::mono(Pose(parameters[0]), Pose(parameters[1]), ext_->cam[0], parameters[2][0], pts_i_,
-                                 pts_j_, sqrt_info_, residuals, jacobians ? J : nullptr);
+  return evaluate(Pose(parameters[0]), Pose(parameters[1]), parameters[2][0], residuals, jacobians,
+                  PoseJacobian::kAmbient);
 }
 
 bool MonoFixedExtFactor::evaluateRight(const RigidPose* const* poses, double const* const* parameters,
                                        double* residuals, double** jacobians) const {
+  return evaluate(*poses[0], *poses[1], parameters[2][0], residuals, jacobians, PoseJacobian::kRight);
+}
+
+bool MonoFixedExtFactor::evaluate(const RigidPose& Ti, const RigidPose& Tj, double lambda, double* residuals,
+                                  double** jacobians, PoseJacobian form) const {
   double* J[4] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr,
                   jacobians ? jacobians[2] : nullptr};
-  return reprojection_core::mono(*poses[0], *poses[1], ext_->cam[0], parameters[2][0], pts_i_, pts_j_, sqrt_info_,
-                                 residuals, jacobians ? J : nullptr, nullptr, PoseJacobian::kRight);
+  return reprojection_core::mono(Ti, Tj, ext_->cam[0], lambda, pts_i_, pts_j_, sqrt_info_, residuals,
+                                 jacobians ? J : nullptr, nullptr, form);
 }
 
 StereoReprojectionFactor::StereoReprojectionFactor(const Eigen::Vector3d& pts_i_norm,
@@ -242,19 +245,21 @@ bool StereoPairFactor::evaluateRight(const RigidPose* const* poses, double const
 
 bool StereoPairFixedExtFactor::Evaluate(double const* const* parameters, double* residuals,
                                         double** jacobians) const {
-  double* J[5] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr, nullptr,
-                  jacobians ? jacobians[2] : nullptr};
-  return reprojection_core::pair(Pose(parameters[0]), Pose(parameters[1]), ext_->cam[0], ext_->cam[1],
-                                 parameters[2][0], pts_i_, pts_l_, pts_r_, sqrt_info_, residuals, jacobians ? J : nullptr);
+  return evaluate(Pose(parameters[0]), Pose(parameters[1]), parameters[2][0], residuals, jacobians,
+                  PoseJacobian::kAmbient);
 }
 
 bool StereoPairFixedExtFactor::evaluateRight(const RigidPose* const* poses, double const* const* parameters,
                                              double* residuals, double** jacobians) const {
+  return evaluate(*poses[0], *poses[1], parameters[2][0], residuals, jacobians, PoseJacobian::kRight);
+}
+
+bool StereoPairFixedExtFactor::evaluate(const RigidPose& Ti, const RigidPose& Tj, double lambda, double* residuals,
+                                        double** jacobians, PoseJacobian form) const {
   double* J[5] = {jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr, nullptr, nullptr,
                   jacobians ? jacobians[2] : nullptr};
-  return reprojection_core::pair(*poses[0], *poses[1], ext_->cam[0], ext_->cam[1], parameters[2][0], pts_i_, pts_l_,
-                                 pts_r_, sqrt_info_, residuals, jacobians ? J : nullptr, nullptr,
-                                 PoseJacobian::kRight);
+  return reprojection_core::pair(Ti, Tj, ext_->cam[0], ext_->cam[1], lambda, pts_i_, pts_l_, pts_r_, sqrt_info_,
+                                 residuals, jacobians ? J : nullptr, nullptr, form);
 }
 
 }  // namespace vins_estimator
