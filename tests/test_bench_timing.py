@@ -61,3 +61,53 @@ def test_no_round_is_refused(tmp_path):
     args = p.parse_args(["--repeat", "0", "--out", str(tmp_path)])
     with pytest.raises(ToolError, match="--repeat 0"):
         timing.run(args)
+
+
+def against_row(vins: float) -> dict:
+    return dict(rows()[2], pipeline="ROS pipeline (rate 1) of /x (ad847c7)", vins_cpu_per_data_s=vins, against=True,
+                per_process={"vins_manager": 40.0})
+
+
+def test_against_rows_have_no_target_and_pairs_give_the_ratio_per_round():
+    rounds = []
+    for own, other in ((0.36, 0.64), (0.40, 0.65), (0.37, 0.74)):
+        r = rows()
+        r[2]["vins_cpu_per_data_s"] = own
+        rounds.append(r + [against_row(other)])
+    assert "target" not in timing.cpu_lines(rounds[0][3], markdown=False)
+    lines = timing.median_lines(rounds, markdown=False)
+    assert len(lines) == 4 and "target" not in lines[3], lines
+    assert lines[3].endswith("VINS-Stereo processes over 3 rounds: 0.640, 0.650, 0.740; median 0.650"), lines[3]
+    pairs = timing.pair_lines(rounds, markdown=False)
+    assert pairs == ["VINS-Stereo processes, this checkout / the other, per round (alternating which runs first): "
+                     "0.562, 0.615, 0.500; median 0.562, this checkout lower in 3 of 3"], pairs
+    assert timing.pair_lines([rows()], markdown=False) == []   # no --against: no pair line
+
+
+def test_against_alternates_which_checkout_runs_first(tmp_path, monkeypatch):
+    sim = tmp_path / "sim"
+    sim.mkdir()
+    (sim / "x.bag").write_bytes(b"")
+    monkeypatch.setattr(timing.accuracy, "asl_root", lambda s: s)
+    calls = []
+
+    def fake_ros(args, bag, out, against=None):
+        calls.append(against)
+        return against_row(0.6) if against else dict(rows()[2], against=False)
+
+    monkeypatch.setattr(timing, "bench_ros", fake_ros)
+    args = argparse.Namespace(no_offline=True, no_ros=False, against=tmp_path / "other")
+    for k in range(3):
+        results, failed = timing.run_round(args, sim, tmp_path / f"r{k}", k)
+        assert not failed and [r["against"] for r in results] == [False, True]   # same order in every round
+    assert calls == [None, args.against, args.against, None, None, args.against]
+
+
+def test_against_refuses_what_it_cannot_compare(tmp_path):
+    p = argparse.ArgumentParser()
+    timing.add_arguments(p)
+    for argv, msg in ((["--against", str(tmp_path)], "no .*install/setup.bash"),
+                      (["--against", str(timing.REPO_ROOT)], "that is this checkout"),
+                      (["--against", str(tmp_path), "--no-ros"], "cannot go with --no-ros")):
+        with pytest.raises(ToolError, match=msg):
+            timing.run(p.parse_args(argv + ["--out", str(tmp_path / "out")]))

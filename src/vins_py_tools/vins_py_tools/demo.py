@@ -286,15 +286,16 @@ def ros_env(ros_home: Path, port: int) -> dict:
     return env
 
 
-def check_ros(launch: Path) -> None:
+def check_ros(launch: Path, root: Path = REPO_ROOT) -> None:
+    """root: the checkout whose install/ runs the launch (another one for `bench timing --against`)."""
     missing = []
     if not launch.is_file():
         missing.append(f"launch file {launch}")
-    if not (REPO_ROOT / "install" / "setup.bash").is_file():
-        missing.append(f"{REPO_ROOT / 'install' / 'setup.bash'} (run scripts/setup.sh)")
+    if not (root / "install" / "setup.bash").is_file():
+        missing.append(f"{root / 'install' / 'setup.bash'} (run scripts/setup.sh in {root})")
     if not Path("/usr/bin/roslaunch").is_file():
         missing.append("/usr/bin/roslaunch (Debian ros-core; scripts/setup.sh installs it)")
-    lib_dirs = [REPO_ROOT / "install" / p / "lib" for p in ("feature_tracker", "vins_estimator")]
+    lib_dirs = [root / "install" / p / "lib" for p in ("feature_tracker", "vins_estimator")]
     for d in lib_dirs:
         if not any(d.glob("lib*nodelet*.so")) and not any(d.glob("lib*_ros*.so")):
             missing.append(f"the nodelet library in {d} (ROS part of {d.parent.name} not built yet)")
@@ -302,8 +303,9 @@ def check_ros(launch: Path) -> None:
         raise Missing("cannot run the ROS pipeline, missing: " + "; ".join(missing))
 
 
-def ros_command(launch: Path, bag: Path, rate: float, config: Path, run_dir: Path, port: int) -> list[str]:
-    setup = REPO_ROOT / "install" / "setup.bash"
+def ros_command(launch: Path, bag: Path, rate: float, config: Path, run_dir: Path, port: int,
+                root: Path = REPO_ROOT) -> list[str]:
+    setup = root / "install" / "setup.bash"
     args = [f"bag:={bag.resolve()}", f"rate:={rate:g}", f"config:={config.resolve()}",
             f"output_dir:={run_dir.resolve()}"]
     # exec: roslaunch becomes the session leader the supervisor signals

@@ -13,6 +13,9 @@ Default sequence: the embedded default (hover_then_fly, 65 s); `--sequence NAME`
 `--repeat N` runs all of it N times, round by round (so that each round's runs see the same phase of a machine whose
 speed drifts: this VM's moves by up to 1.5x within an hour), prints the tables of the last round and the CPU figures
 of every round with their medians, and judges the targets by the medians.
+`--against CHECKOUT` also runs the ROS pipeline of another built checkout (a git worktree of an older commit) in every
+round, alternating which of the two runs first, and prints the per-round ratio of the VINS-Stereo processes' CPU:
+two runs minutes apart see the same phase, so the ratio holds where the absolute figure moves with the machine.
 `--write-docs` puts the tables into docs/benchmarks.md between `<!-- timing:begin -->` and `<!-- timing:end -->`.
 """
 from __future__ import annotations
@@ -70,12 +73,16 @@ def bench_offline(args, source: Path, out: Path, from_bag: bool = False, paced: 
             "per_process": {"vins_offline": res.cpu_s}}
 
 
-def bench_ros(args, bag: Path, out: Path) -> dict:
+def bench_ros(args, bag: Path, out: Path, against: Path | None = None) -> dict:
+    """The ROS pipeline of this checkout, or with `against` of another built checkout (its own install, launch file
+    and default config, whose keys are those its C++ reads)."""
     from .. import demo
 
-    launch = Path(args.launch)
-    demo.check_ros(launch)
-    run_dir = out / "ros"
+    root = against or REPO_ROOT
+    launch = root / "launch" / "vins_stereo_bag.launch" if against else Path(args.launch)
+    config = root / "config" / "euroc" / "euroc_stereo_imu.yaml" if against else Path(args.config)
+    demo.check_ros(launch, root)
+    run_dir = out / ("ros_against" if against else "ros")
     if run_dir.exists():
         import shutil
         shutil.rmtree(run_dir)
@@ -83,7 +90,7 @@ def bench_ros(args, bag: Path, out: Path) -> dict:
     saved = demo.install_signal_handlers()
     port = demo.free_port()
     try:
-        wall = demo.run_pipeline(sup, demo.ros_command(launch, bag, args.rate, Path(args.config), run_dir, port),
+        wall = demo.run_pipeline(sup, demo.ros_command(launch, bag, args.rate, config, run_dir, port, root),
                                  run_dir, demo.ros_env(out / "ros_home", port), args.timeout,
                                  f"roslaunch {launch.name} rate {args.rate:g}")
     finally:
@@ -99,9 +106,38 @@ def bench_ros(args, bag: Path, out: Path) -> dict:
             vins += 0.0 if s.infrastructure else s.cpu_seconds
     text, md, data_s = table_for(run_dir)
     total = sum(per.values())
-    return {"pipeline": f"ROS pipeline (rate {args.rate:g})", "status": "ok", "table": text, "markdown": md, "data_s": data_s,
+    name = f"ROS pipeline (rate {args.rate:g})"
+    if against:
+        name += f" of {against} ({checkout_revision(against)})"
+    return {"pipeline": name, "status": "ok", "table": text, "markdown": md, "data_s": data_s,
             "wall_s": wall, "cpu_s": total, "cpu_per_data_s": total / data_s, "x_real_time": data_s / wall,
-            "vins_cpu_per_data_s": vins / data_s, "per_process": per}
+            "vins_cpu_per_data_s": vins / data_s, "per_process": per, "against": bool(against)}
+
+
+def checkout_revision(root: Path) -> str:
+    """Short commit of a checkout ("unknown revision" when git cannot tell)."""
+    import subprocess
+
+    r = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    return r.stdout.strip() if r.returncode == 0 and r.stdout.strip() else "unknown revision"
+
+
+def pair_lines(rounds: list[list[dict]], markdown: bool) -> list[str]:
+    """With --against: per round the ratio of this checkout's VINS-Stereo processes to the other's, and the median.
+    The ratio of two runs minutes apart holds across this VM's phases, which move each figure by up to 1.5x."""
+    ratios = []
+    for rd in rounds:
+        own = [r for r in rd if "vins_cpu_per_data_s" in r and not r.get("against")]
+        other = [r for r in rd if r.get("against")]
+        if own and other and other[0]["vins_cpu_per_data_s"] > 0:
+            ratios.append(own[0]["vins_cpu_per_data_s"] / other[0]["vins_cpu_per_data_s"])
+    if not ratios:
+        return []
+    b = "**" if markdown else ""
+    lower = sum(1 for x in ratios if x < 1.0)
+    return [f"VINS-Stereo processes, this checkout / the other, per round (alternating which runs first): "
+            + ", ".join(f"{x:.3f}" for x in ratios) + f"; median {b}{statistics.median(ratios):.3f}{b}, "
+            f"this checkout lower in {lower} of {len(ratios)}"]
 
 
 def cpu_lines(r: dict, markdown: bool) -> str:
@@ -114,8 +150,9 @@ def cpu_lines(r: dict, markdown: bool) -> str:
     if r.get("paced") and "unpaced_cpu_s" in r:
         s += f"; {r['cpu_s'] / r['unpaced_cpu_s']:.2f}x the CPU of the same run unpaced"
     if "vins_cpu_per_data_s" in r:
-        s += (f"; VINS-Stereo processes alone (no roscore, roslaunch, rosbag) {r['vins_cpu_per_data_s']:.2f} "
-              f"CPU s per s = {r['vins_cpu_per_data_s'] / ROS_VINS_TARGET:.2f}x the target of {ROS_VINS_TARGET:g}")
+        s += f"; VINS-Stereo processes alone (no roscore, roslaunch, rosbag) {r['vins_cpu_per_data_s']:.2f} CPU s per s"
+        if not r.get("against"):
+            s += f" = {r['vins_cpu_per_data_s'] / ROS_VINS_TARGET:.2f}x the target of {ROS_VINS_TARGET:g}"
     if "paced_cpu_s" in r:
         s += (f" ({r['vins_cpu_per_data_s'] * r['data_s'] / r['paced_cpu_s']:.2f}x the paced offline runner's CPU, "
               f"{r['vins_cpu_per_data_s'] * r['data_s'] / r['unpaced_cpu_s']:.2f}x the unpaced one's)")
@@ -133,7 +170,7 @@ def median_lines(rounds: list[list[dict]], markdown: bool) -> list[str]:
         vals = [rd[i][key] for rd in rounds if i < len(rd) and key in rd[i]]
         med = statistics.median(vals)
         what = "VINS-Stereo processes" if key == "vins_cpu_per_data_s" else "CPU s per s of data"
-        target = (ROS_VINS_TARGET if key == "vins_cpu_per_data_s"
+        target = (None if r.get("against") else ROS_VINS_TARGET if key == "vins_cpu_per_data_s"
                   else OFFLINE_NO_DECODE_TARGET if r.get("from_bag") else None)
         s = (f"{r['pipeline']}, {what} over {len(vals)} rounds: " + ", ".join(f"{v:.3f}" for v in vals)
              + f"; median {b}{med:.3f}{b}")
@@ -146,6 +183,15 @@ def median_lines(rounds: list[list[dict]], markdown: bool) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     if args.repeat < 1:
         raise ToolError(f"--repeat {args.repeat}: give at least 1 round")
+    if args.against:
+        args.against = Path(args.against).resolve()
+        if args.no_ros:
+            raise ToolError("--against compares ROS pipelines; it cannot go with --no-ros")
+        if args.against == REPO_ROOT.resolve():
+            raise ToolError(f"--against {args.against}: that is this checkout")
+        if not (args.against / "install" / "setup.bash").is_file():
+            raise ToolError(f"--against {args.against}: no {args.against / 'install' / 'setup.bash'} "
+                            "(build that checkout first: scripts/setup.sh in it)")
     base = Path(args.out)
     seqs = {s.name: s for s in accuracy.suite()}
     if args.sequence not in seqs:
@@ -156,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
     ros_failed = False
     for k in range(args.repeat):
         out = base / f"round{k + 1}" if args.repeat > 1 else base
-        results, failed = run_round(args, sim, out)
+        results, failed = run_round(args, sim, out, k)
         rounds.append(results)
         ros_failed = ros_failed or failed
     results = rounds[-1]
@@ -169,6 +215,8 @@ def run(args: argparse.Namespace) -> int:
     if args.repeat > 1:
         print(f"\n=== CPU over the {args.repeat} rounds (tables above: the last)")
         print("\n".join(median_lines(rounds, markdown=False)))
+    for line in pair_lines(rounds, markdown=False):
+        print(line)
     base.mkdir(parents=True, exist_ok=True)
     (base / "results.json").write_text(json.dumps(results, indent=2, default=str) + "\n")
     if args.repeat > 1:
@@ -182,14 +230,17 @@ def run(args: argparse.Namespace) -> int:
         if args.repeat > 1:
             parts += ["", f"**CPU over the {args.repeat} rounds** (tables above: the last round)", ""]
             parts += [f"- {line}" for line in median_lines(rounds, markdown=True)]
+        parts += [f"- {line}" for line in pair_lines(rounds, markdown=True)]
         accuracy.write_docs_block("timing", "\n".join(parts), Path(args.docs))
         print(f"wrote the tables into {args.docs}")
     ok = all(r["status"] == "ok" for rd in rounds for r in rd)
     return 0 if ok and not ros_failed else 1
 
 
-def run_round(args: argparse.Namespace, sim: Path, out: Path) -> tuple[list[dict], bool]:
-    """One round: the offline runs and the ROS pipeline; the results and whether the ROS pipeline failed."""
+def run_round(args: argparse.Namespace, sim: Path, out: Path, k: int = 0) -> tuple[list[dict], bool]:
+    """One round (index k): the offline runs and the ROS pipeline, with --against also the other checkout's ROS
+    pipeline (it runs first in odd rounds, so that a drift of the machine's speed favours neither); the results, in
+    the same order every round, and whether a ROS pipeline failed."""
     asl = accuracy.asl_root(sim)
     results = []
     ros_failed = False
@@ -204,7 +255,12 @@ def run_round(args: argparse.Namespace, sim: Path, out: Path) -> tuple[list[dict
         if not bags:
             raise ToolError(f"{sim}: the simulator wrote no .bag for the ROS pipeline")
         try:
-            results.append(bench_ros(args, bags[0], out))
+            if getattr(args, "against", None):
+                order = [None, args.against] if k % 2 == 0 else [args.against, None]
+                runs = {str(a): bench_ros(args, bags[0], out, a) for a in order}
+                results += [runs[str(None)], runs[str(args.against)]]
+            else:
+                results.append(bench_ros(args, bags[0], out))
         except ToolError as exc:
             print(f"ROS pipeline not measured: {exc}", file=sys.stderr)
             if not results:
@@ -213,6 +269,8 @@ def run_round(args: argparse.Namespace, sim: Path, out: Path) -> tuple[list[dict
     bag_runs = {("paced" if r.get("paced") else "bag"): r for r in results if r.get("paced") or r.get("from_bag")}
     if "bag" in bag_runs and "paced" in bag_runs:  # the references of the paced and the ROS rows' ratios
         for r in results:
+            if r.get("against"):
+                continue
             if r.get("paced") or "vins_cpu_per_data_s" in r:
                 r["unpaced_cpu_s"] = bag_runs["bag"]["cpu_s"]
             if "vins_cpu_per_data_s" in r:
@@ -229,6 +287,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--repeat", type=int, default=1, help="rounds of all runs; the CPU figures' medians over them")
     p.add_argument("--no-ros", action="store_true", help="offline runner only")
     p.add_argument("--no-offline", action="store_true", help="ROS pipeline only")
+    p.add_argument("--against", metavar="CHECKOUT", help="also run the ROS pipeline of another built checkout of "
+                   "this project (e.g. a git worktree of an older commit) in every round, alternating which runs "
+                   "first, and print the ratio of the VINS-Stereo processes' CPU per round and its median")
     p.add_argument("--config", default=str(default_config()))
     p.add_argument("--runner", default=str(accuracy.offline_runner()))
     p.add_argument("--launch", default=str(REPO_ROOT / "launch" / "vins_stereo_bag.launch"), help=argparse.SUPPRESS)
