@@ -79,7 +79,7 @@ def bench_ros(args, bag: Path, out: Path, against: Path | None = None) -> dict:
     from .. import demo
 
     root = against or REPO_ROOT
-    launch = root / "launch" / "vins_stereo_bag.launch" if against else Path(args.launch)
+    launch = bag_launch(against) if against else Path(args.launch)
     config = root / "config" / "euroc" / "euroc_stereo_imu.yaml" if against else Path(args.config)
     demo.check_ros(launch, root)
     run_dir = out / ("ros_against" if against else "ros")
@@ -112,6 +112,11 @@ def bench_ros(args, bag: Path, out: Path, against: Path | None = None) -> dict:
     return {"pipeline": name, "status": "ok", "table": text, "markdown": md, "data_s": data_s,
             "wall_s": wall, "cpu_s": total, "cpu_per_data_s": total / data_s, "x_real_time": data_s / wall,
             "vins_cpu_per_data_s": vins / data_s, "per_process": per, "against": bool(against)}
+
+
+def bag_launch(root: Path) -> Path:
+    """The bag launch file of a checkout (another one's for --against)."""
+    return root / "launch" / "vins_stereo_bag.launch"
 
 
 def checkout_revision(root: Path) -> str:
@@ -189,9 +194,12 @@ def run(args: argparse.Namespace) -> int:
             raise ToolError("--against compares ROS pipelines; it cannot go with --no-ros")
         if args.against == REPO_ROOT.resolve():
             raise ToolError(f"--against {args.against}: that is this checkout")
-        if not (args.against / "install" / "setup.bash").is_file():
-            raise ToolError(f"--against {args.against}: no {args.against / 'install' / 'setup.bash'} "
-                            "(build that checkout first: scripts/setup.sh in it)")
+        from .. import demo
+
+        try:  # what each of its runs checks again, refused before the first round
+            demo.check_ros(bag_launch(args.against), args.against)
+        except demo.Missing as exc:
+            raise ToolError(f"--against {args.against}: no built ROS pipeline there ({exc})") from None
     base = Path(args.out)
     seqs = {s.name: s for s in accuracy.suite()}
     if args.sequence not in seqs:
@@ -257,8 +265,7 @@ def run_round(args: argparse.Namespace, sim: Path, out: Path, k: int = 0) -> tup
         try:
             if getattr(args, "against", None):
                 order = [None, args.against] if k % 2 == 0 else [args.against, None]
-                runs = {str(a): bench_ros(args, bags[0], out, a) for a in order}
-                results += [runs[str(None)], runs[str(args.against)]]
+                results += sorted((bench_ros(args, bags[0], out, a) for a in order), key=lambda r: r["against"])
             else:
                 results.append(bench_ros(args, bags[0], out))
         except ToolError as exc:
@@ -292,7 +299,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "first, and print the ratio of the VINS-Stereo processes' CPU per round and its median")
     p.add_argument("--config", default=str(default_config()))
     p.add_argument("--runner", default=str(accuracy.offline_runner()))
-    p.add_argument("--launch", default=str(REPO_ROOT / "launch" / "vins_stereo_bag.launch"), help=argparse.SUPPRESS)
+    p.add_argument("--launch", default=str(bag_launch(REPO_ROOT)), help=argparse.SUPPRESS)
     p.add_argument("--timeout", type=float, default=1800.0)
     p.add_argument("--out", default=str(REPO_ROOT / "results" / "bench_timing"))
     p.add_argument("--cache", default=str(accuracy.SIM_CACHE))
